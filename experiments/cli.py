@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import importlib.util
 import sys
 from collections.abc import Sequence
 
@@ -24,11 +25,10 @@ def user_errors() -> tuple[type[BaseException], ...]:
     from grammar.errors import GrammarError
 
     errors: list[type[BaseException]] = [GrammarError, OSError]
+    # Imported lazily so that the grammar commands start without loading MuJoCo.
     for module, name in [("primitives.errors", "PrimitiveError"), ("envs.errors", "EnvError")]:
-        try:
+        if importlib.util.find_spec(module) is not None:
             errors.append(getattr(importlib.import_module(module), name))
-        except (ImportError, AttributeError):
-            pass
     return tuple(errors)
 
 
