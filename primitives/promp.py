@@ -1,0 +1,436 @@
+"""Probabilistic movement primitives (ProMPs, Paraschos et al., NIPS 2013).
+
+A ProMP is a Gaussian over the weights ``w`` of a basis-function model of all DoFs jointly:
+the position at phase ``z`` is ``y(z) = Psi(z) w`` with ``Psi(z)`` block-diagonal, one block of
+normalised radial basis functions per DoF, and ``w ~ N(weight_mean, weight_cov)`` with a full
+covariance across DoFs (so joints are coupled). The phase runs over [0, 1] for the whole movement;
+a demonstration of ``n`` samples gets phases ``linspace(0, 1, n)``, which normalises
+demonstrations of different durations. Velocities are ``dy/dt = (dPsi/dz) w / duration_s``.
+
+Basis: ``n_basis`` Gaussian RBFs with centres ``linspace(0, 1, n_basis)`` and standard deviation
+``basis_width`` (phase units), normalised to sum to one at every phase; constants are therefore
+represented exactly and no separate constant or linear term is used.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from primitives._npzio import read_npz, write_npz
+from primitives.errors import PrimitiveError
+
+FILE_FORMAT = "mpgrammar.promp"
+FILE_VERSION = 1
+
+
+def _phases(phases: ArrayLike) -> NDArray[np.float64]:
+    z = np.atleast_1d(np.asarray(phases, dtype=float))
+    if z.ndim != 1:
+        raise PrimitiveError(f"phases must be a scalar or a 1-D array, got shape {z.shape}")
+    return z
+
+
+def rbf_basis(
+    phases: ArrayLike, n_basis: int, basis_width: float
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Normalised Gaussian RBFs and their phase derivatives.
+
+    Args:
+        phases: (n_phases,) phases, usually in [0, 1].
+        n_basis: number of basis functions (centres ``linspace(0, 1, n_basis)``).
+        basis_width: standard deviation of each RBF in phase units.
+
+    Returns:
+        ``(phi, dphi)``, both (n_phases, n_basis): the basis values (rows sum to one) and their
+        derivatives with respect to the phase.
+    """
+    z = _phases(phases)
+    centres = np.linspace(0.0, 1.0, n_basis) if n_basis > 1 else np.array([0.5])
+    offset = z[:, None] - centres[None, :]
+    exponent = -0.5 * (offset / basis_width) ** 2
+    # Shifting by the row maximum cancels in the normalisation and avoids 0/0 far outside [0, 1].
+    raw = np.exp(exponent - exponent.max(axis=1, keepdims=True))
+    raw_derivative = -raw * offset / basis_width**2
+    total = raw.sum(axis=1, keepdims=True)
+    phi = raw / total
+    dphi = raw_derivative / total - phi * raw_derivative.sum(axis=1, keepdims=True) / total
+    return phi, dphi
+
+
+def _as_cov(cov: ArrayLike, n_dofs: int, what: str) -> NDArray[np.float64]:
+    matrix = np.asarray(cov, dtype=float)
+    if matrix.ndim == 0:
+        matrix = np.eye(n_dofs) * float(matrix)
+    elif matrix.shape == (n_dofs,):
+        matrix = np.diag(matrix)
+    if matrix.shape != (n_dofs, n_dofs):
+        raise PrimitiveError(
+            f"{what}: covariance must be a scalar, ({n_dofs},) or ({n_dofs}, {n_dofs}), "
+            f"got shape {matrix.shape}"
+        )
+    return matrix
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class ProMP:
+    """A Gaussian over basis weights of all DoFs jointly.
+
+    Args:
+        weight_mean: (n_dofs * n_basis,) mean weights, DoF-major (``reshape(n_dofs, n_basis)``).
+        weight_cov: (n_dofs * n_basis, n_dofs * n_basis) weight covariance.
+        n_dofs: number of DoFs (7 for the arm, 1 for the gripper).
+        n_basis: basis functions per DoF.
+        basis_width: standard deviation of each RBF in phase units.
+        duration_s: duration of the movement in seconds (phase 1 is reached at ``duration_s``).
+    """
+
+    weight_mean: NDArray[np.float64]
+    weight_cov: NDArray[np.float64]
+    n_dofs: int
+    n_basis: int
+    basis_width: float
+    duration_s: float
+
+    def __post_init__(self) -> None:
+        size = self.n_dofs * self.n_basis
+        if self.n_dofs < 1 or self.n_basis < 1:
+            raise PrimitiveError(
+                f"ProMP needs n_dofs, n_basis >= 1, got {self.n_dofs}, {self.n_basis}"
+            )
+        mean = np.asarray(self.weight_mean, dtype=float)
+        cov = np.asarray(self.weight_cov, dtype=float)
+        if mean.shape != (size,) or cov.shape != (size, size):
+            raise PrimitiveError(
+                f"ProMP with {self.n_dofs} DoFs x {self.n_basis} basis functions needs weight_mean "
+                f"({size},) and weight_cov ({size}, {size}), got {mean.shape} and {cov.shape}"
+            )
+        if not (np.all(np.isfinite(mean)) and np.all(np.isfinite(cov))):
+            raise PrimitiveError("ProMP weights must be finite")
+        if not (self.basis_width > 0 and self.duration_s > 0):
+            raise PrimitiveError(
+                f"ProMP needs basis_width > 0 and duration_s > 0, got {self.basis_width}, "
+                f"{self.duration_s}"
+            )
+        object.__setattr__(self, "weight_mean", mean)
+        object.__setattr__(self, "weight_cov", cov)
+
+    @classmethod
+    def fit(
+        cls,
+        trajectories: Sequence[ArrayLike],
+        durations_s: Sequence[float],
+        *,
+        n_basis: int = 15,
+        ridge: float = 1e-8,
+        cov_reg: float = 1e-8,
+        width_factor: float = 1.0,
+    ) -> ProMP:
+        """Learn a ProMP from demonstrations of different lengths and durations.
+
+        Each demonstration's weights solve the ridge regression
+        ``(Phi^T Phi / n + ridge I) w = Phi^T y / n`` per DoF (the ``1 / n`` makes ``ridge``
+        independent of the sampling rate); the weight mean is their average and the weight
+        covariance their sample covariance (zero for one demonstration) plus ``cov_reg * I``.
+
+        Args:
+            trajectories: demonstrations, each (n_steps_i, n_dofs) with n_steps_i >= 2, sampled
+                uniformly in time; a 1-D array is taken as one DoF.
+            durations_s: (n_demos,) each demonstration's duration; the ProMP's ``duration_s``
+                is their mean.
+            n_basis: basis functions per DoF.
+            ridge: ridge regulariser of the per-demonstration weights.
+            cov_reg: added to the diagonal of the weight covariance.
+            width_factor: RBF standard deviation in units of the centre spacing.
+
+        Returns:
+            The learned ProMP.
+
+        Raises:
+            PrimitiveError: on empty input, mismatched DoFs or non-finite values.
+        """
+        if len(trajectories) == 0:
+            raise PrimitiveError("ProMP.fit needs at least one demonstration")
+        if len(durations_s) != len(trajectories):
+            raise PrimitiveError(
+                f"ProMP.fit: {len(trajectories)} trajectories but {len(durations_s)} durations"
+            )
+        if n_basis < 1 or ridge < 0 or cov_reg < 0 or width_factor <= 0:
+            raise PrimitiveError(
+                f"ProMP.fit: need n_basis >= 1, ridge >= 0, cov_reg >= 0, width_factor > 0; got "
+                f"{n_basis}, {ridge}, {cov_reg}, {width_factor}"
+            )
+        basis_width = width_factor / max(n_basis - 1, 1)
+        weights = []
+        n_dofs: int | None = None
+        for index, raw in enumerate(trajectories):
+            demo = np.asarray(raw, dtype=float)
+            if demo.ndim == 1:
+                demo = demo[:, None]
+            if demo.ndim != 2 or demo.shape[0] < 2:
+                raise PrimitiveError(
+                    f"ProMP.fit: trajectory {index} must be (n_steps >= 2, n_dofs), "
+                    f"got {demo.shape}"
+                )
+            if n_dofs is None:
+                n_dofs = demo.shape[1]
+            elif demo.shape[1] != n_dofs:
+                raise PrimitiveError(
+                    f"ProMP.fit: trajectory {index} has {demo.shape[1]} DoFs, expected {n_dofs}"
+                )
+            if not np.all(np.isfinite(demo)):
+                raise PrimitiveError(f"ProMP.fit: trajectory {index} has non-finite values")
+            n_steps = demo.shape[0]
+            phi, _ = rbf_basis(np.linspace(0.0, 1.0, n_steps), n_basis, basis_width)
+            gram = phi.T @ phi / n_steps + ridge * np.eye(n_basis)
+            solved = np.linalg.solve(gram, phi.T @ demo / n_steps)  # (n_basis, n_dofs)
+            weights.append(solved.T.reshape(-1))
+        assert n_dofs is not None
+        stacked = np.stack(weights)
+        mean = stacked.mean(axis=0)
+        if len(weights) > 1:
+            cov = np.atleast_2d(np.cov(stacked, rowvar=False, ddof=1))
+        else:
+            cov = np.zeros((mean.size, mean.size))
+        cov = cov + cov_reg * np.eye(mean.size)
+        durations = np.asarray(durations_s, dtype=float)
+        if not np.all(durations > 0):
+            raise PrimitiveError(f"ProMP.fit: durations must be positive, got {durations}")
+        return cls(mean, cov, n_dofs, n_basis, basis_width, float(durations.mean()))
+
+    def basis(self, phases: ArrayLike) -> NDArray[np.float64]:
+        """Normalised basis values.
+
+        Args:
+            phases: (n_phases,) phases.
+
+        Returns:
+            (n_phases, n_basis) basis values; each row sums to one.
+        """
+        return rbf_basis(phases, self.n_basis, self.basis_width)[0]
+
+    def _basis(self, phases: ArrayLike, derivative: bool) -> NDArray[np.float64]:
+        phi, dphi = rbf_basis(phases, self.n_basis, self.basis_width)
+        return dphi / self.duration_s if derivative else phi
+
+    def _mean(self, phi: NDArray[np.float64]) -> NDArray[np.float64]:
+        return phi @ self.weight_mean.reshape(self.n_dofs, self.n_basis).T
+
+    def _cov(self, phi: NDArray[np.float64]) -> NDArray[np.float64]:
+        blocks = self.weight_cov.reshape(self.n_dofs, self.n_basis, self.n_dofs, self.n_basis)
+        return np.einsum("ti,diej,tj->tde", phi, blocks, phi)
+
+    def mean_position(self, phases: ArrayLike) -> NDArray[np.float64]:
+        """Mean positions.
+
+        Args:
+            phases: (n_phases,) phases.
+
+        Returns:
+            (n_phases, n_dofs) mean positions.
+        """
+        return self._mean(self._basis(phases, derivative=False))
+
+    def covariance_position(self, phases: ArrayLike) -> NDArray[np.float64]:
+        """Position covariance across DoFs at each phase (marginal in time).
+
+        Args:
+            phases: (n_phases,) phases.
+
+        Returns:
+            (n_phases, n_dofs, n_dofs) covariances.
+        """
+        return self._cov(self._basis(phases, derivative=False))
+
+    def mean_velocity(self, phases: ArrayLike) -> NDArray[np.float64]:
+        """Mean velocities per second (phase derivative divided by ``duration_s``).
+
+        Args:
+            phases: (n_phases,) phases.
+
+        Returns:
+            (n_phases, n_dofs) mean velocities.
+        """
+        return self._mean(self._basis(phases, derivative=True))
+
+    def covariance_velocity(self, phases: ArrayLike) -> NDArray[np.float64]:
+        """Velocity covariance across DoFs at each phase.
+
+        Args:
+            phases: (n_phases,) phases.
+
+        Returns:
+            (n_phases, n_dofs, n_dofs) covariances.
+        """
+        return self._cov(self._basis(phases, derivative=True))
+
+    def trajectory(self, n_steps: int) -> NDArray[np.float64]:
+        """Mean positions at ``n_steps`` phases evenly spaced over [0, 1].
+
+        Args:
+            n_steps: number of samples, >= 2 (sample k is at time k * duration_s / (n_steps - 1)).
+
+        Returns:
+            (n_steps, n_dofs) mean positions.
+        """
+        if n_steps < 2:
+            raise PrimitiveError(f"trajectory needs n_steps >= 2, got {n_steps}")
+        return self.mean_position(np.linspace(0.0, 1.0, n_steps))
+
+    def velocity_trajectory(self, n_steps: int) -> NDArray[np.float64]:
+        """Mean velocities at ``n_steps`` phases evenly spaced over [0, 1].
+
+        Args:
+            n_steps: number of samples, >= 2.
+
+        Returns:
+            (n_steps, n_dofs) mean velocities per second.
+        """
+        if n_steps < 2:
+            raise PrimitiveError(f"velocity_trajectory needs n_steps >= 2, got {n_steps}")
+        return self.mean_velocity(np.linspace(0.0, 1.0, n_steps))
+
+    def sample(
+        self, rng: np.random.Generator, phases: ArrayLike, n_samples: int | None = None
+    ) -> NDArray[np.float64]:
+        """Sample whole trajectories (one weight vector each) at the given phases.
+
+        Args:
+            rng: the source of randomness.
+            phases: (n_phases,) phases.
+            n_samples: number of trajectories; None for a single one.
+
+        Returns:
+            (n_phases, n_dofs) if ``n_samples`` is None, else (n_samples, n_phases, n_dofs).
+        """
+        phi = self.basis(phases)
+        count = 1 if n_samples is None else n_samples
+        weights = rng.multivariate_normal(
+            self.weight_mean, self.weight_cov, size=count, method="eigh"
+        ).reshape(count, self.n_dofs, self.n_basis)
+        positions = np.einsum("ti,sdi->std", phi, weights)
+        return positions[0] if n_samples is None else positions
+
+    def condition(self, phase: float, position: ArrayLike, position_cov: ArrayLike) -> ProMP:
+        """Condition the weights on a via-point (Gaussian conditioning).
+
+        With ``Psi`` the (n_dofs, n_dofs * n_basis) basis matrix at ``phase``:
+        ``K = S Psi^T (position_cov + Psi S Psi^T)^-1``, ``mean' = mean + K (position - Psi mean)``,
+        ``S' = S - K Psi S``.
+
+        Args:
+            phase: the via-point's phase.
+            position: (n_dofs,) observed position.
+            position_cov: observation covariance: a scalar (times identity), (n_dofs,) variances
+                or (n_dofs, n_dofs).
+
+        Returns:
+            A new ProMP with the conditioned weight distribution (same duration and basis).
+        """
+        target = np.asarray(position, dtype=float).reshape(-1)
+        if target.shape != (self.n_dofs,):
+            raise PrimitiveError(
+                f"condition: position must have {self.n_dofs} entries, got shape {target.shape}"
+            )
+        observation_cov = _as_cov(position_cov, self.n_dofs, "condition")
+        phi = self.basis([phase])[0]
+        psi = np.kron(np.eye(self.n_dofs), phi[None, :])  # (n_dofs, n_dofs * n_basis)
+        cross = self.weight_cov @ psi.T
+        innovation_cov = psi @ cross + observation_cov
+        gain = np.linalg.solve(innovation_cov, cross.T).T
+        mean = self.weight_mean + gain @ (target - psi @ self.weight_mean)
+        cov = self.weight_cov - gain @ cross.T
+        cov = 0.5 * (cov + cov.T)
+        return ProMP(mean, cov, self.n_dofs, self.n_basis, self.basis_width, self.duration_s)
+
+    def condition_on_start(self, qpos: ArrayLike, cov: ArrayLike = 1e-10) -> ProMP:
+        """Condition on the current state at phase 0, so the movement starts where the robot is.
+
+        Args:
+            qpos: (n_dofs,) current positions.
+            cov: observation covariance (scalar, (n_dofs,) or (n_dofs, n_dofs)).
+
+        Returns:
+            The conditioned ProMP.
+        """
+        return self.condition(0.0, qpos, cov)
+
+    def with_duration(self, duration_s: float) -> ProMP:
+        """The same ProMP executed over another duration.
+
+        Args:
+            duration_s: the new duration, > 0.
+
+        Returns:
+            A ProMP with the same weights and ``duration_s``.
+        """
+        return ProMP(
+            self.weight_mean,
+            self.weight_cov,
+            self.n_dofs,
+            self.n_basis,
+            self.basis_width,
+            float(duration_s),
+        )
+
+    def to_record(self) -> tuple[dict[str, Any], dict[str, NDArray[np.float64]]]:
+        """JSON-able metadata and arrays that :meth:`from_record` restores exactly."""
+        meta = {
+            "n_dofs": self.n_dofs,
+            "n_basis": self.n_basis,
+            "basis_width": self.basis_width,
+            "duration_s": self.duration_s,
+        }
+        return meta, {"weight_mean": self.weight_mean, "weight_cov": self.weight_cov}
+
+    @classmethod
+    def from_record(
+        cls, meta: dict[str, Any], arrays: dict[str, NDArray[np.float64]], source: str
+    ) -> ProMP:
+        """Rebuild a ProMP from :meth:`to_record` output.
+
+        Args:
+            meta: the metadata dict.
+            arrays: ``weight_mean`` and ``weight_cov``.
+            source: the file or primitive name used in error messages.
+
+        Raises:
+            PrimitiveError: naming ``source`` if entries are missing or inconsistent.
+        """
+        try:
+            return cls(
+                arrays["weight_mean"],
+                arrays["weight_cov"],
+                int(meta["n_dofs"]),
+                int(meta["n_basis"]),
+                float(meta["basis_width"]),
+                float(meta["duration_s"]),
+            )
+        except KeyError as error:
+            raise PrimitiveError(f"{source}: ProMP entry {error} is missing") from error
+        except PrimitiveError as error:
+            raise PrimitiveError(f"{source}: {error}") from error
+
+    def save(self, path: str | os.PathLike[str]) -> None:
+        """Save as an npz file with a JSON header (``format``, ``version``); no pickle.
+
+        Args:
+            path: the file to write (exactly this name; no suffix is added).
+        """
+        meta, arrays = self.to_record()
+        write_npz(path, {"format": FILE_FORMAT, "version": FILE_VERSION, **meta}, arrays)
+
+    @classmethod
+    def load(cls, path: str | os.PathLike[str]) -> ProMP:
+        """Load a file written by :meth:`save`.
+
+        Raises:
+            PrimitiveError: naming ``path`` if it is missing, truncated or of another version.
+        """
+        header, arrays = read_npz(path, FILE_FORMAT, FILE_VERSION)
+        return cls.from_record(header, arrays, str(path))
