@@ -1,0 +1,183 @@
+"""Recording whole-task demonstrations in physics, segmenting them, and learning the library.
+
+This is the data a user would have after kinesthetic teaching and segmentation: for each task
+demonstration the robot state (7 arm joint positions and the commanded gripper opening) at every
+control update, cut at the primitive boundaries and labelled with the primitives' names.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+
+from envs.demonstrator import ScriptedDemonstrator
+from envs.errors import EnvError
+from envs.scenes import TASKS, Scene, make_scene
+from primitives.library import PrimitiveLibrary, Segment
+
+_TURNS = [
+    (pick, "close", place, "open", "home")
+    for place in ("place_right", "place_left")
+    for pick in ("pick_far", "pick_near")
+]
+_BOARD = ("take_board", "close_board", "give_board", "open_board", "home")
+_SCREW = ("take_screw", "close_screw", "give_screw", "open_screw", "home")
+_ORDERS = ("BSBSBSBS", "SBSBSBSB", "BBSBSBSS")
+
+#: The demonstrated primitive sequences of each task (paper Section V): the four tic-tac-toe
+#: turns and the three toolbox hand-over orders.
+TASK_SEQUENCES: dict[str, tuple[tuple[str, ...], ...]] = {
+    "tictactoe": tuple(_TURNS),
+    "toolbox": tuple(
+        tuple(p for letter in order for p in (_BOARD if letter == "B" else _SCREW))
+        for order in _ORDERS
+    ),
+}
+_FILE_VERSION = 1
+
+
+@dataclass(frozen=True)
+class Demonstration:
+    """One recorded task demonstration.
+
+    Attributes:
+        labels: the primitives' names, in execution order.
+        states: (n_samples, 8) robot state at every control update (``Scene.robot_state``).
+        boundaries: (len(labels) + 1,) sample indices; primitive ``i`` spans samples
+            ``boundaries[i]`` to ``boundaries[i + 1]`` inclusive (neighbours share a sample).
+        control_dt: seconds between samples.
+    """
+
+    labels: tuple[str, ...]
+    states: NDArray[np.float64]
+    boundaries: NDArray[np.int64]
+    control_dt: float
+
+    def segments(self) -> list[tuple[str, Segment]]:
+        """The labelled primitive segments."""
+        out = []
+        for i, label in enumerate(self.labels):
+            part = self.states[self.boundaries[i] : self.boundaries[i + 1] + 1]
+            duration = (len(part) - 1) * self.control_dt
+            out.append((label, Segment(qpos=part[:, :7], gripper=part[:, 7], duration_s=duration)))
+        return out
+
+
+def record_demonstration(
+    scene: Scene, sequence: tuple[str, ...], rng: np.random.Generator
+) -> tuple[Demonstration, bool]:
+    """Reset ``scene`` and demonstrate ``sequence`` in physics.
+
+    Returns:
+        The recording and whether the task succeeded in physics.
+    """
+    scene.reset(rng)
+    demonstrator = ScriptedDemonstrator(scene, rng)
+    parts = [scene.robot_state()[None]]
+    boundaries = [0]
+    for name in sequence:
+        states = demonstrator.demonstrate(name)
+        parts.append(states[1:])
+        boundaries.append(boundaries[-1] + len(states) - 1)
+    demo = Demonstration(
+        tuple(sequence), np.concatenate(parts), np.array(boundaries), scene.control_dt
+    )
+    warnings = sum(w.number for w in scene.data.warning)
+    return demo, bool(scene.is_success()) and warnings == 0
+
+
+def record_demonstrations(
+    task: str,
+    n_demos: int,
+    seed: int,
+    progress: Callable[[int, int, tuple[str, ...]], None] | None = None,
+    max_attempts_per_demo: int = 5,
+) -> list[Demonstration]:
+    """Record ``n_demos`` successful demonstrations of ``task``, cycling through its sequences.
+
+    A demonstration that fails in physics (a slipped grasp) is discarded and redone with fresh
+    noise, as a teacher would redo it.
+
+    Raises:
+        EnvError: unknown task, bad ``n_demos``, or a demonstration keeps failing.
+    """
+    if task not in TASKS:
+        raise EnvError(f"unknown task {task!r} (choose from {', '.join(TASKS)})")
+    if n_demos < 1:
+        raise EnvError(f"--n must be at least 1, got {n_demos}")
+    rng = np.random.default_rng(seed)
+    scene = make_scene(task)
+    sequences = TASK_SEQUENCES[task]
+    demos = []
+    for i in range(n_demos):
+        sequence = sequences[i % len(sequences)]
+        for _ in range(max_attempts_per_demo):
+            demo, success = record_demonstration(scene, sequence, rng)
+            if success:
+                break
+        else:
+            raise EnvError(f"{task}: demonstration {i} failed {max_attempts_per_demo} times")
+        demos.append(demo)
+        if progress is not None:
+            progress(i + 1, n_demos, sequence)
+    return demos
+
+
+def fit_library(demos: list[Demonstration], **fit_options: float) -> PrimitiveLibrary:
+    """Learn the primitive library (ProMPs, start/end states) from labelled segments."""
+    segments: dict[str, list[Segment]] = {}
+    for demo in demos:
+        for label, segment in demo.segments():
+            segments.setdefault(label, []).append(segment)
+    return PrimitiveLibrary.fit(segments, **fit_options)
+
+
+def save_trajectories(path: str | Path, task: str, demos: list[Demonstration]) -> None:
+    """Write the recordings to one ``.npz`` (no pickle; a JSON header holds labels and format)."""
+    header = {
+        "format": "mpgrammar.demonstrations",
+        "version": _FILE_VERSION,
+        "task": task,
+        "control_dt": demos[0].control_dt,
+        "labels": [list(d.labels) for d in demos],
+        "state": "q1..q7 (rad), commanded gripper opening (m)",
+    }
+    arrays: dict[str, NDArray] = {"header": np.array(json.dumps(header))}
+    for i, demo in enumerate(demos):
+        arrays[f"states_{i}"] = demo.states
+        arrays[f"boundaries_{i}"] = demo.boundaries
+    np.savez_compressed(path, **arrays)
+
+
+def load_trajectories(path: str | Path) -> tuple[str, list[Demonstration]]:
+    """Read a file of :func:`save_trajectories`: the task and its demonstrations.
+
+    Raises:
+        EnvError: the file is missing, truncated, or not a demonstrations file of this version.
+    """
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            header = json.loads(str(data["header"]))
+            if header.get("format") != "mpgrammar.demonstrations":
+                raise EnvError(f"{path}: not a demonstrations file")
+            if header.get("version") != _FILE_VERSION:
+                raise EnvError(f"{path}: demonstrations file version {header.get('version')}")
+            demos = [
+                Demonstration(
+                    tuple(labels),
+                    data[f"states_{i}"],
+                    data[f"boundaries_{i}"],
+                    float(header["control_dt"]),
+                )
+                for i, labels in enumerate(header["labels"])
+            ]
+    except (OSError, KeyError, ValueError) as error:
+        if isinstance(error, EnvError):
+            raise
+        raise EnvError(f"{path}: cannot read demonstrations ({error})") from None
+    return header["task"], demos
