@@ -186,7 +186,7 @@ class PrimitiveLibrary:
         segments: Mapping[str, Sequence[Segment]],
         *,
         kinds: Mapping[str, PrimitiveKind] | None = None,
-        n_basis: int = 15,
+        n_basis: int = 20,
         ridge: float = 1e-8,
         cov_reg: float = 1e-8,
         width_factor: float = 1.0,

@@ -126,17 +126,20 @@ class ProMP:
         trajectories: Sequence[ArrayLike],
         durations_s: Sequence[float],
         *,
-        n_basis: int = 15,
+        n_basis: int = 20,
         ridge: float = 1e-8,
         cov_reg: float = 1e-8,
         width_factor: float = 1.0,
     ) -> ProMP:
         """Learn a ProMP from demonstrations of different lengths and durations.
 
-        Each demonstration's weights solve the ridge regression
-        ``(Phi^T Phi / n + ridge I) w = Phi^T y / n`` per DoF (the ``1 / n`` makes ``ridge``
-        independent of the sampling rate); the weight mean is their average and the weight
-        covariance their sample covariance (zero for one demonstration) plus ``cov_reg * I``.
+        Each demonstration's weights minimise, per DoF,
+        ``|y - Phi w|^2 / n + ridge |w - mean(y)|^2``: the ``1 / n`` makes ``ridge`` independent of
+        the sampling rate, and the shrinkage is toward the demonstration's mean level rather than
+        toward zero (joint angles are far from zero; as the basis sums to one, a constant weight
+        vector is a constant trajectory, so only the shape is penalised). The weight mean is
+        their average and the weight covariance their sample covariance (zero for one
+        demonstration) plus ``cov_reg * I``.
 
         Args:
             trajectories: demonstrations, each (n_steps_i, n_dofs) with n_steps_i >= 2, sampled
@@ -188,7 +191,9 @@ class ProMP:
             n_steps = demo.shape[0]
             phi, _ = rbf_basis(np.linspace(0.0, 1.0, n_steps), n_basis, basis_width)
             gram = phi.T @ phi / n_steps + ridge * np.eye(n_basis)
-            solved = np.linalg.solve(gram, phi.T @ demo / n_steps)  # (n_basis, n_dofs)
+            level = demo.mean(axis=0)
+            # (n_basis, n_dofs); shrinks toward the demo's mean level, see the docstring.
+            solved = np.linalg.solve(gram, phi.T @ (demo - level) / n_steps) + level
             weights.append(solved.T.reshape(-1))
         assert n_dofs is not None
         stacked = np.stack(weights)

@@ -228,3 +228,13 @@ def test_load_names_the_bad_file(tmp_path: Path) -> None:
         np.savez(handle, **arrays)
     with pytest.raises(PrimitiveError, match=r"old\.npz.*version 0"):
         ProMP.load(path)
+
+
+def test_ridge_shrinks_toward_the_demonstration_level_not_zero() -> None:
+    # A strong ridge flattens the shape but must not pull a joint at -2.356 rad toward 0.
+    trajectories, durations = noisy_sinusoids(np.random.default_rng(8), 5, 2, noise=0.0)
+    shifted = [t - 2.356 for t in trajectories]
+    for ridge in (0.0, 1e-2):
+        base = ProMP.fit(trajectories, durations, ridge=ridge).trajectory(100)
+        moved = ProMP.fit(shifted, durations, ridge=ridge).trajectory(100)
+        np.testing.assert_allclose(moved, base - 2.356, atol=1e-9)
