@@ -68,8 +68,8 @@ def parse_grammar(text: str, source: str = "<grammar>") -> Grammar:
     try:
         return Grammar(tuple(productions))
     except GrammarError as error:
-        line = first_line.get(error.rule or "")
-        where = f"{source}:{line}" if line else source
+        line_number = first_line.get(error.rule or "")
+        where = f"{source}:{line_number}" if line_number else source
         raise GrammarError(f"{where}: {error}", rule=error.rule) from None
 
 

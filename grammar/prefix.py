@@ -1,0 +1,322 @@
+"""Prefix probabilities and next-terminal distributions (Stolcke 1995, Jelinek-Lafferty 1991).
+
+Stolcke's probabilistic Earley recursion in log space. Every Earley item carries a forward
+probability ``alpha`` (the total probability of the partial leftmost derivations that produced
+the prefix and end in the item) and an inner probability ``gamma`` (that of the item's
+recognised part, rule probability included). Prediction uses the closure of the probabilistic
+left-corner relation ``R_L = (I - P_L)^-1``, which sums over left recursion. Completion needs
+no unit closure ``R_U``: unit cycles are forbidden, so completing constituents by decreasing
+start and, within one start, in unit-production order (``B`` before ``A`` when ``A -> B``) sees
+every constituent's inner probability final before it is used.
+
+Then for a prefix ``w`` of length ``i``: P(w...) is the sum of ``alpha`` over the items that
+scanned ``w[i-1]``; P(w a ...) the sum of ``alpha`` over the items of column ``i`` that expect
+terminal ``a``; and P(sentence == w) the inner probability of the start symbol over ``0..i``.
+Items of probability 0 are dropped, so "impossible" means "probability 0".
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import NDArray
+
+from grammar.errors import GrammarError
+
+if TYPE_CHECKING:
+    from grammar.earley import EarleyParser
+
+END = "<end>"
+_NEG_INF = -math.inf
+
+
+class ImpossiblePrefixError(GrammarError):
+    """No sentence of the language (with probability > 0) starts with the given prefix."""
+
+
+def _log_add(a: float, b: float) -> float:
+    if a < b:
+        a, b = b, a
+    if b == _NEG_INF:
+        return a
+    return a + math.log1p(math.exp(b - a))
+
+
+def _log_sum(values: list[float]) -> float:
+    top = max(values)
+    if top == _NEG_INF:
+        return top
+    return top + math.log(sum([math.exp(x - top) for x in values]))
+
+
+class PrefixTables:
+    """Per-grammar probabilistic tables for :class:`PrefixState` (built lazily by the parser).
+
+    Args:
+        parser: the parser whose integer coding is used.
+
+    Raises:
+        GrammarError: the left-corner relation has a probability-1 cycle (prefix probabilities
+            are then undefined).
+    """
+
+    def __init__(self, parser: EarleyParser) -> None:
+        self.parser = parser
+        n_nt = parser.n_nonterminals
+        log_probs = [p.log_prob for p in parser.productions]
+        left_corner = np.zeros((n_nt, n_nt))
+        for p, lhs in enumerate(parser.prod_lhs):
+            head = parser.prod_rhs[p][0]
+            if head < n_nt:
+                left_corner[lhs, head] += parser.productions[p].prob
+        try:
+            closure = np.linalg.inv(np.eye(n_nt) - left_corner)
+        except np.linalg.LinAlgError:
+            closure = np.full((n_nt, n_nt), np.nan)
+        if not np.all(np.isfinite(closure)) or np.min(closure) < -1e-9:
+            raise GrammarError(
+                "the grammar's left-corner relation has a cycle of probability 1 (a nonterminal "
+                "that never derives a terminal first): prefix probabilities are undefined"
+            )
+        self.left_corner_closure: NDArray[np.float64] = np.maximum(closure, 0.0)
+        # Productions of probability > 0 per nonterminal: (first dotted rule, log prob).
+        self.predict: list[list[tuple[int, float]]] = [
+            [
+                (parser.prod_first_dr[p], log_probs[p])
+                for p in parser.prods_of[z]
+                if log_probs[p] > _NEG_INF
+            ]
+            for z in range(n_nt)
+        ]
+        # Unit order: B before A whenever A -> B (a topological order; unit cycles are absent).
+        units: list[list[int]] = [[] for _ in range(n_nt)]
+        for p, lhs in enumerate(parser.prod_lhs):
+            rhs = parser.prod_rhs[p]
+            if len(rhs) == 1 and rhs[0] < n_nt:
+                units[lhs].append(rhs[0])
+        rank = [-1] * n_nt
+        order: list[int] = []
+        for root in range(n_nt):
+            if rank[root] >= 0:
+                continue
+            stack = [(root, 0)]
+            rank[root] = -2
+            while stack:
+                node, index = stack.pop()
+                if index < len(units[node]):
+                    stack.append((node, index + 1))
+                    child = units[node][index]
+                    if rank[child] == -1:
+                        rank[child] = -2
+                        stack.append((child, 0))
+                else:
+                    rank[node] = len(order)
+                    order.append(node)
+        self.unit_rank = rank
+
+
+class _Column:
+    """One Earley column: items ``start * D + dotted_rule`` -> [log alpha, log gamma]."""
+
+    __slots__ = ("items", "waits", "scans", "log_prefix", "log_sentence")
+
+    def __init__(self) -> None:
+        self.items: dict[int, list[float]] = {}
+        self.waits: dict[int, list[int]] = {}  # nonterminal -> keys of items expecting it
+        self.scans: dict[int, list[int]] = {}  # terminal -> keys of items expecting it
+        self.log_prefix = 0.0
+        self.log_sentence = _NEG_INF
+
+
+class PrefixState:
+    """The probabilistic Earley chart after a prefix; immutable, extended one terminal at a time.
+
+    Use :meth:`grammar.earley.EarleyParser.prefix_state`. ``extend`` returns a new state that
+    shares the earlier columns, so a policy can keep one state per step and branch freely.
+    """
+
+    __slots__ = ("tables", "prefix", "_columns")
+
+    def __init__(
+        self, tables: PrefixTables, prefix: tuple[str, ...], columns: tuple[_Column, ...]
+    ) -> None:
+        self.tables = tables
+        self.prefix = prefix
+        self._columns = columns
+
+    @classmethod
+    def initial(cls, tables: PrefixTables) -> PrefixState:
+        """The state of the empty prefix."""
+        n_nt = tables.parser.n_nonterminals
+        column = _Column()
+        forward = np.full(n_nt, _NEG_INF)
+        forward[0] = 0.0  # the dummy item  -> . START
+        _predict(tables, column, 0, forward)
+        return cls(tables, (), (column,))
+
+    @property
+    def log_prefix_probability(self) -> float:
+        """log P(some sentence starts with the prefix); 0.0 for the empty prefix."""
+        return self._columns[-1].log_prefix
+
+    @property
+    def log_sentence_probability(self) -> float:
+        """log P(the sentence is exactly the prefix)."""
+        return self._columns[-1].log_sentence
+
+    @property
+    def is_possible(self) -> bool:
+        return self._columns[-1].log_prefix > _NEG_INF
+
+    def extend(self, symbol: str) -> PrefixState:
+        """The state after one more terminal.
+
+        Raises:
+            GrammarError: ``symbol`` is not a terminal of the grammar.
+        """
+        parser = self.tables.parser
+        code = parser.terminal_code.get(symbol)
+        if code is None:
+            kind = "a nonterminal, not a terminal" if symbol in parser.symbol_code else "unknown"
+            raise GrammarError(
+                f"symbol {symbol!r} at position {len(self.prefix) + 1} is {kind} of the grammar"
+            )
+        column = _extend(self.tables, self._columns, code)
+        return PrefixState(self.tables, (*self.prefix, symbol), (*self._columns, column))
+
+    def log_next(self) -> dict[str, float]:
+        """Unnormalised log P(prefix, next = a) per terminal and log P(sentence == prefix)."""
+        parser = self.tables.parser
+        column = self._columns[-1]
+        out = {}
+        for name, code in parser.terminal_code.items():
+            keys = column.scans.get(code)
+            out[name] = _log_sum([column.items[k][0] for k in keys]) if keys else _NEG_INF
+        out[END] = column.log_sentence
+        return out
+
+    def next_distribution(self) -> dict[str, float]:
+        """P(next = terminal | prefix) for every terminal and ``"<end>"``, summing to 1.
+
+        Normalised over these outcomes (equal to the exact conditional for a consistent PCFG).
+
+        Raises:
+            ImpossiblePrefixError: no sentence of probability > 0 starts with the prefix.
+        """
+        logs = self.log_next()
+        total = _log_sum(list(logs.values()))
+        if total == _NEG_INF:
+            shown = " ".join(self.prefix) if self.prefix else "(empty)"
+            raise ImpossiblePrefixError(f"no sentence of the language starts with '{shown}'")
+        return {name: math.exp(value - total) for name, value in logs.items()}
+
+    def __repr__(self) -> str:
+        return f"PrefixState({' '.join(self.prefix)!r}, log_prefix={self.log_prefix_probability})"
+
+
+def _predict(
+    tables: PrefixTables, column: _Column, position: int, forward: NDArray[np.float64]
+) -> None:
+    """Add the predicted items of ``column`` given per-nonterminal forward sums (log)."""
+    top = float(np.max(forward))
+    if top == _NEG_INF:
+        return
+    with np.errstate(divide="ignore"):
+        predicted = np.log(np.exp(forward - top) @ tables.left_corner_closure) + top
+    parser = tables.parser
+    n_nt = parser.n_nonterminals
+    dr_next = parser.dr_next
+    base = position * parser.n_dotted
+    items, waits, scans = column.items, column.waits, column.scans
+    for y in np.flatnonzero(predicted > _NEG_INF).tolist():
+        alpha_y = float(predicted[y])
+        for dr, log_prob in tables.predict[y]:
+            key = base + dr
+            items[key] = [alpha_y + log_prob, log_prob]
+            symbol = dr_next[dr]
+            table = waits if symbol < n_nt else scans
+            keys = table.get(symbol)
+            if keys is None:
+                table[symbol] = [key]
+            else:
+                keys.append(key)
+
+
+def _extend(tables: PrefixTables, columns: tuple[_Column, ...], token: int) -> _Column:
+    """Scan ``token`` from the last column, complete, predict: the next column."""
+    parser = tables.parser
+    n_nt = parser.n_nonterminals
+    n_dr = parser.n_dotted
+    dr_next, dr_lhs = parser.dr_next, parser.dr_lhs
+    rank = tables.unit_rank
+    previous = columns[-1]
+    position = len(columns)
+    column = _Column()
+    items, waits, scans = column.items, column.waits, column.scans
+    gammas: dict[int, dict[int, float]] = {}  # start -> lhs -> log inner prob of constituent
+    ranks: dict[int, list[tuple[int, int]]] = {}
+    starts: list[int] = []  # max-heap (negated) of starts with pending constituents
+
+    def add(key: int, alpha: float, gamma: float) -> None:
+        dr = key % n_dr
+        symbol = dr_next[dr]
+        if symbol < 0:
+            start = key // n_dr
+            lhs = dr_lhs[dr]
+            bucket = gammas.get(start)
+            if bucket is None:
+                gammas[start] = {lhs: gamma}
+                ranks[start] = [(rank[lhs], lhs)]
+                heapq.heappush(starts, -start)
+            elif lhs in bucket:
+                bucket[lhs] = _log_add(bucket[lhs], gamma)
+            else:
+                bucket[lhs] = gamma
+                heapq.heappush(ranks[start], (rank[lhs], lhs))
+            return
+        entry = items.get(key)
+        if entry is not None:
+            entry[0] = _log_add(entry[0], alpha)
+            entry[1] = _log_add(entry[1], gamma)
+            return
+        items[key] = [alpha, gamma]
+        table = waits if symbol < n_nt else scans
+        keys = table.get(symbol)
+        if keys is None:
+            table[symbol] = [key]
+        else:
+            keys.append(key)
+
+    scanned = previous.scans.get(token, ())
+    if not scanned:
+        column.log_prefix = _NEG_INF
+        return column
+    alphas = []
+    for key in scanned:
+        alpha, gamma = previous.items[key]
+        alphas.append(alpha)
+        add(key + 1, alpha, gamma)
+    column.log_prefix = _log_sum(alphas)
+
+    while starts:
+        start = -heapq.heappop(starts)
+        bucket = gammas[start]
+        pending = ranks[start]
+        origin = columns[start]
+        while pending:
+            _, lhs = heapq.heappop(pending)
+            inner = bucket[lhs]
+            if start == 0 and lhs == 0:
+                column.log_sentence = inner
+            for key in origin.waits.get(lhs, ()):
+                alpha, gamma = origin.items[key]
+                add(key + 1, alpha + inner, gamma + inner)
+
+    forward = np.full(n_nt, _NEG_INF)
+    for symbol, keys in waits.items():
+        forward[symbol] = _log_sum([items[k][0] for k in keys])
+    _predict(tables, column, position, forward)
+    return column
