@@ -2,12 +2,13 @@
 
 Synthetic demonstrations resemble what a scripted IK demonstrator records on the Panda: 7 joint
 trajectories of 1-2 s from a start near the home pose through one via-point ("above the object")
-to a goal, 0.3-0.8 rad per joint, with per-demonstration jitter of the via-point and goal
-(0.02 rad) and of the duration (+-15 %), sampled at 100 Hz or 500 Hz. Two timing laws: "smooth"
+to a goal (up to 0.6 rad per joint to the via-point, 0.3 rad more to the goal), with
+per-demonstration jitter of the via-point and goal (0.02 rad) and of the duration (+-15 %),
+sampled at 100 Hz or 500 Hz. Two timing laws: "smooth"
 (minimum-jerk from rest to rest on each leg) and "kinked" (constant joint velocity on each leg,
 i.e. velocity jumps at start, via-point and goal: the worst case for smooth basis functions).
-The gripper (hand primitive, metres) closes 0.08 -> 0 in 0.5 s either as a minimum-jerk "ramp"
-or as a "step" command.
+The gripper (hand primitive, metres) closes 0.08 -> 0 within a 0.5 s primitive, as a 0.3 s
+minimum-jerk "ramp" or as a "step" command.
 
 For each setting it reports the RMSE and maximum error of the ProMP mean against the mean of the
 demonstrations (on a common phase grid), and the peak joint speed of the mean conditioned on a
