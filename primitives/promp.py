@@ -36,10 +36,19 @@ def _phases(phases: ArrayLike) -> NDArray[np.float64]:
     return z
 
 
-def rbf_basis(
+def _raw_rbf(
     phases: ArrayLike, n_basis: int, basis_width: float
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Normalised Gaussian RBFs and their phase derivatives.
+    z = _phases(phases)
+    centres = np.linspace(0.0, 1.0, n_basis) if n_basis > 1 else np.array([0.5])
+    offset = z[:, None] - centres[None, :]
+    exponent = -0.5 * (offset / basis_width) ** 2
+    # Shifting by the row maximum cancels in the normalisation and avoids 0/0 far outside [0, 1].
+    return np.exp(exponent - exponent.max(axis=1, keepdims=True)), offset
+
+
+def rbf_basis(phases: ArrayLike, n_basis: int, basis_width: float) -> NDArray[np.float64]:
+    """Normalised Gaussian RBFs.
 
     Args:
         phases: (n_phases,) phases, usually in [0, 1].
@@ -47,20 +56,30 @@ def rbf_basis(
         basis_width: standard deviation of each RBF in phase units.
 
     Returns:
-        ``(phi, dphi)``, both (n_phases, n_basis): the basis values (rows sum to one) and their
-        derivatives with respect to the phase.
+        (n_phases, n_basis) basis values; each row sums to one.
     """
-    z = _phases(phases)
-    centres = np.linspace(0.0, 1.0, n_basis) if n_basis > 1 else np.array([0.5])
-    offset = z[:, None] - centres[None, :]
-    exponent = -0.5 * (offset / basis_width) ** 2
-    # Shifting by the row maximum cancels in the normalisation and avoids 0/0 far outside [0, 1].
-    raw = np.exp(exponent - exponent.max(axis=1, keepdims=True))
+    raw, _ = _raw_rbf(phases, n_basis, basis_width)
+    return raw / raw.sum(axis=1, keepdims=True)
+
+
+def rbf_basis_derivative(
+    phases: ArrayLike, n_basis: int, basis_width: float
+) -> NDArray[np.float64]:
+    """Phase derivatives of the normalised Gaussian RBFs of :func:`rbf_basis`.
+
+    Args:
+        phases: (n_phases,) phases.
+        n_basis: number of basis functions.
+        basis_width: standard deviation of each RBF in phase units.
+
+    Returns:
+        (n_phases, n_basis) derivatives with respect to the phase; each row sums to zero.
+    """
+    raw, offset = _raw_rbf(phases, n_basis, basis_width)
     raw_derivative = -raw * offset / basis_width**2
     total = raw.sum(axis=1, keepdims=True)
     phi = raw / total
-    dphi = raw_derivative / total - phi * raw_derivative.sum(axis=1, keepdims=True) / total
-    return phi, dphi
+    return raw_derivative / total - phi * raw_derivative.sum(axis=1, keepdims=True) / total
 
 
 def _as_cov(cov: ArrayLike, n_dofs: int, what: str) -> NDArray[np.float64]:
@@ -189,7 +208,7 @@ class ProMP:
             if not np.all(np.isfinite(demo)):
                 raise PrimitiveError(f"ProMP.fit: trajectory {index} has non-finite values")
             n_steps = demo.shape[0]
-            phi, _ = rbf_basis(np.linspace(0.0, 1.0, n_steps), n_basis, basis_width)
+            phi = rbf_basis(np.linspace(0.0, 1.0, n_steps), n_basis, basis_width)
             gram = phi.T @ phi / n_steps + ridge * np.eye(n_basis)
             level = demo.mean(axis=0)
             # (n_basis, n_dofs); shrinks toward the demo's mean level, see the docstring.
@@ -217,11 +236,12 @@ class ProMP:
         Returns:
             (n_phases, n_basis) basis values; each row sums to one.
         """
-        return rbf_basis(phases, self.n_basis, self.basis_width)[0]
+        return rbf_basis(phases, self.n_basis, self.basis_width)
 
     def _basis(self, phases: ArrayLike, derivative: bool) -> NDArray[np.float64]:
-        phi, dphi = rbf_basis(phases, self.n_basis, self.basis_width)
-        return dphi / self.duration_s if derivative else phi
+        if derivative:
+            return rbf_basis_derivative(phases, self.n_basis, self.basis_width) / self.duration_s
+        return rbf_basis(phases, self.n_basis, self.basis_width)
 
     def _mean(self, phi: NDArray[np.float64]) -> NDArray[np.float64]:
         return phi @ self.weight_mean.reshape(self.n_dofs, self.n_basis).T
@@ -344,11 +364,14 @@ class ProMP:
             )
         observation_cov = _as_cov(position_cov, self.n_dofs, "condition")
         phi = self.basis([phase])[0]
-        psi = np.kron(np.eye(self.n_dofs), phi[None, :])  # (n_dofs, n_dofs * n_basis)
-        cross = self.weight_cov @ psi.T
-        innovation_cov = psi @ cross + observation_cov
+        size = self.weight_mean.size
+        # cross = S Psi^T, (n_dofs * n_basis, n_dofs), without building the block matrix Psi.
+        cross = self.weight_cov.reshape(size, self.n_dofs, self.n_basis) @ phi
+        innovation_cov = cross.T.reshape(self.n_dofs, self.n_dofs, self.n_basis) @ phi
+        innovation_cov = innovation_cov + observation_cov
         gain = np.linalg.solve(innovation_cov, cross.T).T
-        mean = self.weight_mean + gain @ (target - psi @ self.weight_mean)
+        predicted = self.weight_mean.reshape(self.n_dofs, self.n_basis) @ phi
+        mean = self.weight_mean + gain @ (target - predicted)
         cov = self.weight_cov - gain @ cross.T
         cov = 0.5 * (cov + cov.T)
         return ProMP(mean, cov, self.n_dofs, self.n_basis, self.basis_width, self.duration_s)

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from primitives.errors import PrimitiveError
-from primitives.promp import ProMP, rbf_basis
+from primitives.promp import ProMP, rbf_basis, rbf_basis_derivative
 
 
 def noisy_sinusoids(
@@ -44,13 +44,13 @@ def random_promp(rng: np.random.Generator, n_dofs: int = 3, n_basis: int = 6) ->
 
 def test_basis_is_normalised_and_its_derivative_matches_finite_differences() -> None:
     z = np.linspace(-0.1, 1.1, 57)
-    phi, dphi = rbf_basis(z, 9, 0.125)
+    phi, dphi = rbf_basis(z, 9, 0.125), rbf_basis_derivative(z, 9, 0.125)
     centres = np.linspace(0, 1, 9)
     raw = np.exp(-0.5 * ((z[:, None] - centres) / 0.125) ** 2)
     np.testing.assert_allclose(phi, raw / raw.sum(axis=1, keepdims=True), atol=1e-12)
     np.testing.assert_allclose(phi.sum(axis=1), 1.0, atol=1e-12)
     step = 1e-6
-    numeric = (rbf_basis(z + step, 9, 0.125)[0] - rbf_basis(z - step, 9, 0.125)[0]) / (2 * step)
+    numeric = (rbf_basis(z + step, 9, 0.125) - rbf_basis(z - step, 9, 0.125)) / (2 * step)
     np.testing.assert_allclose(dphi, numeric, atol=1e-6)
 
 
