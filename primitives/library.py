@@ -29,7 +29,7 @@ from scipy.stats import chi2
 from primitives._npzio import read_npz, write_npz
 from primitives.errors import PrimitiveError
 from primitives.hand import ARM_DOFS, STATE_DIM, PrimitiveKind, primitive_kind, state_slice
-from primitives.promp import ProMP
+from primitives.promp import ProMP, frozen_array
 
 FILE_FORMAT = "mpgrammar.primitive_library"
 FILE_VERSION = 1
@@ -51,8 +51,8 @@ class Segment:
     duration_s: float
 
     def __post_init__(self) -> None:
-        qpos = np.asarray(self.qpos, dtype=float)
-        gripper = np.asarray(self.gripper, dtype=float)
+        qpos = frozen_array(self.qpos)
+        gripper = frozen_array(self.gripper)
         if gripper.ndim == 2 and gripper.shape[1] == 1:
             gripper = gripper[:, 0]
         if qpos.ndim != 2 or qpos.shape[1] != ARM_DOFS or qpos.shape[0] < 2:
@@ -127,7 +127,7 @@ class Primitive:
                 f"got {self.promp.n_dofs}"
             )
         for attribute in ("start_mean", "start_cov", "end_mean", "end_cov"):
-            object.__setattr__(self, attribute, np.asarray(getattr(self, attribute), dtype=float))
+            object.__setattr__(self, attribute, frozen_array(getattr(self, attribute)))
         _check_state(self.name, "start state", self.start_mean, self.start_cov)
         _check_state(self.name, "end state", self.end_mean, self.end_cov)
 
@@ -173,7 +173,7 @@ class PrimitiveLibrary:
                 raise PrimitiveError(f"primitive {primitive.name!r} appears twice in the library")
             by_name[primitive.name] = primitive
         object.__setattr__(self, "_by_name", by_name)
-        floor = np.asarray(self.state_std_floor, dtype=float)
+        floor = frozen_array(self.state_std_floor)
         if floor.shape != (STATE_DIM,) or not np.all(floor >= 0):
             raise PrimitiveError(f"state_std_floor must be ({STATE_DIM},) and >= 0, got {floor}")
         object.__setattr__(self, "state_std_floor", floor)

@@ -29,6 +29,13 @@ FILE_FORMAT = "mpgrammar.promp"
 FILE_VERSION = 1
 
 
+def frozen_array(value: ArrayLike) -> NDArray[np.float64]:
+    """A read-only float copy of ``value``, so frozen dataclasses holding arrays stay immutable."""
+    array = np.array(value, dtype=float)
+    array.setflags(write=False)
+    return array
+
+
 def _phases(phases: ArrayLike) -> NDArray[np.float64]:
     z = np.atleast_1d(np.asarray(phases, dtype=float))
     if z.ndim != 1:
@@ -122,8 +129,8 @@ class ProMP:
             raise PrimitiveError(
                 f"ProMP needs n_dofs, n_basis >= 1, got {self.n_dofs}, {self.n_basis}"
             )
-        mean = np.asarray(self.weight_mean, dtype=float)
-        cov = np.asarray(self.weight_cov, dtype=float)
+        mean = frozen_array(self.weight_mean)
+        cov = frozen_array(self.weight_cov)
         if mean.shape != (size,) or cov.shape != (size, size):
             raise PrimitiveError(
                 f"ProMP with {self.n_dofs} DoFs x {self.n_basis} basis functions needs weight_mean "

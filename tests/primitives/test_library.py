@@ -188,3 +188,14 @@ def test_bad_segments_and_names_are_reported(library: PrimitiveLibrary) -> None:
         Segment(np.zeros((10, 7)), np.zeros((10, 1)), 0.0)
     with pytest.raises(PrimitiveError, match=r"primitive 'home': no segments"):
         PrimitiveLibrary.fit({"home": []})
+
+
+def test_values_are_immutable(library: PrimitiveLibrary) -> None:
+    primitive = library["pick"]
+    for array in (primitive.start_mean, primitive.end_cov, primitive.promp.weight_mean):
+        with pytest.raises(ValueError, match="read-only"):
+            array[0] = 1.0
+    source = np.zeros((5, 7))
+    segment = Segment(source, np.zeros(5), 1.0)
+    source[0, 0] = 3.0  # the segment holds its own copy
+    assert segment.qpos[0, 0] == 0.0
