@@ -1,0 +1,191 @@
+"""One evaluation loop for every agent: success with a Wilson interval, returns, coverage, costs.
+
+An agent is anything with an SB3-like ``predict(observation, state=None, episode_start=None,
+deterministic=False, action_masks=None) -> (action, state)``, a bool ``uses_masks`` (pass it the
+env's ``action_masks()``) and optionally ``wrap_env(env) -> env`` (the grammar-masked agent
+puts its mask wrapper around the env). :class:`agents.pcfg_policy.PCFGPolicy` and
+:class:`agents.gating.GatingAgent` are such agents.
+
+Costs. Every ``env.step`` is one env step (one primitive); the physics steps are the sum of
+``info["physics_steps"]`` (the ``mj_step`` calls the primitive took) over the steps.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Collection
+from dataclasses import asdict, dataclass
+from typing import Any, Protocol
+
+import gymnasium as gym
+import numpy as np
+
+PHYSICS_STEPS_KEY = "physics_steps"
+Z_95 = 1.959963984540054
+
+
+class Agent(Protocol):
+    uses_masks: bool
+
+    def predict(
+        self,
+        observation: Any,
+        state: Any = None,
+        episode_start: Any = None,
+        deterministic: bool = False,
+        action_masks: Any = None,
+    ) -> tuple[Any, Any]: ...
+
+
+def wilson_interval(successes: int, trials: int, z: float = Z_95) -> tuple[float, float]:
+    """The Wilson score interval for a binomial proportion (95% by default).
+
+    Returns:
+        ``(low, high)``; ``(0, 1)`` for no trials.
+    """
+    if trials <= 0:
+        return 0.0, 1.0
+    p = successes / trials
+    denominator = 1.0 + z * z / trials
+    centre = (p + z * z / (2 * trials)) / denominator
+    half = z * math.sqrt(p * (1 - p) / trials + z * z / (4 * trials * trials)) / denominator
+    return max(0.0, centre - half), min(1.0, centre + half)
+
+
+@dataclass(frozen=True, slots=True)
+class EvaluationResult:
+    """What :func:`evaluate_agent` measured.
+
+    Attributes:
+        episodes: episodes run.
+        successes: episodes that ended with ``info["is_success"]``.
+        success_rate, success_low, success_high: the rate and its 95% Wilson interval.
+        mean_return: undiscounted return, averaged over episodes.
+        mean_length: primitives per episode, averaged.
+        distinct_successful: distinct primitive sequences of successful episodes.
+        distinct_valid: how many sentences of the task's valid language successful episodes
+            covered (see :func:`covered_sentences`).
+        language_size: the size of the task's valid language (0 when not given).
+        env_steps: primitives executed over all episodes.
+        physics_steps: physics steps over all episodes.
+        wall_clock_s: seconds the evaluation took.
+    """
+
+    episodes: int
+    successes: int
+    success_rate: float
+    success_low: float
+    success_high: float
+    mean_return: float
+    mean_length: float
+    distinct_successful: int
+    distinct_valid: int
+    language_size: int
+    env_steps: int
+    physics_steps: int
+    wall_clock_s: float
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+def covered_sentences(
+    successful: Collection[tuple[str, ...]], language: Collection[tuple[str, ...]]
+) -> set[tuple[str, ...]]:
+    """The sentences of ``language`` that some successful sequence is a prefix of.
+
+    A prefix counts because an env may end the episode at success before a sentence's
+    trailing primitives (the toolbox ends when the eighth item is handed over, before the last
+    ``home``).
+    """
+    return {
+        sentence
+        for sentence in language
+        for sequence in successful
+        if tuple(sentence[: len(sequence)]) == tuple(sequence)
+    }
+
+
+def episode_masks(env: gym.Env) -> np.ndarray:
+    """``(n_actions,)`` bool: the outermost ``action_masks()`` of the (wrapped) env."""
+    return np.asarray(env.get_wrapper_attr("action_masks")(), dtype=bool)
+
+
+def evaluate_agent(
+    agent: Agent,
+    env: gym.Env,
+    episodes: int,
+    seed: int,
+    deterministic: bool = False,
+    language: Collection[tuple[str, ...]] = (),
+) -> EvaluationResult:
+    """Run ``episodes`` episodes of ``agent`` in ``env`` and measure them.
+
+    Episode ``i`` starts from ``env.reset(seed=seed + i)``, so two agents evaluated with the
+    same seed meet the same initial states.
+
+    Args:
+        agent: see the module docstring; if it has ``wrap_env``, ``env`` is wrapped first.
+        env: a primitive-level env (``unwrapped.primitive_names``, ``info["is_success"]``).
+        episodes: number of episodes, >= 1.
+        seed: the first episode's reset seed.
+        deterministic: greedy actions.
+        language: the task's valid primitive sequences (for the coverage columns).
+    """
+    started = time.perf_counter()
+    wrap = getattr(agent, "wrap_env", None)
+    if wrap is not None:
+        env = wrap(env)
+    names = tuple(env.unwrapped.primitive_names)  # type: ignore[attr-defined]
+    valid = {tuple(s) for s in language}
+    successes = env_steps = physics_steps = 0
+    returns: list[float] = []
+    lengths: list[int] = []
+    successful: set[tuple[str, ...]] = set()
+    for episode in range(episodes):
+        obs, _ = env.reset(seed=seed + episode)
+        state: Any = None
+        start = True
+        done = False
+        total = 0.0
+        sequence: list[str] = []
+        info: dict[str, Any] = {}
+        while not done:
+            masks = episode_masks(env) if agent.uses_masks else None
+            action, state = agent.predict(
+                obs,
+                state=state,
+                episode_start=np.array([start]),
+                deterministic=deterministic,
+                action_masks=masks,
+            )
+            start = False
+            action = int(np.asarray(action).reshape(-1)[0])
+            obs, reward, terminated, truncated, info = env.step(action)
+            total += float(reward)
+            sequence.append(names[action])
+            env_steps += 1
+            physics_steps += int(info.get(PHYSICS_STEPS_KEY, 0))
+            done = terminated or truncated
+        returns.append(total)
+        lengths.append(len(sequence))
+        if info.get("is_success", False):
+            successes += 1
+            successful.add(tuple(sequence))
+    low, high = wilson_interval(successes, episodes)
+    return EvaluationResult(
+        episodes=episodes,
+        successes=successes,
+        success_rate=successes / episodes,
+        success_low=low,
+        success_high=high,
+        mean_return=float(np.mean(returns)),
+        mean_length=float(np.mean(lengths)),
+        distinct_successful=len(successful),
+        distinct_valid=len(covered_sentences(successful, valid)),
+        language_size=len(valid),
+        env_steps=env_steps,
+        physics_steps=physics_steps,
+        wall_clock_s=time.perf_counter() - started,
+    )
