@@ -1,0 +1,382 @@
+"""The shared base of the primitive-level tasks: one Gymnasium step executes one primitive.
+
+Like Gymnasium's ``MujocoEnv``, :class:`PrimitiveEnv` owns the physics (a scene of
+``envs/scenes.py``) and the step/reset/render machinery; a task subclass fills in the hooks
+``_get_obs``, ``_reward`` (named reward terms, summed into the step's reward and reported in
+``info["reward_terms"]``), ``_is_success``, ``_is_terminated`` and ``_feasible``.
+
+The primitive library comes from a file shipped as package data (``envs/data/*_library.npz``,
+learned from the scripted demonstrations of issue 4); it is loaded once per process
+(:func:`load_task_library`), so ``gym.make`` and vector-env workers start in well under a second.
+"""
+
+from __future__ import annotations
+
+import copy
+from collections.abc import Mapping, Sequence
+from functools import cache
+from pathlib import Path
+from typing import Any, ClassVar
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from envs.errors import EnvError
+from envs.scenes import make_scene
+from primitives.hand import GRIPPER_OPEN_M
+from primitives.library import PrimitiveLibrary
+
+DATA_DIR = Path(__file__).parent / "data"
+#: The arm is "at home" when every joint is this close to the home keyframe.
+HOME_TOLERANCE_RAD = 0.1
+
+
+@cache
+def load_task_library(path: str) -> PrimitiveLibrary:
+    """The primitive library in ``path``, loaded once per process (module-level cache).
+
+    Raises:
+        EnvError: the file is missing or not a primitive library.
+    """
+    if not Path(path).is_file():
+        raise EnvError(f"{path}: primitive library file not found")
+    return PrimitiveLibrary.load(path)
+
+
+class ObservationLayout:
+    """Names, slices and bounds of the entries of a flat observation vector.
+
+    Args:
+        fields: ``(name, size, low, high)`` in observation order; every entry of a field has
+            the bounds ``low``..``high``. Observations are clipped to the bounds, so they always
+            lie in the observation space (the bounds are generous: only a broken simulation
+            reaches them).
+    """
+
+    def __init__(self, fields: Sequence[tuple[str, int, float, float]]) -> None:
+        self.slices: dict[str, slice] = {}
+        lows, highs = [], []
+        start = 0
+        for name, size, low, high in fields:
+            self.slices[name] = slice(start, start + size)
+            lows.append(np.full(size, low))
+            highs.append(np.full(size, high))
+            start += size
+        self.size = start
+        self.low = np.concatenate(lows)
+        self.high = np.concatenate(highs)
+
+    def __getitem__(self, name: str) -> slice:
+        return self.slices[name]
+
+    def names(self) -> tuple[str, ...]:
+        """The field names in observation order."""
+        return tuple(self.slices)
+
+    def space(self) -> gym.spaces.Box:
+        """The ``Box`` of the observations."""
+        return gym.spaces.Box(self.low, self.high, dtype=np.float64)
+
+
+class PrimitiveEnv(gym.Env[NDArray[np.float64], np.int64]):
+    """Base class of the primitive-level tasks (see the task classes for the full docs).
+
+    Args:
+        render_mode: ``None`` or ``"rgb_array"`` (MuJoCo's offscreen renderer).
+        max_primitives: primitives after which the episode is truncated (task default if None).
+        library_path: primitive library file (default: the shipped ``envs/data`` file).
+        width: rendered image width, pixels.
+        height: rendered image height, pixels.
+        camera: name of the scene camera used by ``render``.
+    """
+
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 4}
+    task: ClassVar[str] = ""
+    primitive_order: ClassVar[tuple[str, ...]] = ()
+    default_max_primitives: ClassVar[int] = 0
+    #: Python-side task bookkeeping that a pickled env carries (the physics state is separate).
+    task_state_attributes: ClassVar[tuple[str, ...]] = ()
+    #: Likewise for attributes of the scene (e.g. the toolbox's handed-over items).
+    scene_state_attributes: ClassVar[tuple[str, ...]] = ()
+
+    def __init__(
+        self,
+        render_mode: str | None = None,
+        max_primitives: int | None = None,
+        library_path: str | None = None,
+        width: int = 320,
+        height: int = 240,
+        camera: str = "overview",
+    ) -> None:
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise EnvError(f"{type(self).__name__}: unsupported render_mode {render_mode!r}")
+        self._init_kwargs = {
+            "render_mode": render_mode,
+            "max_primitives": max_primitives,
+            "library_path": library_path,
+            "width": width,
+            "height": height,
+            "camera": camera,
+        }
+        self.render_mode = render_mode
+        self.max_primitives = max_primitives or self.default_max_primitives
+        path = library_path or str(DATA_DIR / f"{self.task}_library.npz")
+        self.library = load_task_library(path)
+        missing = [name for name in self.primitive_order if name not in self.library]
+        if missing:
+            raise EnvError(f"{path}: library lacks the {self.task} primitives {missing}")
+        self.primitive_names: tuple[str, ...] = self.primitive_order
+        self._primitives = [self.library[name] for name in self.primitive_names]
+        self.scene = self._make_scene()
+        self.model, self.data = self.scene.model, self.scene.data
+        self._home_qpos = self.model.key("home").qpos[self.scene.arm_qpos_adr].copy()
+        self.layout = self._observation_layout()
+        self.action_space = gym.spaces.Discrete(len(self.primitive_names))
+        self.observation_space = self.layout.space()
+        self._width, self._height, self._camera = width, height, camera
+        self._renderer: mujoco.Renderer | None = None
+        self._n_primitives = 0
+        self._previous_action = -1
+        self._warnings = np.zeros(len(self.data.warning), dtype=np.int64)
+        self._init_task()
+
+    # --- hooks of a task ---------------------------------------------------------------------
+
+    def _make_scene(self) -> Any:
+        """The task's scene object (``envs/scenes.py``)."""
+        return make_scene(self.task)
+
+    def _observation_layout(self) -> ObservationLayout:
+        raise NotImplementedError
+
+    def _init_task(self) -> None:
+        """Look up the task's model addresses once, at construction."""
+
+    def _reset_task(self) -> None:
+        """Reset the task's symbolic bookkeeping after the scene was reset."""
+
+    def _get_obs(self) -> NDArray[np.float64]:
+        raise NotImplementedError
+
+    def _reward(self) -> Mapping[str, float]:
+        """Named reward terms of the primitive just executed (also sets the step's outcome)."""
+        raise NotImplementedError
+
+    def _is_success(self) -> bool:
+        raise NotImplementedError
+
+    def _is_terminated(self) -> bool:
+        raise NotImplementedError
+
+    def _reason(self) -> str:
+        """Why the episode terminated ("" while it goes on)."""
+        return ""
+
+    def _step_info(self) -> dict[str, Any]:
+        """Task-specific entries of ``step``'s ``info``."""
+        return {}
+
+    def _feasible(self) -> NDArray[np.bool_]:
+        """(n_actions,) physically feasible primitives in the current state."""
+        raise NotImplementedError
+
+    # --- Gymnasium API -----------------------------------------------------------------------
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[NDArray[np.float64], dict[str, Any]]:
+        super().reset(seed=seed)
+        self.scene.reset(self.np_random)
+        self._n_primitives = 0
+        self._previous_action = -1
+        self._warnings[:] = [w.number for w in self.data.warning]
+        self._reset_task()
+        return self._observation(), {"is_success": False, "action_mask": self.action_masks()}
+
+    def step(
+        self, action: int | np.integer
+    ) -> tuple[NDArray[np.float64], float, bool, bool, dict[str, Any]]:
+        action = _action_index(action, int(self.action_space.n), type(self).__name__)
+        name = self.primitive_names[action]
+        feasible = bool(self.action_masks()[action])
+        physics_steps, sim_error = 0, ""
+        if feasible:
+            physics_steps, sim_error = self._execute(action)
+        self._n_primitives += 1
+        self._previous_action = action
+        info: dict[str, Any] = {
+            "primitive": name,
+            "feasible": feasible,
+            "physics_steps": physics_steps,
+        }
+        if sim_error:
+            # Unstable physics: the state is meaningless, so neither reward nor success.
+            info.update(sim_error=sim_error, reward_terms={}, is_success=False)
+            return self._observation(), 0.0, False, True, info
+        terms = dict(self._reward())
+        success = self._is_success()
+        terminated = self._is_terminated()
+        truncated = not terminated and self._n_primitives >= self.max_primitives
+        info.update(
+            reward_terms=terms,
+            is_success=success,
+            reason=self._reason(),
+            action_mask=self.action_masks(),
+            **self._step_info(),
+        )
+        return self._observation(), float(sum(terms.values())), terminated, truncated, info
+
+    def _observation(self) -> NDArray[np.float64]:
+        """The task's observation, made finite and clipped into the observation space."""
+        obs = np.nan_to_num(self._get_obs(), nan=0.0, posinf=0.0, neginf=0.0)
+        return np.clip(obs, self.layout.low, self.layout.high, out=obs)
+
+    def action_masks(self) -> NDArray[np.bool_]:
+        """(n_actions,) bool: the primitives that are physically feasible now (MaskablePPO)."""
+        return self._feasible()
+
+    def render(self) -> NDArray[np.uint8] | None:
+        """(height, width, 3) RGB image from the scene camera, or None without a render mode."""
+        if self.render_mode is None:
+            gym.logger.warn("render() called without render_mode='rgb_array'")
+            return None
+        if self._renderer is None:
+            self._renderer = mujoco.Renderer(self.model, self._height, self._width)
+        self._renderer.update_scene(self.data, camera=self._camera)
+        return self._renderer.render()
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    # --- physics -----------------------------------------------------------------------------
+
+    def _execute(self, action: int) -> tuple[int, str]:
+        """Run primitive ``action`` in physics; returns (physics steps, sim error or "")."""
+        from envs.executor import execute_primitive
+
+        result = execute_primitive(self.scene, self._primitives[action])
+        return int(result.physics_steps), self._sim_error()
+
+    def _sim_error(self) -> str:
+        """A description of a physics instability since reset, or "" when the state is sane."""
+        numbers = np.fromiter((w.number for w in self.data.warning), dtype=np.int64)
+        new = np.flatnonzero(numbers > self._warnings)
+        if new.size:
+            names = [mujoco.mjtWarning(int(i)).name for i in new]
+            self._warnings[:] = numbers
+            return "MuJoCo warning " + ", ".join(names)
+        if not (np.isfinite(self.data.qpos).all() and np.isfinite(self.data.qvel).all()):
+            return "non-finite qpos/qvel"
+        return ""
+
+    # --- shared observation parts ------------------------------------------------------------
+
+    def _robot_obs(self, out: NDArray[np.float64]) -> None:
+        """Fill the arm and gripper entries shared by every task."""
+        scene, lay = self.scene, self.layout
+        out[lay["arm_qpos"]] = self.data.qpos[scene.arm_qpos_adr]
+        out[lay["arm_qvel"]] = self.data.qvel[scene.arm_dof_adr]
+        out[lay["gripper_opening"]] = self.data.qpos[self.scene.finger_qpos_adr].sum()
+        out[lay["gripper_command"]] = self.data.ctrl[7] + self.data.ctrl[8]
+        if self._previous_action >= 0:
+            out[lay["previous_primitive"].start + self._previous_action] = 1.0
+        out[lay["progress"]] = self._n_primitives / self.max_primitives
+
+    def _gripper_closed(self) -> bool:
+        """The gripper's command is below half open (the last hand primitive closed it)."""
+        return bool(self.data.ctrl[7] + self.data.ctrl[8] < 0.5 * GRIPPER_OPEN_M)
+
+    def _at_home(self) -> bool:
+        """Every arm joint is within ``HOME_TOLERANCE_RAD`` of the home posture."""
+        qpos = self.data.qpos[self.scene.arm_qpos_adr]
+        return bool(np.max(np.abs(qpos - self._home_qpos)) < HOME_TOLERANCE_RAD)
+
+    # --- pickling: constructor arguments plus the full simulation and task state ------------
+
+    def __getstate__(self) -> dict[str, Any]:
+        state_spec = mujoco.mjtState.mjSTATE_INTEGRATION
+        physics = np.empty(mujoco.mj_stateSize(self.model, state_spec))
+        mujoco.mj_getState(self.model, self.data, physics, state_spec)
+        return {
+            "init_kwargs": self._init_kwargs,
+            "physics": physics,
+            "np_random": None if self._np_random is None else self._np_random.bit_generator.state,
+            "n_primitives": self._n_primitives,
+            "previous_action": self._previous_action,
+            "task_state": self._task_state(),
+        }
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__init__(**state["init_kwargs"])  # type: ignore[misc]
+        mujoco.mj_setState(
+            self.model, self.data, state["physics"], mujoco.mjtState.mjSTATE_INTEGRATION
+        )
+        mujoco.mj_forward(self.model, self.data)
+        if state["np_random"] is not None:
+            rng = np.random.Generator(np.random.PCG64())
+            rng.bit_generator.state = state["np_random"]
+            self._np_random = rng
+        self._n_primitives = state["n_primitives"]
+        self._previous_action = state["previous_action"]
+        self._set_task_state(state["task_state"])
+
+    def _task_state(self) -> dict[str, Any]:
+        """Picklable task bookkeeping: the attributes named in ``*_state_attributes``."""
+        return {
+            "env": {
+                name: copy.deepcopy(getattr(self, name)) for name in self.task_state_attributes
+            },
+            "scene": {
+                name: copy.deepcopy(getattr(self.scene, name))
+                for name in self.scene_state_attributes
+            },
+        }
+
+    def _set_task_state(self, state: dict[str, Any]) -> None:
+        """Restore what :meth:`_task_state` returned."""
+        for name, value in state["env"].items():
+            setattr(self, name, value)
+        for name, value in state["scene"].items():
+            setattr(self.scene, name, value)
+        # The scene draws its dispenser jitter from the env's generator, as after reset.
+        self.scene.rng = self.np_random
+
+
+#: Bounds of observed positions (m), joint angles (rad) and joint speeds (rad/s).
+POSITION_BOUND_M = 5.0
+ANGLE_BOUND_RAD = 2 * np.pi
+SPEED_BOUND = 100.0
+
+
+def robot_fields() -> list[tuple[str, int, float, float]]:
+    """The observation fields every task starts with (see ``PrimitiveEnv._robot_obs``)."""
+    return [
+        ("arm_qpos", 7, -ANGLE_BOUND_RAD, ANGLE_BOUND_RAD),
+        ("arm_qvel", 7, -SPEED_BOUND, SPEED_BOUND),
+        ("gripper_opening", 1, 0.0, 2 * GRIPPER_OPEN_M),
+        ("gripper_command", 1, 0.0, 2 * GRIPPER_OPEN_M),
+    ]
+
+
+def pose_field(name: str, n_objects: int = 1) -> tuple[str, int, float, float]:
+    """A field of object poses: per object its position (m) and unit quaternion."""
+    return (name, 7 * n_objects, -POSITION_BOUND_M, POSITION_BOUND_M)
+
+
+def flag_field(name: str, size: int) -> tuple[str, int, float, float]:
+    """A field of 0/1 flags (or fractions)."""
+    return (name, size, 0.0, 1.0)
+
+
+def _action_index(action: Any, n_actions: int, env_name: str) -> int:
+    """``action`` as an int in 0..n_actions-1 (Python or numpy integer, or a 1-element array)."""
+    value = np.asarray(action)
+    if value.size == 1 and np.issubdtype(value.dtype, np.integer):
+        index = int(value.reshape(()))
+        if 0 <= index < n_actions:
+            return index
+    raise EnvError(f"{env_name}.step: action {action!r} is not in 0..{n_actions - 1}")

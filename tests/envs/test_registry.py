@@ -1,0 +1,122 @@
+"""Every registered ``MPGrammar/`` env: Gymnasium's and SB3's env checkers, registration, docs."""
+
+from __future__ import annotations
+
+import pickle
+import subprocess
+import sys
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import envs  # noqa: F401 - registers the MPGrammar IDs
+from envs.tasks import TICTACTOE_PRIMITIVES, TOOLBOX_PRIMITIVES
+
+ENV_IDS = sorted(env_id for env_id in gym.registry if env_id.startswith("MPGrammar/"))
+PRIMITIVES = {
+    "MPGrammar/TicTacToeTurn-v0": TICTACTOE_PRIMITIVES,
+    "MPGrammar/ToolboxAssembly-v0": TOOLBOX_PRIMITIVES,
+}
+SECTIONS = (
+    "## Description",
+    "## Action Space",
+    "## Observation Space",
+    "## Rewards",
+    "## Starting State",
+    "## Episode End",
+    "## Arguments",
+)
+
+
+def test_both_tasks_are_registered() -> None:
+    assert sorted(PRIMITIVES) == ENV_IDS
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_gymnasium_check_env(env_id: str) -> None:
+    from gymnasium.utils.env_checker import check_env
+
+    env = gym.make(env_id)
+    try:
+        check_env(env.unwrapped, skip_render_check=True)
+    finally:
+        env.close()
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_sb3_check_env(env_id: str) -> None:
+    from stable_baselines3.common.env_checker import check_env
+
+    env = gym.make(env_id)
+    try:
+        check_env(env.unwrapped, warn=False)
+    finally:
+        env.close()
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_action_order_documentation_and_layout(env_id: str) -> None:
+    env = gym.make(env_id)
+    base = env.unwrapped
+    assert base.primitive_names == PRIMITIVES[env_id]
+    assert env.action_space == gym.spaces.Discrete(len(PRIMITIVES[env_id]))
+    assert env.observation_space.shape == (base.layout.size,)
+    doc = type(base).__doc__ or ""
+    for section in SECTIONS:
+        assert section in doc, section
+    for name in (*base.layout.names(), *base.primitive_names):
+        assert f"`{name}`" in doc, name
+    obs, info = env.reset(seed=0)
+    assert obs.shape == env.observation_space.shape and np.isfinite(obs).all()
+    mask = base.action_masks()
+    assert mask.dtype == np.bool_ and mask.shape == (len(base.primitive_names),)
+    np.testing.assert_array_equal(info["action_mask"], mask)
+    env.close()
+
+
+def test_import_is_light_and_make_needs_no_prior_import() -> None:
+    code = (
+        "import sys, gymnasium as gym\n"
+        "import envs\n"
+        "assert 'mujoco' not in sys.modules and 'primitives' not in sys.modules\n"
+        "env = gym.make('envs:MPGrammar/TicTacToeTurn-v0')\n"
+        "print(type(env.unwrapped).__name__)\n"
+    )
+    fresh = (
+        "import gymnasium as gym\n"
+        "print(type(gym.make('envs:MPGrammar/ToolboxAssembly-v0').unwrapped).__name__)\n"
+    )
+    for source, expected in [(code, "TicTacToeTurnEnv"), (fresh, "ToolboxAssemblyEnv")]:
+        result = subprocess.run(
+            [sys.executable, "-c", source], capture_output=True, text=True, timeout=120
+        )
+        assert result.returncode == 0, result.stderr
+        assert result.stdout.strip().splitlines()[-1] == expected
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_pickled_env_continues_identically(env_id: str) -> None:
+    env = gym.make(env_id).unwrapped
+    env.reset(seed=3)
+    names = env.primitive_names
+    first = names[0]
+    env.step(names.index(first))
+    clone = pickle.loads(pickle.dumps(env))
+    for action in (names.index(first), len(names) - 1, 0):
+        expected = env.step(action)
+        got = clone.step(action)
+        np.testing.assert_array_equal(got[0], expected[0])
+        assert got[1:4] == expected[1:4]
+    np.testing.assert_array_equal(clone.np_random.random(3), env.np_random.random(3))
+
+
+def test_unknown_action_is_a_clear_error() -> None:
+    from envs.errors import EnvError
+
+    env = gym.make("MPGrammar/TicTacToeTurn-v0").unwrapped
+    env.reset(seed=0)
+    with pytest.raises(EnvError, match="not in 0..6"):
+        env.step(7)
+    with pytest.raises(EnvError, match="not in 0..6"):
+        env.step(0.5)
