@@ -181,3 +181,46 @@ def load_trajectories(path: str | Path) -> tuple[str, list[Demonstration]]:
             raise
         raise EnvError(f"{path}: cannot read demonstrations ({error})") from None
     return header["task"], demos
+
+
+@dataclass(frozen=True)
+class DemosOutput:
+    """Files written by :func:`record_and_learn`."""
+
+    demos_path: Path
+    trajectories_path: Path
+    library_path: Path
+    library: PrimitiveLibrary
+
+
+def record_and_learn(
+    task: str,
+    n_demos: int,
+    seed: int,
+    out_dir: str | Path,
+    progress: Callable[[int, int, tuple[str, ...]], None] | None = None,
+) -> DemosOutput:
+    """Record ``n_demos`` demonstrations of ``task``, save them and the learned library.
+
+    Writes ``<out_dir>/<task>.demos`` (DEMOS text format: one demonstration per line),
+    ``<task>_trajectories.npz`` (:func:`save_trajectories`) and ``<task>_library.npz``
+    (``PrimitiveLibrary.save``).
+
+    Raises:
+        EnvError: bad task or count, or a demonstration keeps failing in physics.
+        OSError: ``out_dir`` cannot be written.
+    """
+    demos = record_demonstrations(task, n_demos, seed, progress)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    demos_path = out / f"{task}.demos"
+    header = f"# {n_demos} scripted {task} demonstrations in MuJoCo (seed {seed})\n"
+    demos_path.write_text(
+        header + "".join(" ".join(d.labels) + "\n" for d in demos), encoding="utf-8"
+    )
+    trajectories_path = out / f"{task}_trajectories.npz"
+    save_trajectories(trajectories_path, task, demos)
+    library = fit_library(demos)
+    library_path = out / f"{task}_library.npz"
+    library.save(library_path)
+    return DemosOutput(demos_path, trajectories_path, library_path, library)

@@ -1,0 +1,145 @@
+"""The toolbox scene: a dispenser of four boards and four screws, and a person taking items.
+
+Two pieces of simulated bookkeeping run between primitives (``after_primitive``), not in physics:
+
+- The person: an item that rests in the handover zone (over the green tray, below 10 cm) and that
+  no finger touches is taken: it is moved to the next free place of the person's bin at the far
+  end of the table (out of the arm's reach, at rest) and its kind is appended to ``handed``.
+- The dispenser: when the item presented at a kind's slot has left the slot, the next item of that
+  kind (from the stock rows at the table's sides) is put at the slot, with the reset's jitter.
+  So every ``take_*`` finds its item at the same place, as a person teaching the task would set
+  it up, and a single ProMP per primitive suffices.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import TYPE_CHECKING
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from envs.scenes import Scene
+
+if TYPE_CHECKING:
+    from envs.demonstrator import ScriptedDemonstrator
+
+KINDS = ("board", "screw")
+ITEMS_PER_KIND = 4
+ITEMS: dict[str, tuple[str, ...]] = {
+    kind: tuple(f"{kind}_{i}" for i in range(ITEMS_PER_KIND)) for kind in KINDS
+}
+HALF_HEIGHT_M = {"board": 0.012, "screw": 0.035}
+HANDOVER_CENTER = np.array([0.68, 0.0])
+HANDOVER_HALF_WIDTH_M = 0.1
+HANDOVER_TOP_M = 0.008
+#: An item farther than this (xy) from its slot has left it.
+SLOT_RADIUS_M = 0.04
+BIN_X_M = 1.06
+BIN_Y_M = np.linspace(-0.35, 0.35, 2 * ITEMS_PER_KIND)
+
+
+class ToolboxScene(Scene):
+    """The toolbox scene (see the module docstring for the person and the dispenser).
+
+    Attributes:
+        handed: kinds ("board" / "screw") of the items the person has taken, in order.
+        handed_items: body names of those items.
+        presented: per kind, the index of the item currently presented at its slot.
+    """
+
+    task = "toolbox"
+
+    def __init__(self, object_jitter_m: float = 0.01) -> None:
+        super().__init__(object_jitter_m)
+        self.objects = tuple(item for kind in KINDS for item in ITEMS[kind])
+        self.handed: list[str] = []
+        self.handed_items: list[str] = []
+        self.presented = dict.fromkeys(KINDS, 0)
+        self._slots = {kind: self.model.site(f"{kind}_slot").pos[:2].copy() for kind in KINDS}
+
+    def _reset_objects(self) -> None:
+        self.handed, self.handed_items = [], []
+        self.presented = dict.fromkeys(KINDS, 0)
+        for kind in KINDS:
+            self._present(kind)
+
+    def _present(self, kind: str) -> None:
+        item = ITEMS[kind][self.presented[kind]]
+        xy = self._slots[kind] + self.rng.uniform(-self.object_jitter_m, self.object_jitter_m, 2)
+        self.place_free_body(item, np.array([*xy, HALF_HEIGHT_M[kind]]))
+
+    def half_height(self, kind: str) -> float:
+        """Half the height of an item of ``kind``."""
+        return HALF_HEIGHT_M[kind]
+
+    def slot_position(self, kind: str) -> NDArray[np.float64]:
+        """(2,) xy of the dispenser slot of ``kind``."""
+        return self._slots[kind].copy()
+
+    def in_handover_zone(self, item: str) -> bool:
+        """The item is over the handover tray, below 10 cm."""
+        position = self.body_position(item)
+        offset = np.abs(position[:2] - HANDOVER_CENTER)
+        return bool(np.all(offset < HANDOVER_HALF_WIDTH_M) and position[2] < 0.1)
+
+    def held_object(self) -> str | None:
+        """The item both fingers touch, if any."""
+        for item in self.objects:
+            if self.is_grasped(item):
+                return item
+        return None
+
+    def after_primitive(self, name: str) -> None:
+        """The person takes released items from the zone; the dispenser presents the next."""
+        changed = False
+        for item in self.objects:
+            if item in self.handed_items or not self.in_handover_zone(item):
+                continue
+            if any(self.finger_contacts(item)):
+                continue
+            position = np.array([BIN_X_M, BIN_Y_M[len(self.handed)], HALF_HEIGHT_M[item[:5]]])
+            self.place_free_body(item, position)
+            self.handed.append(item[:5])
+            self.handed_items.append(item)
+            changed = True
+        for kind in KINDS:
+            index = self.presented[kind]
+            item = ITEMS[kind][index]
+            gone = np.linalg.norm(self.body_position(item)[:2] - self._slots[kind]) > SLOT_RADIUS_M
+            if gone and index + 1 < ITEMS_PER_KIND:
+                self.presented[kind] = index + 1
+                self._present(kind)
+                changed = True
+        if changed:
+            mujoco.mj_forward(self.model, self.data)
+
+    def is_success(self) -> bool:
+        """All eight items have been handed over."""
+        return len(self.handed) == len(self.objects)
+
+    def demonstrated_motions(
+        self, demo: ScriptedDemonstrator
+    ) -> dict[str, Callable[[], NDArray[np.float64]]]:
+        """The scripted motion of each primitive of the assembly (see ``envs.demonstrator``)."""
+        open_m, closed_m = 0.08, 0.0
+        handover = np.array([*HANDOVER_CENTER, 0.0])
+
+        def take(kind: str) -> Callable[[], NDArray[np.float64]]:
+            return lambda: demo.pick(ITEMS[kind][self.presented[kind]], kind)
+
+        def give(kind: str) -> Callable[[], NDArray[np.float64]]:
+            return lambda: demo.place(handover, kind, HANDOVER_TOP_M)
+
+        return {
+            "take_board": take("board"),
+            "take_screw": take("screw"),
+            "give_board": give("board"),
+            "give_screw": give("screw"),
+            "home": demo.home,
+            "close_board": lambda: demo.gripper(closed_m),
+            "open_board": lambda: demo.gripper(open_m),
+            "close_screw": lambda: demo.gripper(closed_m),
+            "open_screw": lambda: demo.gripper(open_m),
+        }
