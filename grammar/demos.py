@@ -19,18 +19,54 @@ def parse_demos(text: str, source: str = "<demos>") -> list[Demonstration]:
     Raises:
         GrammarError: the text holds no demonstration.
     """
+    return [demo for _, demo in parse_numbered_demos(text, source)]
+
+
+def parse_numbered_demos(text: str, source: str = "<demos>") -> list[tuple[int, Demonstration]]:
+    """As :func:`parse_demos`, each demonstration with its 1-based line number.
+
+    Raises:
+        GrammarError: the text holds no demonstration.
+    """
     demos = []
-    for line in text.splitlines():
+    for number, line in enumerate(text.splitlines(), start=1):
         symbols = tuple(line.split("#", 1)[0].split())
         if symbols:
-            demos.append(symbols)
+            demos.append((number, symbols))
     if not demos:
         raise GrammarError(f"{source}: no demonstrations")
     return demos
 
 
+def check_terminals(
+    numbered: Iterable[tuple[int, Demonstration]], terminals: Iterable[str], source: str
+) -> None:
+    """Check that every symbol of every demonstration is one of ``terminals``.
+
+    Raises:
+        GrammarError: ``source:line: unknown primitive 'name'`` for the first offender.
+    """
+    known = set(terminals)
+    for number, demo in numbered:
+        for symbol in demo:
+            if symbol not in known:
+                raise GrammarError(
+                    f"{source}:{number}: unknown primitive {symbol!r} (not a terminal of the "
+                    "grammar)"
+                )
+
+
 def read_demos(path: str | Path) -> list[Demonstration]:
     """Read a DEMOS file.
+
+    Raises:
+        GrammarError: the file is missing, unreadable or empty.
+    """
+    return [demo for _, demo in read_numbered_demos(path)]
+
+
+def read_numbered_demos(path: str | Path) -> list[tuple[int, Demonstration]]:
+    """Read a DEMOS file, each demonstration with its 1-based line number.
 
     Raises:
         GrammarError: the file is missing, unreadable or empty.
@@ -42,7 +78,7 @@ def read_demos(path: str | Path) -> list[Demonstration]:
         raise GrammarError(
             f"{path}: cannot read demonstrations ({error.strerror or error})"
         ) from None
-    return parse_demos(text, str(path))
+    return parse_numbered_demos(text, str(path))
 
 
 def format_demos(demos: Iterable[Iterable[str]]) -> str:

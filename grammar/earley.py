@@ -23,10 +23,6 @@ from grammar.forest import ParseForest
 from grammar.model import Grammar, Production
 from grammar.prefix import END, ImpossiblePrefixError, PrefixState, PrefixTables
 
-# A forest alternative while packing: (item before the last symbol, constituent of the last
-# symbol, production); None where there is no such node.
-_Alt = tuple[int | None, int | None, int]
-
 __all__ = [
     "END",
     "EarleyItem",
@@ -132,6 +128,21 @@ class EarleyParser:
                         frontier.append(y)
             closure.append(sorted(seen))
         self.left_corner_closure = closure
+        # Unit depth: 1 + the deepest unit production below a nonterminal (0 without any).
+        unit_children = [
+            [self.prod_rhs[p][0] for p in self.prods_of[z] if len(self.prod_rhs[p]) == 1]
+            for z in range(n_nt)
+        ]
+        depth = [-1] * n_nt
+
+        def unit_depth(z: int) -> int:  # no unit cycles: terminates; depth <= N
+            if depth[z] < 0:
+                below = [unit_depth(y) for y in unit_children[z] if y < n_nt]
+                depth[z] = 1 + max(below) if below else 0
+            return depth[z]
+
+        self.unit_depth = [unit_depth(z) for z in range(n_nt)]
+        self.max_unit_depth = max(self.unit_depth)
         self._predict_cache: dict[int, tuple[int, ...]] = {}
         self._prefix_tables: PrefixTables | None = None
 
@@ -314,82 +325,101 @@ class EarleyParser:
         items: list[dict[int, list[int]]],
         constituents: list[dict[int, list[int]]],
     ) -> ParseForest:
-        """Pack the trees of the root constituent (start symbol over 0..n) into a DAG.
+        """Pack the chart's trees into a DAG, numbering nodes bottom-up (children first).
 
-        Nodes are constituents ``(lhs, start, end)`` (their alternatives carry the production)
-        and incomplete items ``(dotted rule, start, end)`` with dot >= 1. Every alternative is
-        ``(left, right, production)``: the item before the last symbol (-1 when dot is 1), the
-        constituent of the last symbol (-1 for a terminal) and the production (-1 for items).
+        Nodes are constituents ``(lhs, start, end)`` (their alternatives carry the production,
+        so complete items need no node of their own) and incomplete items ``(dotted rule,
+        start, end)`` with dot >= 1. Every alternative is ``(left, right, production)``: the
+        item before the last symbol (-1 when dot is 1), the constituent of the last symbol (-1
+        for a terminal) and the production (-1 for items). Column by column, constituents by
+        decreasing start and, within one start, by unit depth, then the column's items: an
+        order in which every node follows its children. Nodes numbered after the root are
+        dropped (they cannot be below it).
         """
         n = len(codes)
         n_nt = self.n_nonterminals
         n_dr = self.n_dotted
-        width = n + 1
         dr_dot = self.dr_dot
         dr_prod = self.dr_prod
         dr_next = self.dr_next
-        # Node keys: constituent (lhs, start, end) -> (end * width + start) * N + lhs >= 0;
-        # item (dr, start, end) -> -((end * width + start) * D + dr) - 1 < 0.
-        ids: dict[int, int] = {}
+        depth = self.unit_depth
+        item_level = self.max_unit_depth + 1
+        stride = self.max_unit_depth + 2
+        item_ids: list[dict[int, int]] = [{} for _ in range(n + 1)]
         alt_start = [0]
         left: list[int] = []
         right: list[int] = []
         prod: list[int] = []
-
-        def alternatives(node: int) -> list[_Alt]:
-            if node >= 0:
-                rest, lhs = divmod(node, n_nt)
-                end, start = divmod(rest, width)
-                rules = constituents[end][start * n_nt + lhs]
-                out: list[_Alt] = []
-                for dr in rules:
+        level: list[int] = []
+        root = -1
+        for i in range(1, n + 1):
+            col_items = items[i]
+            col_cons = constituents[i]
+            cons_ids: dict[int, int] = {}
+            order = sorted(col_cons, key=lambda ck: (-(ck // n_nt), depth[ck % n_nt]))
+            for ck in order:
+                start, lhs = divmod(ck, n_nt)
+                node = len(level)
+                cons_ids[ck] = node
+                level.append((i - start) * stride + depth[lhs])
+                base = start * n_dr
+                for dr in col_cons[ck]:
                     p = dr_prod[dr]
-                    out.extend(_splits(dr, start, end, p))
-                return out
-            rest, dr = divmod(-node - 1, n_dr)
-            end, start = divmod(rest, width)
-            return _splits(dr, start, end, -1)
-
-        def _splits(dr: int, start: int, end: int, p: int) -> list[_Alt]:
-            last = dr - 1  # the dotted rule before the last symbol
-            symbol = dr_next[last]
-            out: list[_Alt] = []
-            for k in items[end][start * n_dr + dr]:
-                before = -((k * width + start) * n_dr + last) - 1 if dr_dot[last] > 0 else None
-                child = (end * width + k) * n_nt + symbol if symbol < n_nt else None
-                out.append((before, child, p))
-            return out
-
-        root = (n * width + 0) * n_nt + 0
-        cache: dict[int, list[_Alt]] = {}
-        stack = [root]
-        while stack:
-            node = stack[-1]
-            if node in ids:
-                stack.pop()
-                continue
-            alts = cache.get(node)
-            if alts is None:
-                alts = alternatives(node)
-                cache[node] = alts
-            pending = False
-            for before, child, _ in alts:
-                if before is not None and before not in ids:
-                    stack.append(before)
-                    pending = True
-                if child is not None and child not in ids:
-                    stack.append(child)
-                    pending = True
-            if pending:
-                continue
-            stack.pop()
-            ids[node] = len(ids)
-            for before, child, p in alts:
-                left.append(-1 if before is None else ids[before])
-                right.append(-1 if child is None else ids[child])
-                prod.append(p)
-            alt_start.append(len(left))
-        return ParseForest(self.grammar, sequence, alt_start, left, right, prod)
+                    last = dr - 1
+                    symbol = dr_next[last]
+                    if dr_dot[last] > 0:
+                        key = base + last
+                        splits = col_items[base + dr]
+                        left.extend([item_ids[k][key] for k in splits])
+                        if symbol < n_nt:
+                            right.extend([cons_ids[k * n_nt + symbol] for k in splits])
+                        else:
+                            right.extend([-1] * len(splits))
+                        prod.extend([p] * len(splits))
+                    else:  # a one-symbol production: one alternative
+                        left.append(-1)
+                        right.append(cons_ids[ck - lhs + symbol] if symbol < n_nt else -1)
+                        prod.append(p)
+                alt_start.append(len(left))
+            if i == n:
+                root = cons_ids.get(0, -1)
+                break
+            ids = item_ids[i]
+            for key, splits in col_items.items():
+                dr = key % n_dr
+                if dr_next[dr] < 0:
+                    continue  # complete: an alternative of its constituent
+                start = key // n_dr
+                node = len(level)
+                ids[key] = node
+                level.append((i - start) * stride + item_level)
+                last = dr - 1
+                symbol = dr_next[last]
+                if dr_dot[last] > 0:
+                    before = start * n_dr + last
+                    left.extend([item_ids[k][before] for k in splits])
+                    if symbol < n_nt:
+                        right.extend([cons_ids[k * n_nt + symbol] for k in splits])
+                    else:
+                        right.extend([-1] * len(splits))
+                    prod.extend([-1] * len(splits))
+                else:
+                    left.append(-1)
+                    right.append(cons_ids[start * n_nt + symbol] if symbol < n_nt else -1)
+                    prod.append(-1)
+                alt_start.append(len(left))
+        if root < 0:  # pragma: no cover - _recognize returns None then
+            return ParseForest.empty(self.grammar, sequence)
+        n_alt = alt_start[root + 1]
+        return ParseForest(
+            self.grammar,
+            sequence,
+            alt_start[: root + 2],
+            left[:n_alt],
+            right[:n_alt],
+            prod[:n_alt],
+            level[: root + 1],
+        )
 
     # -- prefixes ----------------------------------------------------------------------------
 

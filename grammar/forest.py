@@ -20,6 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from grammar.errors import GrammarError
+from grammar.forest_levels import LevelPlan
 from grammar.model import Grammar
 from grammar.tree import Tree
 
@@ -38,9 +39,23 @@ class ParseForest:
         left: (n_alternatives,) node before the last symbol, or -1.
         right: (n_alternatives,) node of the last symbol, or -1 for a terminal.
         production: (n_alternatives,) production index for constituent alternatives, else -1.
+        level: (size,) a level per node, every node above its children (for the vectorised
+            recursions of :mod:`grammar.forest_levels`).
     """
 
-    __slots__ = ("grammar", "sequence", "_alt_start", "_left", "_right", "_prod", "__dict__")
+    __slots__ = (
+        "grammar",
+        "sequence",
+        "_alt_start",
+        "_left",
+        "_right",
+        "_prod",
+        "_level",
+        "__dict__",
+    )
+
+    #: Forests with more alternatives than this use the vectorised recursions.
+    VECTORISE_ABOVE = 3000
 
     def __init__(
         self,
@@ -50,6 +65,7 @@ class ParseForest:
         left: list[int],
         right: list[int],
         production: list[int],
+        level: list[int] | None = None,
     ) -> None:
         self.grammar = grammar
         self.sequence = sequence
@@ -57,6 +73,7 @@ class ParseForest:
         self._left = left
         self._right = right
         self._prod = production
+        self._level = level
 
     @classmethod
     def empty(cls, grammar: Grammar, sequence: tuple[str, ...]) -> ParseForest:
@@ -76,11 +93,26 @@ class ParseForest:
         return len(self._left)
 
     @cached_property
+    def _plan(self) -> LevelPlan | None:
+        if self._level is None or self.n_alternatives <= self.VECTORISE_ABOVE:
+            return None
+        return LevelPlan(
+            self._alt_start,
+            self._left,
+            self._right,
+            self._prod,
+            self._level,
+            len(self.grammar.productions),
+        )
+
+    @cached_property
     def parse_count(self) -> int:
         """The exact number of parse trees (probability-0 productions included)."""
         size = self.size
         if size == 0:
             return 0
+        if self._plan is not None:
+            return self._plan.parse_count(size - 1)
         starts, left, right = self._alt_start, self._left, self._right
         count = [0] * (size + 1)
         count[size] = 1  # index -1: "nothing"
@@ -147,7 +179,10 @@ class ParseForest:
         """
         if self.size == 0:
             return _NEG_INF
-        return self._inside(self._check(log_probs))[self.size - 1]
+        lp = self._check(log_probs)
+        if self._plan is not None:
+            return float(self._plan.inside(np.asarray(lp[:-1]))[0][self.size - 1])
+        return self._inside(lp)[self.size - 1]
 
     def expected_counts(
         self, log_probs: NDArray[np.float64] | None = None
@@ -168,6 +203,8 @@ class ParseForest:
         if size == 0:
             return _NEG_INF, counts
         lp = self._check(self.grammar_log_probs if log_probs is None else log_probs)
+        if self._plan is not None:
+            return self._plan.counts(np.asarray(lp[:-1]), size - 1)
         inside = self._inside(lp)
         log_z = inside[size - 1]
         if log_z == _NEG_INF:
@@ -214,6 +251,9 @@ class ParseForest:
         if size == 0:
             return None
         lp = self._check(log_probs)
+        if self._plan is not None:
+            values, chosen = self._plan.viterbi(np.asarray(lp[:-1]))
+            return float(values[size - 1]), self._tree(chosen)
         starts, left, right, prod = self._alt_start, self._left, self._right, self._prod
         best = [0.0] * (size + 1)
         choice = [0] * size
