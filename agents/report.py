@@ -1,0 +1,232 @@
+"""The comparison's table (Markdown and CSV), steps-to-90% and the learning-curve plot.
+
+Seeds are pooled: the success rate and its Wilson interval are over all final-evaluation
+episodes of all seeds; costs, coverage and episode lengths are means over seeds.
+"""
+
+from __future__ import annotations
+
+import csv
+import statistics
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from agents.evaluation import wilson_interval
+
+TABLE_HEADER = (
+    "agent",
+    "task",
+    "demonstrations used",
+    "env steps used",
+    "physics steps",
+    "wall-clock (s)",
+    "success ± 95% CI",
+    "distinct successful sequences / language size",
+    "mean episode length",
+)
+CSV_FIELDS = (
+    "agent",
+    "task",
+    "seeds",
+    "demonstrations",
+    "env_steps",
+    "physics_steps",
+    "wall_clock_s",
+    "episodes",
+    "successes",
+    "success_rate",
+    "success_low",
+    "success_high",
+    "distinct_valid",
+    "distinct_successful",
+    "language_size",
+    "mean_length",
+    "mean_return",
+)
+
+
+def aggregate(runs: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
+    """One row per (agent, task), seeds pooled, in the order the pairs first appear sorted."""
+    from agents.compare import AGENTS
+
+    groups: dict[tuple[str, str], list[dict[str, Any]]] = {}
+    for run in runs:
+        groups.setdefault((run["agent"], run["task"]), []).append(run)
+    order = sorted(groups, key=lambda key: (key[1], AGENTS.index(key[0])))
+    rows = []
+    for agent, task in order:
+        group = groups[(agent, task)]
+        episodes = sum(r["eval_episodes"] for r in group)
+        successes = sum(r["eval_successes"] for r in group)
+        low, high = wilson_interval(successes, episodes)
+        rows.append(
+            {
+                "agent": agent,
+                "task": task,
+                "seeds": len(group),
+                "demonstrations": group[0]["demonstrations"],
+                "env_steps": _mean(r["env_steps"] for r in group),
+                "physics_steps": _mean(r["physics_steps"] for r in group),
+                "wall_clock_s": _mean(r["wall_clock_s"] for r in group),
+                "episodes": episodes,
+                "successes": successes,
+                "success_rate": successes / episodes,
+                "success_low": low,
+                "success_high": high,
+                "distinct_valid": _mean(r["eval_distinct_valid"] for r in group),
+                "distinct_successful": _mean(r["eval_distinct_successful"] for r in group),
+                "language_size": group[0]["eval_language_size"],
+                "mean_length": _mean(r["eval_mean_length"] for r in group),
+                "mean_return": _mean(r["eval_mean_return"] for r in group),
+            }
+        )
+    return rows
+
+
+def thresholds(runs: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Env steps each PPO variant needed to reach 90% success, per task (seeds listed)."""
+    groups: dict[tuple[str, str], list[dict[str, Any]]] = {}
+    for run in runs:
+        if run["agent"] != "pcfg":
+            groups.setdefault((run["agent"], run["task"]), []).append(run)
+    rows = []
+    for (agent, task), group in sorted(groups.items(), key=lambda item: (item[0][1], item[0][0])):
+        steps = [r["steps_to_90"] for r in sorted(group, key=lambda r: r["seed"])]
+        reached = [s for s in steps if s is not None]
+        rows.append(
+            {
+                "agent": agent,
+                "task": task,
+                "seeds": len(steps),
+                "reached": len(reached),
+                "per_seed": steps,
+                "mean_reached": _mean(reached) if reached else None,
+                "budget": max(r["env_steps"] for r in group),
+            }
+        )
+    return rows
+
+
+def _mean(values: Any) -> float:
+    values = list(values)
+    return float(statistics.fmean(values)) if values else 0.0
+
+
+def _number(value: float) -> str:
+    return f"{value:,.0f}" if float(value).is_integer() or value >= 100 else f"{value:.1f}"
+
+
+def markdown_table(rows: Sequence[dict[str, Any]], steps: Sequence[dict[str, Any]]) -> str:
+    lines = [
+        "| " + " | ".join(TABLE_HEADER) + " |",
+        "|" + "|".join("---" for _ in TABLE_HEADER) + "|",
+    ]
+    for row in rows:
+        cells = [
+            row["agent"],
+            row["task"],
+            str(row["demonstrations"]),
+            _number(row["env_steps"]),
+            _number(row["physics_steps"]),
+            f"{row['wall_clock_s']:.1f}",
+            f"{row['success_rate']:.2f} [{row['success_low']:.2f}, {row['success_high']:.2f}]"
+            f" (n={row['episodes']})",
+            f"{_number(row['distinct_valid'])} / {row['language_size']}",
+            f"{row['mean_length']:.1f}",
+        ]
+        lines.append("| " + " | ".join(cells) + " |")
+    lines += [
+        "",
+        "| agent | task | env steps to 90% success | seeds reaching it |",
+        "|---|---|---|---|",
+    ]
+    for row in steps:
+        if row["mean_reached"] is None:
+            value = f"not reached within {row['budget']:,}"
+        else:
+            per_seed = ", ".join("—" if s is None else f"{s:,}" for s in row["per_seed"])
+            value = f"{row['mean_reached']:,.0f} (per seed: {per_seed})"
+        lines.append(
+            f"| {row['agent']} | {row['task']} | {value} | {row['reached']}/{row['seeds']} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def write_report(
+    runs: Sequence[dict[str, Any]], out: Path, budget: Any, wall_clock_s: float
+) -> tuple[list[dict[str, Any]], list[dict[str, Any]], str]:
+    """Write the tables, the per-run CSV, the learning curves (CSV and PNG)."""
+    rows = aggregate(runs)
+    steps = thresholds(runs)
+    markdown = markdown_table(rows, steps)
+    seeds = sorted({r["seed"] for r in runs})
+    markdown += (
+        f"\nBudget `{budget.name}`, seeds {seeds}, {budget.final_episodes} final evaluation "
+        f"episodes per run; total wall-clock {wall_clock_s:.0f} s.\n"
+    )
+    (out / "comparison.md").write_text(markdown, encoding="utf-8")
+    _write_csv(out / "comparison.csv", CSV_FIELDS, rows)
+    run_fields = [k for k in runs[0] if k != "curve"]
+    _write_csv(out / "runs.csv", run_fields, runs)
+    curve_rows = [
+        {"agent": r["agent"], "task": r["task"], "seed": r["seed"], **point}
+        for r in runs
+        for point in r["curve"]
+    ]
+    if curve_rows:
+        _write_csv(out / "learning_curves.csv", list(curve_rows[0]), curve_rows)
+    plot_learning_curves(runs, out / "learning_curves.png")
+    return rows, steps, markdown
+
+
+def _write_csv(path: Path, fields: Sequence[str], rows: Sequence[dict[str, Any]]) -> None:
+    with path.open("w", newline="", encoding="utf-8") as handle:
+        writer = csv.DictWriter(handle, fieldnames=list(fields), extrasaction="ignore")
+        writer.writeheader()
+        writer.writerows(rows)
+
+
+def plot_learning_curves(runs: Sequence[dict[str, Any]], path: Path) -> None:
+    """Success against env steps per task: PPO variants' mean over seeds; PCFG as a line."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    tasks = sorted({r["task"] for r in runs})
+    figure, axes = plt.subplots(1, len(tasks), figsize=(5.5 * len(tasks), 4), squeeze=False)
+    for axis, task in zip(axes[0], tasks, strict=True):
+        for agent in ("ppo", "maskable-ppo", "grammar-ppo"):
+            group = [r for r in runs if r["task"] == task and r["agent"] == agent and r["curve"]]
+            if not group:
+                continue
+            by_step: dict[float, list[float]] = {}
+            for run in group:
+                for point in run["curve"]:
+                    by_step.setdefault(point["env_steps"], []).append(point["success_rate"])
+            xs = sorted(by_step)
+            axis.plot(xs, [statistics.fmean(by_step[x]) for x in xs], marker="o", label=agent)
+        for run in runs:
+            if run["task"] == task and run["agent"] == "pcfg":
+                pcfg = [
+                    r["eval_success_rate"]
+                    for r in runs
+                    if r["task"] == task and r["agent"] == "pcfg"
+                ]
+                axis.axhline(
+                    statistics.fmean(pcfg),
+                    color="black",
+                    linestyle="--",
+                    label=f"PCFG ({run['demonstrations']} demonstrations, 0 env steps)",
+                )
+                break
+        axis.set_title(task)
+        axis.set_xlabel("env steps (primitives)")
+        axis.set_ylabel("success rate")
+        axis.set_ylim(-0.03, 1.03)
+        axis.grid(alpha=0.3)
+        axis.legend(loc="lower right", fontsize=8)
+    figure.tight_layout()
+    figure.savefig(path, dpi=120)
+    plt.close(figure)

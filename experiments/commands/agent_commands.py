@@ -1,0 +1,190 @@
+"""``mpgrammar train | evaluate | compare``: the agents on the primitive-level tasks."""
+
+from __future__ import annotations
+
+import argparse
+import functools
+import json
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+AGENT_CHOICES = ("pcfg", "ppo", "maskable-ppo", "grammar-ppo")
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    train = subparsers.add_parser("train", help="train a PPO gating agent on a task")
+    train.add_argument("--agent", required=True, choices=AGENT_CHOICES[1:])
+    train.add_argument("--env", required=True, help="env ID, e.g. MPGrammar/TicTacToeTurn-v0")
+    train.add_argument("--steps", type=int, required=True, help="training budget in env steps")
+    train.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    train.add_argument("--out", required=True, help="output directory")
+    train.add_argument("--grammar", help="grammar file for the grammar-ppo mask")
+    train.add_argument("--eval-every", type=int, default=500, help="env steps between evals")
+    train.add_argument("--eval-episodes", type=int, default=20, help="episodes per evaluation")
+    train.add_argument("--no-progress", action="store_true", help="no progress bar")
+    train.set_defaults(handler=_user_errors(train_command))
+
+    evaluate = subparsers.add_parser("evaluate", help="evaluate an agent: success with a 95%% CI")
+    evaluate.add_argument("--agent", required=True, choices=AGENT_CHOICES)
+    evaluate.add_argument("--env", required=True, help="env ID, e.g. MPGrammar/TicTacToeTurn-v0")
+    evaluate.add_argument("--model", help="a saved agent directory (train's OUT/agent)")
+    evaluate.add_argument("--grammar", help="pcfg: a grammar file instead of --model")
+    evaluate.add_argument("--episodes", type=int, default=100, help="episodes (default 100)")
+    evaluate.add_argument("--seed", type=int, default=0, help="first reset seed (default 0)")
+    evaluate.add_argument("--deterministic", action="store_true", help="greedy actions")
+    evaluate.add_argument("--no-masks", action="store_true", help="pcfg: ignore action masks")
+    evaluate.add_argument(
+        "--mode", choices=("closed-loop", "open-loop"), default="closed-loop", help="pcfg mode"
+    )
+    evaluate.add_argument("--json", action="store_true", help="print JSON")
+    evaluate.set_defaults(handler=_user_errors(evaluate_command))
+
+    compare = subparsers.add_parser(
+        "compare", help="every agent on both tasks over seeds: the comparison table"
+    )
+    compare.add_argument("--budget", choices=("ci", "full"), default="ci")
+    compare.add_argument("--seeds", type=int, help="number of seeds (budget default)")
+    compare.add_argument("--out", default="results/compare", help="output directory")
+    compare.add_argument("--ray", metavar="ADDRESS", help="run jobs on Ray ('auto' or address)")
+    compare.add_argument("--workers", type=int, help="local processes (default: CPU count)")
+    compare.add_argument("--tasks", nargs="+", default=["tictactoe", "toolbox"])
+    compare.add_argument("--agents", nargs="+", default=list(AGENT_CHOICES))
+    compare.set_defaults(handler=_user_errors(compare_command))
+
+
+def _user_errors(handler: Callable[[argparse.Namespace], int]) -> Callable[..., int]:
+    """AgentError is the agents' user error; the dispatcher does not know it, so map it here."""
+
+    @functools.wraps(handler)
+    def wrapped(args: argparse.Namespace) -> int:
+        from agents.errors import AgentError
+
+        try:
+            return handler(args)
+        except AgentError as error:
+            print(f"mpgrammar {args.command}: error: {error}", file=sys.stderr)
+            return 2
+
+    return wrapped
+
+
+def _language(env_id: str) -> tuple[tuple[str, ...], ...]:
+    from agents.tasks import task_for_env
+
+    task = task_for_env(env_id)
+    return task.language if task is not None else ()
+
+
+def train_command(args: argparse.Namespace) -> int:
+    import envs  # noqa: F401  (registers the MPGrammar IDs)
+    from agents.training import tensorboard_available, train_gating
+    from grammar.text import read_grammar
+
+    grammar = read_grammar(args.grammar) if args.grammar else None
+    if args.agent == "grammar-ppo" and grammar is None:
+        print("mpgrammar train: error: grammar-ppo needs --grammar FILE", file=sys.stderr)
+        return 2
+    if not tensorboard_available():
+        print("mpgrammar train: tensorboard is not installed: no TensorBoard logs", file=sys.stderr)
+    result = train_gating(
+        args.agent,
+        args.env,
+        args.steps,
+        args.seed,
+        args.out,
+        grammar=grammar,
+        eval_every=args.eval_every,
+        eval_episodes=args.eval_episodes,
+        language=_language(args.env),
+        progress_bar=not args.no_progress,
+    )
+    final = result.final
+    reached = "not reached" if result.steps_to_threshold is None else result.steps_to_threshold
+    print(
+        f"{args.agent} on {args.env}: {result.env_steps} env steps, "
+        f"{result.physics_steps} physics steps, {result.wall_clock_s:.1f} s; final success "
+        f"{final.success_rate:.2f} [{final.success_low:.2f}, {final.success_high:.2f}] "
+        f"over {final.episodes} episodes; env steps to 90%: {reached}"
+    )
+    print(f"learning curve: {Path(args.out) / 'learning_curve.csv'}")
+    print(f"checkpoint: {Path(args.out) / 'agent'}")
+    return 0
+
+
+def _load_for_evaluation(args: argparse.Namespace, primitive_names: Any) -> Any:
+    import numpy as np
+
+    from agents.errors import AgentError
+    from agents.gating import GatingAgent
+    from agents.pcfg_policy import PCFGPolicy
+    from grammar.text import read_grammar
+
+    rng = np.random.default_rng(args.seed)
+    if args.agent == "pcfg":
+        if args.grammar:
+            grammar = read_grammar(args.grammar)
+        elif args.model:
+            grammar = PCFGPolicy.load(args.model).grammar
+        else:
+            raise AgentError("--agent pcfg needs --grammar FILE or --model DIR")
+        return PCFGPolicy(grammar, primitive_names, not args.no_masks, args.mode, rng)
+    if not args.model:
+        raise AgentError(f"--agent {args.agent} needs --model DIR (train's OUT/agent)")
+    agent = GatingAgent.load(args.model)
+    if agent.kind != args.agent:
+        raise AgentError(f"{args.model}: holds a {agent.kind} agent, not {args.agent}")
+    agent.model.set_random_seed(args.seed)
+    return agent
+
+
+def evaluate_command(args: argparse.Namespace) -> int:
+    import gymnasium as gym
+
+    import envs  # noqa: F401
+    from agents.evaluation import evaluate_agent
+    from agents.gating import configure_torch
+
+    configure_torch()
+    env = gym.make(args.env)
+    agent = _load_for_evaluation(args, env.unwrapped.primitive_names)
+    result = evaluate_agent(
+        agent, env, args.episodes, args.seed, args.deterministic, _language(args.env)
+    )
+    if args.json:
+        print(json.dumps(result.to_dict(), indent=2))
+        return 0
+    print(
+        f"{args.agent} on {args.env}, {result.episodes} episodes from seed {args.seed}:\n"
+        f"  success        {result.success_rate:.3f}  95% CI [{result.success_low:.3f}, "
+        f"{result.success_high:.3f}]\n"
+        f"  mean return    {result.mean_return:.3f}\n"
+        f"  mean length    {result.mean_length:.2f} primitives\n"
+        f"  coverage       {result.distinct_valid} / {result.language_size} valid sequences "
+        f"({result.distinct_successful} distinct successful sequences)\n"
+        f"  cost           {result.env_steps} env steps, {result.physics_steps} physics steps, "
+        f"{result.wall_clock_s:.1f} s"
+    )
+    return 0
+
+
+def compare_command(args: argparse.Namespace) -> int:
+    from agents.compare import compare
+
+    def progress(message: str) -> None:
+        print(f"compare: {message}", file=sys.stderr, flush=True)
+
+    result = compare(
+        budget=args.budget,
+        seeds=args.seeds,
+        out_dir=args.out,
+        ray_address=args.ray,
+        workers=args.workers,
+        tasks=args.tasks,
+        agents=args.agents,
+        progress=progress,
+    )
+    print(result.markdown)
+    print(f"written: {result.out_dir}/comparison.md, comparison.csv, learning_curves.png")
+    return 0

@@ -1,0 +1,79 @@
+"""The comparison grid: every row, the PCFG agent's success, the files; Ray as a job runner."""
+
+from __future__ import annotations
+
+import csv
+import importlib.util
+from dataclasses import replace
+
+import pytest
+
+from agents.compare import AGENTS, BUDGETS, compare
+from agents.tasks import TaskSpec
+
+SYMBOLIC = [
+    TaskSpec("tictactoe", "MPGrammarTest/SymbolicTicTacToe-v0", 16),
+    TaskSpec("toolbox", "MPGrammarTest/SymbolicToolbox-v0", 3),
+]
+TINY = replace(
+    BUDGETS["ci"],
+    ppo_steps={"tictactoe": 128, "toolbox": 128},
+    eval_every={"tictactoe": 128, "toolbox": 128},
+    curve_episodes=3,
+    final_episodes=20,
+)
+
+
+def _check_report(result, tasks, agents) -> None:
+    rows = {(row["agent"], row["task"]) for row in result.rows}
+    assert rows == {(agent, task) for agent in agents for task in tasks}
+    for row in result.rows:
+        if row["agent"] == "pcfg":
+            assert row["success_rate"] >= 0.95, row
+            assert row["env_steps"] == 0 and row["demonstrations"] in (16, 3)
+        else:
+            assert row["env_steps"] >= 128
+        assert f"| {row['agent']} | {row['task']} |" in result.markdown
+    for name in ("comparison.md", "comparison.csv", "runs.csv", "learning_curves.png"):
+        assert (result.out_dir / name).stat().st_size > 0
+    with (result.out_dir / "comparison.csv").open() as handle:
+        assert len(list(csv.DictReader(handle))) == len(tasks) * len(agents)
+
+
+def test_compare_on_symbolic_tasks(tmp_path):
+    result = compare(TINY, seeds=1, out_dir=tmp_path, workers=1, task_specs=SYMBOLIC)
+    _check_report(result, ("tictactoe", "toolbox"), AGENTS)
+    assert len(result.thresholds) == 2 * 3
+    grammar_rows = [r for r in result.rows if r["agent"] == "grammar-ppo"]
+    assert all(r["success_rate"] >= 0.95 for r in grammar_rows)  # the mask leaves valid orders
+
+
+@pytest.mark.slow
+def test_compare_ci_on_the_real_envs(tmp_path):
+    # The ci budget's grid, agents and evaluation on the registered MuJoCo tasks; the PPO
+    # training budget is cut to 128 steps here (the full `compare --budget ci` runs in CI).
+    result = compare(TINY, seeds=1, out_dir=tmp_path, workers=2)
+    _check_report(result, ("tictactoe", "toolbox"), AGENTS)
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(importlib.util.find_spec("ray") is None, reason="ray is not installed")
+def test_compare_on_a_local_ray(tmp_path):
+    import ray
+
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    try:
+        budget = replace(TINY, final_episodes=10)
+        result = compare(
+            budget,
+            seeds=1,
+            out_dir=tmp_path,
+            ray_address="auto",
+            tasks=("tictactoe",),
+            agents=("pcfg", "ppo"),
+        )
+    finally:
+        ray.shutdown()
+    rows = {(row["agent"], row["task"]) for row in result.rows}
+    assert rows == {("pcfg", "tictactoe"), ("ppo", "tictactoe")}
+    assert next(r for r in result.rows if r["agent"] == "pcfg")["success_rate"] >= 0.9
