@@ -18,6 +18,7 @@ from collections.abc import Sequence
 COMMAND_MODULES = [
     "experiments.commands.grammar_commands",
     "experiments.commands.demos_commands",
+    "experiments.commands.agent_commands",
 ]
 
 
