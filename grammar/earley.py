@@ -161,7 +161,11 @@ class EarleyParser:
             pass
         for position, symbol in enumerate(sequence):
             if symbol not in table:
-                kind = "a nonterminal, not a terminal" if symbol in self.symbol_code else "unknown"
+                kind = (
+                    "a nonterminal, not a terminal"
+                    if symbol in self.symbol_code
+                    else "not a terminal"
+                )
                 raise GrammarError(
                     f"symbol {symbol!r} at position {position + 1} is {kind} of the grammar"
                 ) from None

@@ -180,7 +180,11 @@ class PrefixState:
         parser = self.tables.parser
         code = parser.terminal_code.get(symbol)
         if code is None:
-            kind = "a nonterminal, not a terminal" if symbol in parser.symbol_code else "unknown"
+            kind = (
+                "a nonterminal, not a terminal"
+                if symbol in parser.symbol_code
+                else "not a terminal"
+            )
             raise GrammarError(
                 f"symbol {symbol!r} at position {len(self.prefix) + 1} is {kind} of the grammar"
             )

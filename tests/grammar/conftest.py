@@ -1,0 +1,128 @@
+"""Shared grammars and the brute-force oracle: exhaustive enumeration of leftmost derivations.
+
+The oracle knows nothing of Earley: it rewrites the leftmost nonterminal of a sentential form in
+every possible way, pruning forms with more symbols than the length bound (no epsilon: every
+symbol yields at least one terminal). Each complete leftmost derivation is one parse tree.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import defaultdict
+from dataclasses import dataclass, field
+from types import SimpleNamespace
+
+import pytest
+
+from grammar.model import Grammar
+from grammar.text import parse_grammar
+
+
+@dataclass
+class Derivations:
+    """The parse trees of one sentence: probabilities and production uses (pre-order)."""
+
+    probs: list[float] = field(default_factory=list)
+    uses: list[tuple[int, ...]] = field(default_factory=list)
+
+    @property
+    def inside(self) -> float:
+        return math.fsum(self.probs)
+
+    @property
+    def count(self) -> int:
+        return len(self.probs)
+
+
+def enumerate_derivations(grammar: Grammar, max_length: int) -> dict[tuple[str, ...], Derivations]:
+    """Every sentence of length <= max_length with all its leftmost derivations."""
+    rules = grammar.rules()
+    index = {id(p): i for i, p in enumerate(grammar.productions)}
+    out: dict[tuple[str, ...], Derivations] = defaultdict(Derivations)
+    stack: list[tuple[tuple[str, ...], float, tuple[int, ...]]] = [((grammar.start,), 1.0, ())]
+    while stack:
+        form, prob, used = stack.pop()
+        position = next((i for i, s in enumerate(form) if s in rules), None)
+        if position is None:
+            out[form].probs.append(prob)
+            out[form].uses.append(used)
+            continue
+        for production in rules[form[position]]:
+            new = form[:position] + production.rhs + form[position + 1 :]
+            if len(new) <= max_length:
+                stack.append((new, prob * production.prob, (*used, index[id(production)])))
+    return dict(out)
+
+
+def sentence_distribution(grammar: Grammar, max_length: int) -> dict[tuple[str, ...], float]:
+    """P(sentence) for every sentence up to ``max_length`` (the whole language if finite)."""
+    return {s: d.inside for s, d in enumerate_derivations(grammar, max_length).items()}
+
+
+def next_oracle(
+    sentences: dict[tuple[str, ...], float], prefix: tuple[str, ...], terminals: tuple[str, ...]
+) -> dict[str, float]:
+    """P(next | prefix) from sentence probabilities (exact when they are the whole language)."""
+    n = len(prefix)
+    mass = {t: 0.0 for t in terminals}
+    end = 0.0
+    for sentence, prob in sentences.items():
+        if sentence[:n] == prefix:
+            if len(sentence) == n:
+                end += prob
+            else:
+                mass[sentence[n]] += prob
+    total = math.fsum(mass.values()) + end
+    out = {t: m / total for t, m in mass.items()}
+    out["<end>"] = end / total
+    return out
+
+
+GRAMMARS = {
+    # ambiguous, infinite: the Catalan grammar with a second terminal
+    "catalan": """
+        S -> S S [0.3] | a [0.5] | b [0.2]
+    """,
+    # left recursion and unit productions (expression grammar), infinite
+    "expression": """
+        E -> E plus T [0.3] | T [0.7]
+        T -> T times F [0.2] | F [0.8]
+        F -> x [0.6] | lp E rp [0.4]
+    """,
+    # unit chains (S -> A -> B -> C), ambiguity through them, right recursion, infinite
+    "units": """
+        S -> A [0.5] | A B [0.5]
+        A -> B [0.3] | a [0.4] | a A [0.3]
+        B -> b [0.6] | C [0.4]
+        C -> a b [1.0]
+    """,
+    # finite and ambiguous
+    "finite": """
+        S -> A B [0.6] | C [0.4]
+        A -> a [0.5] | a a [0.5]
+        B -> b [0.5] | a b [0.5]
+        C -> a a b [0.7] | A b [0.3]
+    """,
+    # the paper's tic-tac-toe grammar (finite, unambiguous)
+    "tictactoe": """
+        START -> MOVE [1.0]
+        MOVE  -> pick_near TO [0.4] | pick_far TO [0.6]
+        TO    -> LEFT home [0.47] | RIGHT home [0.53]
+        LEFT  -> close place_left open [1.0]
+        RIGHT -> close place_right open [1.0]
+    """,
+}
+
+FINITE = ("finite", "tictactoe")
+
+
+@pytest.fixture(scope="session")
+def oracle() -> SimpleNamespace:
+    """The enumeration oracle's functions and the shared test grammars (parsed)."""
+    return SimpleNamespace(
+        derivations=enumerate_derivations,
+        sentences=sentence_distribution,
+        next=next_oracle,
+        grammars={name: parse_grammar(text, name) for name, text in GRAMMARS.items()},
+        finite=FINITE,
+    )
