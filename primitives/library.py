@@ -1,18 +1,15 @@
 """The primitive library: named primitives (grammar terminals) with start and end states.
 
-Each primitive carries, besides its ProMP, Gaussian distributions of the full robot state
+Each primitive carries, besides its ProMP, the distributions of the full robot state
 ``[q1..q7, gripper]`` (see :mod:`primitives.hand`) at its start and at its end, estimated from
-the demonstration segments. They give the terminal relation of the grammar induction's merge
-restriction (paper Section IV-B: a primitive should finish close to where the next one begins).
+the demonstration segments (:mod:`primitives.continuity`). They give the terminal relation of
+the grammar induction's merge restriction (paper Section IV-B: a primitive should finish close to
+where the next one begins): ``can_follow(a, b)`` holds iff the follow distance of a's end and b's
+start distributions (``follow_measure``, "nearest" by default) is at most
+``chi2.ppf(follow_prob, 8)`` (26.12 for the default ``follow_prob = 0.999``).
 
-``can_follow(a, b)`` is a two-sample test of "the end state of ``a`` equals the start state of
-``b``": with ``delta = end_mean(a) - start_mean(b)`` and
-``S = end_cov(a) + start_cov(b) + diag(state_std_floor ** 2)``, the squared Mahalanobis distance
-``delta^T S^-1 delta`` is chi-square with 8 degrees of freedom if the two are the same state, so
-``a`` can be followed by ``b`` iff it is at most ``chi2.ppf(follow_prob, 8)`` (26.12 for the
-default ``follow_prob = 0.999``). The floor (default 0.02 rad per arm joint, 0.005 m for the
-gripper) keeps near-singular covariances, e.g. of a home pose reached exactly every time, from
-turning sub-millimetre offsets into "far apart".
+File: one npz (no pickle) with a JSON header naming the format and its version; the arrays of
+primitive ``i`` are stored under ``"{i}/..."``.
 """
 
 from __future__ import annotations
@@ -26,71 +23,27 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.stats import chi2
 
+from primitives._arrays import frozen_array
 from primitives._npzio import read_npz, write_npz
+from primitives.continuity import (
+    DEFAULT_STATE_STD_FLOOR,
+    FOLLOW_MEASURES,
+    FollowMeasure,
+    StateDistribution,
+    gaussian_follow_distance,
+    nearest_follow_distance,
+)
 from primitives.errors import PrimitiveError
-from primitives.hand import ARM_DOFS, STATE_DIM, PrimitiveKind, primitive_kind, state_slice
-from primitives.promp import ProMP, frozen_array
+from primitives.hand import STATE_DIM, PrimitiveKind, primitive_kind, state_slice
+from primitives.promp import ProMP
+from primitives.segment import Segment
+
+__all__ = ["Primitive", "PrimitiveLibrary", "Segment", "StateDistribution"]
 
 FILE_FORMAT = "mpgrammar.primitive_library"
-FILE_VERSION = 1
-DEFAULT_STATE_STD_FLOOR = np.array([0.02] * ARM_DOFS + [0.005])
-
-
-@dataclass(frozen=True, slots=True, eq=False)
-class Segment:
-    """One demonstrated execution of a primitive, cut from a recorded task demonstration.
-
-    Args:
-        qpos: (n_steps, 7) arm joint positions (rad), sampled uniformly in time.
-        gripper: (n_steps,) or (n_steps, 1) gripper opening (m); stored as (n_steps,).
-        duration_s: time from the first to the last sample, > 0.
-    """
-
-    qpos: NDArray[np.float64]
-    gripper: NDArray[np.float64]
-    duration_s: float
-
-    def __post_init__(self) -> None:
-        qpos = frozen_array(self.qpos)
-        gripper = frozen_array(self.gripper)
-        if gripper.ndim == 2 and gripper.shape[1] == 1:
-            gripper = gripper[:, 0]
-        if qpos.ndim != 2 or qpos.shape[1] != ARM_DOFS or qpos.shape[0] < 2:
-            raise PrimitiveError(
-                f"segment qpos must be (n_steps >= 2, {ARM_DOFS}), got {qpos.shape}"
-            )
-        if gripper.shape != (qpos.shape[0],):
-            raise PrimitiveError(
-                f"segment gripper must be ({qpos.shape[0]},) like qpos, got {gripper.shape}"
-            )
-        if not (np.all(np.isfinite(qpos)) and np.all(np.isfinite(gripper))):
-            raise PrimitiveError("segment has non-finite values")
-        if not self.duration_s > 0:
-            raise PrimitiveError(f"segment duration_s must be positive, got {self.duration_s}")
-        object.__setattr__(self, "qpos", qpos)
-        object.__setattr__(self, "gripper", gripper)
-
-    def state(self, step: int) -> NDArray[np.float64]:
-        """The (8,) robot state ``[qpos[step], gripper[step]]``."""
-        return np.append(self.qpos[step], self.gripper[step])
-
-    @property
-    def start_state(self) -> NDArray[np.float64]:
-        """The (8,) robot state at the first sample."""
-        return self.state(0)
-
-    @property
-    def end_state(self) -> NDArray[np.float64]:
-        """The (8,) robot state at the last sample."""
-        return self.state(-1)
-
-
-def _check_state(name: str, what: str, mean: NDArray[np.float64], cov: NDArray[np.float64]) -> None:
-    if mean.shape != (STATE_DIM,) or cov.shape != (STATE_DIM, STATE_DIM):
-        raise PrimitiveError(
-            f"primitive {name!r}: {what} needs mean ({STATE_DIM},) and cov ({STATE_DIM}, "
-            f"{STATE_DIM}), got {mean.shape} and {cov.shape}"
-        )
+# Version 2 added the demonstrated start/end states and the follow measure.
+FILE_VERSION = 2
+_STATE_ARRAYS = ("mean", "cov", "samples")
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -101,19 +54,15 @@ class Primitive:
         name: the terminal's name, e.g. ``pick_near`` or ``close``.
         kind: ``"arm"`` (ProMP over the 7 arm joints) or ``"hand"`` (over the gripper opening).
         promp: the ProMP over the DoFs ``dofs`` of the robot state.
-        start_mean: (8,) mean robot state at the start.
-        start_cov: (8, 8) covariance of the start state.
-        end_mean: (8,) mean robot state at the end.
-        end_cov: (8, 8) covariance of the end state.
+        start: the robot state distribution at the start.
+        end: the robot state distribution at the end.
     """
 
     name: str
     kind: PrimitiveKind
     promp: ProMP
-    start_mean: NDArray[np.float64]
-    start_cov: NDArray[np.float64]
-    end_mean: NDArray[np.float64]
-    end_cov: NDArray[np.float64]
+    start: StateDistribution
+    end: StateDistribution
 
     def __post_init__(self) -> None:
         if not self.name or any(ch.isspace() for ch in self.name):
@@ -126,26 +75,31 @@ class Primitive:
                 f"primitive {self.name!r}: a {self.kind} ProMP needs {expected} DoFs, "
                 f"got {self.promp.n_dofs}"
             )
-        for attribute in ("start_mean", "start_cov", "end_mean", "end_cov"):
-            object.__setattr__(self, attribute, frozen_array(getattr(self, attribute)))
-        _check_state(self.name, "start state", self.start_mean, self.start_cov)
-        _check_state(self.name, "end state", self.end_mean, self.end_cov)
 
     @property
     def dofs(self) -> slice:
         """The 8-D robot state DoFs the ProMP moves: ``slice(0, 7)`` or ``slice(7, 8)``."""
         return state_slice(self.kind)
 
+    @property
+    def start_mean(self) -> NDArray[np.float64]:
+        """(8,) mean robot state at the start."""
+        return self.start.mean
 
-def _gaussian(
-    states: NDArray[np.float64], reg: float
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    mean = states.mean(axis=0)
-    if states.shape[0] > 1:
-        cov = np.cov(states, rowvar=False, ddof=1)
-    else:
-        cov = np.zeros((states.shape[1], states.shape[1]))
-    return mean, cov + reg * np.eye(states.shape[1])
+    @property
+    def start_cov(self) -> NDArray[np.float64]:
+        """(8, 8) covariance of the start state."""
+        return self.start.cov
+
+    @property
+    def end_mean(self) -> NDArray[np.float64]:
+        """(8,) mean robot state at the end."""
+        return self.end.mean
+
+    @property
+    def end_cov(self) -> NDArray[np.float64]:
+        """(8, 8) covariance of the end state."""
+        return self.end.cov
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -155,7 +109,9 @@ class PrimitiveLibrary:
     Args:
         primitives: the primitives, names unique.
         follow_prob: the chi-square quantile of the ``can_follow`` test.
-        state_std_floor: (8,) standard deviations added (squared) to the summed covariances.
+        state_std_floor: (8,) regularising standard deviations (see ``primitives.continuity``).
+        follow_measure: ``"nearest"`` (demonstrated states) or ``"gaussian"`` (means and
+            covariances).
     """
 
     primitives: tuple[Primitive, ...]
@@ -163,6 +119,7 @@ class PrimitiveLibrary:
     state_std_floor: NDArray[np.float64] = field(
         default_factory=lambda: DEFAULT_STATE_STD_FLOOR.copy()
     )
+    follow_measure: FollowMeasure = "nearest"
     _by_name: dict[str, Primitive] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -174,8 +131,16 @@ class PrimitiveLibrary:
             by_name[primitive.name] = primitive
         object.__setattr__(self, "_by_name", by_name)
         floor = frozen_array(self.state_std_floor)
-        if floor.shape != (STATE_DIM,) or not np.all(floor >= 0):
-            raise PrimitiveError(f"state_std_floor must be ({STATE_DIM},) and >= 0, got {floor}")
+        if self.follow_measure not in FOLLOW_MEASURES:
+            raise PrimitiveError(
+                f"follow_measure {self.follow_measure!r} is not one of {', '.join(FOLLOW_MEASURES)}"
+            )
+        smallest = 0.0 if self.follow_measure == "gaussian" else np.nextafter(0.0, 1.0)
+        if floor.shape != (STATE_DIM,) or not np.all(floor >= smallest):
+            raise PrimitiveError(
+                f"state_std_floor must be ({STATE_DIM},) and > 0 (>= 0 for the gaussian "
+                f"measure), got {floor}"
+            )
         object.__setattr__(self, "state_std_floor", floor)
         if not 0.0 < self.follow_prob < 1.0:
             raise PrimitiveError(f"follow_prob must be in (0, 1), got {self.follow_prob}")
@@ -193,8 +158,9 @@ class PrimitiveLibrary:
         state_cov_reg: float = 1e-8,
         follow_prob: float = 0.999,
         state_std_floor: ArrayLike | None = None,
+        follow_measure: FollowMeasure = "nearest",
     ) -> PrimitiveLibrary:
-        """Learn every primitive's ProMP and start/end state Gaussians from labelled segments.
+        """Learn every primitive's ProMP and start/end state distributions from labelled segments.
 
         Args:
             segments: for each primitive name, its demonstrated segments (at least one).
@@ -206,6 +172,7 @@ class PrimitiveLibrary:
             state_cov_reg: added to the diagonal of the start/end state covariances.
             follow_prob: chi-square quantile of ``can_follow``.
             state_std_floor: (8,) floor standard deviations; default 0.02 rad / 0.005 m.
+            follow_measure: ``"nearest"`` or ``"gaussian"`` (``primitives.continuity``).
 
         Returns:
             The library, primitives in the order of ``segments``.
@@ -231,15 +198,11 @@ class PrimitiveLibrary:
                 )
             except (PrimitiveError, AttributeError) as error:
                 raise PrimitiveError(f"primitive {name!r}: {error}") from error
-            start_mean, start_cov = _gaussian(
-                np.stack([s.start_state for s in demos]), state_cov_reg
-            )
-            end_mean, end_cov = _gaussian(np.stack([s.end_state for s in demos]), state_cov_reg)
-            primitives.append(
-                Primitive(name, kind, promp, start_mean, start_cov, end_mean, end_cov)
-            )
+            start = StateDistribution.from_samples([s.start_state for s in demos], state_cov_reg)
+            end = StateDistribution.from_samples([s.end_state for s in demos], state_cov_reg)
+            primitives.append(Primitive(name, kind, promp, start, end))
         floor = DEFAULT_STATE_STD_FLOOR if state_std_floor is None else state_std_floor
-        return cls(tuple(primitives), follow_prob, np.asarray(floor, dtype=float))
+        return cls(tuple(primitives), follow_prob, np.asarray(floor, dtype=float), follow_measure)
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -265,23 +228,23 @@ class PrimitiveLibrary:
 
     @property
     def follow_threshold(self) -> float:
-        """The largest squared Mahalanobis distance for which ``can_follow`` holds."""
+        """The largest follow distance for which ``can_follow`` holds."""
         return float(chi2.ppf(self.follow_prob, df=STATE_DIM))
 
     def follow_distance(self, first: str, second: str) -> float:
-        """Squared Mahalanobis distance between ``first``'s end and ``second``'s start state.
+        """Squared Mahalanobis distance between ``first``'s end and ``second``'s start.
 
         Args:
             first: the preceding primitive.
             second: the following primitive.
 
         Returns:
-            ``delta^T (end_cov + start_cov + diag(floor^2))^-1 delta`` (module docstring).
+            The distance under ``follow_measure`` (see ``primitives.continuity``).
         """
-        before, after = self[first], self[second]
-        delta = before.end_mean - after.start_mean
-        cov = before.end_cov + after.start_cov + np.diag(self.state_std_floor**2)
-        return float(delta @ np.linalg.solve(cov, delta))
+        end, start = self[first].end, self[second].start
+        if self.follow_measure == "gaussian":
+            return gaussian_follow_distance(end, start, self.state_std_floor)
+        return nearest_follow_distance(end, start, self.state_std_floor)
 
     def can_follow(self, first: str, second: str) -> bool:
         """Whether ``second`` may follow ``first``: the end and start states overlap.
@@ -312,12 +275,14 @@ class PrimitiveLibrary:
             entries.append({"name": primitive.name, "kind": primitive.kind, "promp": meta})
             for key, value in promp_arrays.items():
                 arrays[f"{index}/{key}"] = value
-            for key in ("start_mean", "start_cov", "end_mean", "end_cov"):
-                arrays[f"{index}/{key}"] = getattr(primitive, key)
+            for where in ("start", "end"):
+                for key in _STATE_ARRAYS:
+                    arrays[f"{index}/{where}_{key}"] = getattr(getattr(primitive, where), key)
         header = {
             "format": FILE_FORMAT,
             "version": FILE_VERSION,
             "follow_prob": self.follow_prob,
+            "follow_measure": self.follow_measure,
             "primitives": entries,
         }
         write_npz(path, header, arrays)
@@ -340,18 +305,17 @@ class PrimitiveLibrary:
                 prefix = f"{index}/"
                 own = {k[len(prefix) :]: v for k, v in arrays.items() if k.startswith(prefix)}
                 promp = ProMP.from_record(entry["promp"], own, where)
-                primitives.append(
-                    Primitive(
-                        name,
-                        entry["kind"],
-                        promp,
-                        own["start_mean"],
-                        own["start_cov"],
-                        own["end_mean"],
-                        own["end_cov"],
-                    )
-                )
-            return cls(tuple(primitives), float(header["follow_prob"]), arrays["state_std_floor"])
+                states = [
+                    StateDistribution(*(own[f"{side}_{key}"] for key in _STATE_ARRAYS))
+                    for side in ("start", "end")
+                ]
+                primitives.append(Primitive(name, entry["kind"], promp, *states))
+            return cls(
+                tuple(primitives),
+                float(header["follow_prob"]),
+                arrays["state_std_floor"],
+                header["follow_measure"],
+            )
         except (KeyError, TypeError) as error:
             raise PrimitiveError(
                 f"{source}: library entry {error} is missing or malformed"

@@ -7,9 +7,9 @@ covariance across DoFs (so joints are coupled). The phase runs over [0, 1] for t
 a demonstration of ``n`` samples gets phases ``linspace(0, 1, n)``, which normalises
 demonstrations of different durations. Velocities are ``dy/dt = (dPsi/dz) w / duration_s``.
 
-Basis: ``n_basis`` Gaussian RBFs with centres ``linspace(0, 1, n_basis)`` and standard deviation
-``basis_width`` (phase units), normalised to sum to one at every phase; constants are therefore
-represented exactly and no separate constant or linear term is used.
+Basis (:mod:`primitives.basis`): ``n_basis`` Gaussian RBFs with centres ``linspace(0, 1, n_basis)``
+and standard deviation ``basis_width`` (phase units), normalised to sum to one at every phase;
+constants are therefore represented exactly and no separate constant or linear term is used.
 """
 
 from __future__ import annotations
@@ -22,85 +22,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from primitives._arrays import as_cov, frozen_array
 from primitives._npzio import read_npz, write_npz
+from primitives.basis import rbf_basis, rbf_basis_derivative
 from primitives.errors import PrimitiveError
 
 FILE_FORMAT = "mpgrammar.promp"
 FILE_VERSION = 1
-
-
-def frozen_array(value: ArrayLike) -> NDArray[np.float64]:
-    """A read-only float copy of ``value``, so frozen dataclasses holding arrays stay immutable."""
-    array = np.array(value, dtype=float)
-    array.setflags(write=False)
-    return array
-
-
-def _phases(phases: ArrayLike) -> NDArray[np.float64]:
-    z = np.atleast_1d(np.asarray(phases, dtype=float))
-    if z.ndim != 1:
-        raise PrimitiveError(f"phases must be a scalar or a 1-D array, got shape {z.shape}")
-    return z
-
-
-def _raw_rbf(
-    phases: ArrayLike, n_basis: int, basis_width: float
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    z = _phases(phases)
-    centres = np.linspace(0.0, 1.0, n_basis) if n_basis > 1 else np.array([0.5])
-    offset = z[:, None] - centres[None, :]
-    exponent = -0.5 * (offset / basis_width) ** 2
-    # Shifting by the row maximum cancels in the normalisation and avoids 0/0 far outside [0, 1].
-    return np.exp(exponent - exponent.max(axis=1, keepdims=True)), offset
-
-
-def rbf_basis(phases: ArrayLike, n_basis: int, basis_width: float) -> NDArray[np.float64]:
-    """Normalised Gaussian RBFs.
-
-    Args:
-        phases: (n_phases,) phases, usually in [0, 1].
-        n_basis: number of basis functions (centres ``linspace(0, 1, n_basis)``).
-        basis_width: standard deviation of each RBF in phase units.
-
-    Returns:
-        (n_phases, n_basis) basis values; each row sums to one.
-    """
-    raw, _ = _raw_rbf(phases, n_basis, basis_width)
-    return raw / raw.sum(axis=1, keepdims=True)
-
-
-def rbf_basis_derivative(
-    phases: ArrayLike, n_basis: int, basis_width: float
-) -> NDArray[np.float64]:
-    """Phase derivatives of the normalised Gaussian RBFs of :func:`rbf_basis`.
-
-    Args:
-        phases: (n_phases,) phases.
-        n_basis: number of basis functions.
-        basis_width: standard deviation of each RBF in phase units.
-
-    Returns:
-        (n_phases, n_basis) derivatives with respect to the phase; each row sums to zero.
-    """
-    raw, offset = _raw_rbf(phases, n_basis, basis_width)
-    raw_derivative = -raw * offset / basis_width**2
-    total = raw.sum(axis=1, keepdims=True)
-    phi = raw / total
-    return raw_derivative / total - phi * raw_derivative.sum(axis=1, keepdims=True) / total
-
-
-def _as_cov(cov: ArrayLike, n_dofs: int, what: str) -> NDArray[np.float64]:
-    matrix = np.asarray(cov, dtype=float)
-    if matrix.ndim == 0:
-        matrix = np.eye(n_dofs) * float(matrix)
-    elif matrix.shape == (n_dofs,):
-        matrix = np.diag(matrix)
-    if matrix.shape != (n_dofs, n_dofs):
-        raise PrimitiveError(
-            f"{what}: covariance must be a scalar, ({n_dofs},) or ({n_dofs}, {n_dofs}), "
-            f"got shape {matrix.shape}"
-        )
-    return matrix
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -369,7 +297,7 @@ class ProMP:
             raise PrimitiveError(
                 f"condition: position must have {self.n_dofs} entries, got shape {target.shape}"
             )
-        observation_cov = _as_cov(position_cov, self.n_dofs, "condition")
+        observation_cov = as_cov(position_cov, self.n_dofs, "condition")
         phi = self.basis([phase])[0]
         size = self.weight_mean.size
         # cross = S Psi^T, (n_dofs * n_basis, n_dofs), without building the block matrix Psi.

@@ -85,15 +85,68 @@ def test_follow_relation_is_exactly_the_demonstrated_pairs(library: PrimitiveLib
     assert library.follow_threshold == pytest.approx(26.1245, abs=1e-3)
 
 
-def test_state_std_floor_regularises_a_single_demonstration() -> None:
+def test_gaussian_measure_needs_the_floor_for_a_single_demonstration() -> None:
     # One demo: all state covariances are ~0, so without the floor any offset is "far".
-    lib = PrimitiveLibrary.fit(synthetic_segments(np.random.default_rng(1), 1))
-    assert lib.can_follow("pick", "close")
-    tight = PrimitiveLibrary.fit(
-        synthetic_segments(np.random.default_rng(1), 1), state_std_floor=np.zeros(8)
-    )
+    segments = synthetic_segments(np.random.default_rng(1), 1)
+    lib = PrimitiveLibrary.fit(segments, follow_measure="gaussian")
+    assert lib.can_follow("pick", "close") and lib.can_follow("home", "pick")
+    tight = PrimitiveLibrary.fit(segments, follow_measure="gaussian", state_std_floor=np.zeros(8))
     assert tight.can_follow("pick", "close")  # shared boundary: exactly zero offset
     assert not tight.can_follow("home", "pick")  # 2 mrad home jitter over a zero covariance
+    with pytest.raises(PrimitiveError, match="> 0"):
+        PrimitiveLibrary.fit(segments, state_std_floor=np.zeros(8))
+
+
+def _still(state: np.ndarray, n_steps: int = 20) -> Segment:
+    return Segment(np.tile(state[:7], (n_steps, 1)), np.full(n_steps, state[7]), 0.2)
+
+
+def _move(start: np.ndarray, end: np.ndarray, n_steps: int = 50) -> Segment:
+    path = _motion(start, end, n_steps)
+    return Segment(path[:, :7], path[:, 7], 0.5)
+
+
+def test_nearest_measure_keeps_modes_apart_and_rare_transitions() -> None:
+    # "back" starts after "left" (19 demos), "right" (20) or "rare" (1 demo, away from both);
+    # "mid" ends between left and right. A pooled Gaussian of back's start covers mid; the
+    # mixture of demonstrated states does not.
+    rng = np.random.default_rng(3)
+    left, right = np.append(BOARD - 0.3, 0.08), np.append(BOARD + 0.3, 0.08)
+    rare = np.append(BOARD + 0.4 * np.array([1, -1, 1, -1, 1, -1, 1]), 0.08)
+    mid, home = np.append(BOARD, 0.08), np.append(HOME, 0.08)
+    segments: dict[str, list[Segment]] = {
+        "left": [],
+        "right": [],
+        "rare": [],
+        "mid": [],
+        "back": [],
+    }
+    for name, target, count in (("left", left, 19), ("right", right, 20), ("rare", rare, 1)):
+        for _ in range(count):
+            end = target + np.append(0.005 * rng.standard_normal(7), 0.0)
+            segments[name].append(_move(home, end))
+            segments["back"].append(_move(end, home))
+    segments["mid"] = [_move(home, mid + np.append(0.005 * rng.standard_normal(7), 0.0))]
+    nearest = PrimitiveLibrary.fit(segments)
+    gaussian = PrimitiveLibrary.fit(segments, follow_measure="gaussian")
+    for first in ("left", "right", "rare"):
+        assert nearest.can_follow(first, "back"), first
+    assert not nearest.can_follow("mid", "back")
+    assert gaussian.can_follow("mid", "back")  # the blur the nearest measure avoids
+    assert not gaussian.can_follow("rare", "back")  # 1 in 40: outside the pooled Gaussian
+    assert nearest.follow_distance("left", "back") == 0.0  # shared boundary states
+
+
+def test_nearest_distance_is_half_the_floor_scaled_squared_gap() -> None:
+    # Two single-state primitives 0.1 rad apart on joint 3: (0.1 / 0.02)^2 / 2 = 12.5.
+    a, b = np.append(HOME, 0.08), np.append(HOME, 0.08)
+    b[3] += 0.1
+    lib = PrimitiveLibrary.fit({"a": [_still(a)], "b": [_still(b)]})
+    assert lib.follow_distance("a", "b") == pytest.approx(12.5)
+    assert lib.can_follow("a", "b") and lib.can_follow("a", "a")
+    b[3] += 0.1  # 0.2 rad: 50 > 26.12
+    far = PrimitiveLibrary.fit({"a": [_still(a)], "b": [_still(b)]})
+    assert not far.can_follow("a", "b")
 
 
 def test_save_load_round_trips_exactly(library: PrimitiveLibrary, tmp_path: Path) -> None:
@@ -102,11 +155,14 @@ def test_save_load_round_trips_exactly(library: PrimitiveLibrary, tmp_path: Path
     loaded = PrimitiveLibrary.load(path)
     assert loaded.names == library.names
     assert loaded.follow_prob == library.follow_prob
+    assert loaded.follow_measure == library.follow_measure
     np.testing.assert_array_equal(loaded.state_std_floor, library.state_std_floor)
     for original, restored in zip(library, loaded, strict=True):
         assert (restored.name, restored.kind) == (original.name, original.kind)
-        for key in ("start_mean", "start_cov", "end_mean", "end_cov"):
-            np.testing.assert_array_equal(getattr(restored, key), getattr(original, key))
+        for side in ("start", "end"):
+            for key in ("mean", "cov", "samples"):
+                restored_array = getattr(getattr(restored, side), key)
+                np.testing.assert_array_equal(restored_array, getattr(getattr(original, side), key))
         for key in ("weight_mean", "weight_cov"):
             np.testing.assert_array_equal(
                 getattr(restored.promp, key), getattr(original.promp, key)
@@ -143,11 +199,16 @@ def test_truncated_library_file_is_named(
         PrimitiveLibrary.load(path)
 
 
-def test_wrong_version_library_file_is_named(library: PrimitiveLibrary, tmp_path: Path) -> None:
-    path = tmp_path / "future.npz"
+@pytest.mark.parametrize("version", [1, 3, "2"])
+def test_wrong_version_library_file_is_named(
+    library: PrimitiveLibrary, tmp_path: Path, version: object
+) -> None:
+    path = tmp_path / "other_version.npz"
     library.save(path)
-    _rewrite_header(path, version=2)
-    with pytest.raises(PrimitiveError, match=r"future\.npz.*version 2 is not supported"):
+    _rewrite_header(path, version=version)
+    with pytest.raises(
+        PrimitiveError, match=rf"other_version\.npz.*version {version!r} is not supported"
+    ):
         PrimitiveLibrary.load(path)
 
 

@@ -8,8 +8,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from primitives.basis import rbf_basis, rbf_basis_derivative
 from primitives.errors import PrimitiveError
-from primitives.promp import ProMP, rbf_basis, rbf_basis_derivative
+from primitives.promp import ProMP
 
 
 def noisy_sinusoids(

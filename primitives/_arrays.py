@@ -1,0 +1,34 @@
+"""Small array helpers shared by the primitives modules."""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from primitives.errors import PrimitiveError
+
+
+def frozen_array(value: ArrayLike) -> NDArray[np.float64]:
+    """A read-only float copy of ``value``, so frozen dataclasses holding arrays stay immutable."""
+    array = np.array(value, dtype=float)
+    array.setflags(write=False)
+    return array
+
+
+def as_cov(cov: ArrayLike, n_dofs: int, what: str) -> NDArray[np.float64]:
+    """A scalar (times identity), (n_dofs,) variances or (n_dofs, n_dofs) as a covariance matrix.
+
+    Raises:
+        PrimitiveError: naming ``what`` if the shape fits none of these.
+    """
+    matrix = np.asarray(cov, dtype=float)
+    if matrix.ndim == 0:
+        matrix = np.eye(n_dofs) * float(matrix)
+    elif matrix.shape == (n_dofs,):
+        matrix = np.diag(matrix)
+    if matrix.shape != (n_dofs, n_dofs):
+        raise PrimitiveError(
+            f"{what}: covariance must be a scalar, ({n_dofs},) or ({n_dofs}, {n_dofs}), "
+            f"got shape {matrix.shape}"
+        )
+    return matrix
