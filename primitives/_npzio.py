@@ -18,6 +18,12 @@ from primitives.errors import PrimitiveError
 HEADER_KEY = "header"
 
 
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
 def write_npz(
     path: str | os.PathLike[str], header: Mapping[str, Any], arrays: Mapping[str, NDArray]
 ) -> None:
@@ -38,6 +44,8 @@ def write_npz(
     try:
         with os.fdopen(fd, "wb") as handle:
             np.savez(handle, **payload)  # type: ignore[arg-type]
+        # mkstemp creates 0600; shipped files must be readable by others, as open() would make them.
+        os.chmod(tmp, 0o666 & ~_umask())
         os.replace(tmp, target)
     except BaseException:
         if os.path.exists(tmp):
@@ -46,14 +54,14 @@ def write_npz(
 
 
 def read_npz(
-    path: str | os.PathLike[str], file_format: str, version: int
+    path: str | os.PathLike[str], file_format: str, versions: tuple[int, ...]
 ) -> tuple[dict[str, Any], dict[str, NDArray]]:
     """Read a file written by :func:`write_npz`, checking its format name and version.
 
     Args:
         path: the file to read.
         file_format: the expected ``format`` entry of the header.
-        version: the only supported ``version`` entry of the header.
+        versions: the supported ``version`` entries of the header.
 
     Returns:
         The header and all arrays (loaded into memory).
@@ -81,9 +89,11 @@ def read_npz(
     if not isinstance(header, dict) or header.get("format") != file_format:
         found = header.get("format") if isinstance(header, dict) else None
         raise PrimitiveError(f"{source}: not a {file_format} file (format {found!r})")
-    if header.get("version") != version:
+    version = header.get("version")
+    if not isinstance(version, int) or isinstance(version, bool) or version not in versions:
+        readable = ", ".join(str(v) for v in versions)
         raise PrimitiveError(
-            f"{source}: {file_format} version {header.get('version')!r} is not supported "
-            f"(this mpgrammar reads version {version})"
+            f"{source}: {file_format} version {version!r} is not supported "
+            f"(this mpgrammar reads version {readable})"
         )
     return header, arrays

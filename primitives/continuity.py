@@ -46,25 +46,30 @@ class StateDistribution:
     Args:
         mean: (8,) mean state.
         cov: (8, 8) covariance.
-        samples: (n_demos, 8) the demonstrated states.
+        samples: (n_demos, 8) the demonstrated states; None when only the Gaussian is known
+            (a version-1 library file), which allows only the "gaussian" measure.
     """
 
     mean: NDArray[np.float64]
     cov: NDArray[np.float64]
-    samples: NDArray[np.float64]
+    samples: NDArray[np.float64] | None
 
     def __post_init__(self) -> None:
-        for attribute in ("mean", "cov", "samples"):
-            object.__setattr__(self, attribute, frozen_array(getattr(self, attribute)))
+        object.__setattr__(self, "mean", frozen_array(self.mean))
+        object.__setattr__(self, "cov", frozen_array(self.cov))
         if self.mean.shape != (STATE_DIM,) or self.cov.shape != (STATE_DIM, STATE_DIM):
             raise PrimitiveError(
                 f"state distribution needs mean ({STATE_DIM},) and cov ({STATE_DIM}, "
                 f"{STATE_DIM}), got {self.mean.shape} and {self.cov.shape}"
             )
-        if self.samples.ndim != 2 or self.samples.shape[1] != STATE_DIM or not self.samples.size:
+        if self.samples is None:
+            return
+        samples = frozen_array(self.samples)
+        if samples.ndim != 2 or samples.shape[1] != STATE_DIM or not samples.size:
             raise PrimitiveError(
-                f"state distribution needs samples (n >= 1, {STATE_DIM}), got {self.samples.shape}"
+                f"state distribution needs samples (n >= 1, {STATE_DIM}), got {samples.shape}"
             )
+        object.__setattr__(self, "samples", samples)
 
     @classmethod
     def from_samples(cls, samples: ArrayLike, cov_reg: float = 1e-8) -> StateDistribution:
@@ -115,6 +120,13 @@ def nearest_follow_distance(
 
     Returns:
         ``min_ij sum((end.samples[i] - start.samples[j])^2 / (2 floor^2))``.
+
+    Raises:
+        PrimitiveError: if a distribution has no samples.
     """
+    if end.samples is None or start.samples is None:
+        raise PrimitiveError(
+            "the nearest follow measure needs the demonstrated states (not in a version-1 file)"
+        )
     scaled = (end.samples[:, None, :] - start.samples[None, :, :]) / floor
     return float(np.min(np.sum(scaled**2, axis=2)) / 2.0)

@@ -41,9 +41,10 @@ from primitives.segment import Segment
 __all__ = ["Primitive", "PrimitiveLibrary", "Segment", "StateDistribution"]
 
 FILE_FORMAT = "mpgrammar.primitive_library"
-# Version 2 added the demonstrated start/end states and the follow measure.
+# Version 2 added the demonstrated start/end states and the follow measure; version-1 files
+# (Gaussians only) are still read, with the "gaussian" measure.
 FILE_VERSION = 2
-_STATE_ARRAYS = ("mean", "cov", "samples")
+READABLE_VERSIONS = (1, 2)
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -144,6 +145,13 @@ class PrimitiveLibrary:
         object.__setattr__(self, "state_std_floor", floor)
         if not 0.0 < self.follow_prob < 1.0:
             raise PrimitiveError(f"follow_prob must be in (0, 1), got {self.follow_prob}")
+        if self.follow_measure == "nearest":
+            for primitive in self.primitives:
+                if primitive.start.samples is None or primitive.end.samples is None:
+                    raise PrimitiveError(
+                        f"primitive {primitive.name!r}: the nearest follow measure needs the "
+                        "demonstrated start and end states"
+                    )
 
     @classmethod
     def fit(
@@ -275,9 +283,12 @@ class PrimitiveLibrary:
             entries.append({"name": primitive.name, "kind": primitive.kind, "promp": meta})
             for key, value in promp_arrays.items():
                 arrays[f"{index}/{key}"] = value
-            for where in ("start", "end"):
-                for key in _STATE_ARRAYS:
-                    arrays[f"{index}/{where}_{key}"] = getattr(getattr(primitive, where), key)
+            for side in ("start", "end"):
+                state = getattr(primitive, side)
+                arrays[f"{index}/{side}_mean"] = state.mean
+                arrays[f"{index}/{side}_cov"] = state.cov
+                if state.samples is not None:
+                    arrays[f"{index}/{side}_samples"] = state.samples
         header = {
             "format": FILE_FORMAT,
             "version": FILE_VERSION,
@@ -295,7 +306,7 @@ class PrimitiveLibrary:
             PrimitiveError: naming ``path`` if it is missing, truncated, not a library, of another
                 version, or inconsistent.
         """
-        header, arrays = read_npz(path, FILE_FORMAT, FILE_VERSION)
+        header, arrays = read_npz(path, FILE_FORMAT, READABLE_VERSIONS)
         source = str(path)
         try:
             primitives = []
@@ -306,15 +317,17 @@ class PrimitiveLibrary:
                 own = {k[len(prefix) :]: v for k, v in arrays.items() if k.startswith(prefix)}
                 promp = ProMP.from_record(entry["promp"], own, where)
                 states = [
-                    StateDistribution(*(own[f"{side}_{key}"] for key in _STATE_ARRAYS))
+                    StateDistribution(
+                        own[f"{side}_mean"], own[f"{side}_cov"], own.get(f"{side}_samples")
+                    )
                     for side in ("start", "end")
                 ]
                 primitives.append(Primitive(name, entry["kind"], promp, *states))
+            measure: FollowMeasure = (
+                "gaussian" if header["version"] == 1 else header["follow_measure"]
+            )
             return cls(
-                tuple(primitives),
-                float(header["follow_prob"]),
-                arrays["state_std_floor"],
-                header["follow_measure"],
+                tuple(primitives), float(header["follow_prob"]), arrays["state_std_floor"], measure
             )
         except (KeyError, TypeError) as error:
             raise PrimitiveError(

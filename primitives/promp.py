@@ -395,5 +395,5 @@ class ProMP:
         Raises:
             PrimitiveError: naming ``path`` if it is missing, truncated or of another version.
         """
-        header, arrays = read_npz(path, FILE_FORMAT, FILE_VERSION)
+        header, arrays = read_npz(path, FILE_FORMAT, (FILE_VERSION,))
         return cls.from_record(header, arrays, str(path))

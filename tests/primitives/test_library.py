@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import json
+import os
+import stat
 from pathlib import Path
 
 import numpy as np
@@ -199,7 +201,7 @@ def test_truncated_library_file_is_named(
         PrimitiveLibrary.load(path)
 
 
-@pytest.mark.parametrize("version", [1, 3, "2"])
+@pytest.mark.parametrize("version", [0, 3, "2", None])
 def test_wrong_version_library_file_is_named(
     library: PrimitiveLibrary, tmp_path: Path, version: object
 ) -> None:
@@ -260,3 +262,44 @@ def test_values_are_immutable(library: PrimitiveLibrary) -> None:
     segment = Segment(source, np.zeros(5), 1.0)
     source[0, 0] = 3.0  # the segment holds its own copy
     assert segment.qpos[0, 0] == 0.0
+
+
+def test_version_1_file_is_read_with_the_gaussian_measure(
+    library: PrimitiveLibrary, tmp_path: Path
+) -> None:
+    # Version 1 stored only the Gaussians: no "*_samples" arrays, no "follow_measure".
+    path = tmp_path / "v1.npz"
+    library.save(path)
+    with np.load(path) as data:
+        arrays = {key: data[key] for key in data.files if not key.endswith("_samples")}
+    header = json.loads(str(arrays["header"]))
+    header["version"] = 1
+    del header["follow_measure"]
+    arrays["header"] = np.array(json.dumps(header))
+    with open(path, "wb") as handle:
+        np.savez(handle, **arrays)
+    old = PrimitiveLibrary.load(path)
+    assert old.follow_measure == "gaussian"
+    assert old["home"].start.samples is None
+    gaussian = PrimitiveLibrary(library.primitives, follow_measure="gaussian")
+    assert old.follow_relation() == gaussian.follow_relation()
+
+
+def test_version_2_file_without_samples_is_named(library: PrimitiveLibrary, tmp_path: Path) -> None:
+    path = tmp_path / "nosamples.npz"
+    library.save(path)
+    with np.load(path) as data:
+        arrays = {key: data[key] for key in data.files if key != "1/start_samples"}
+    with open(path, "wb") as handle:
+        np.savez(handle, **arrays)
+    with pytest.raises(PrimitiveError, match=r"nosamples\.npz: primitive 'close'.*demonstrated"):
+        PrimitiveLibrary.load(path)
+
+
+def test_saved_file_honours_the_umask(library: PrimitiveLibrary, tmp_path: Path) -> None:
+    previous = os.umask(0o022)
+    try:
+        library.save(tmp_path / "shipped.npz")
+    finally:
+        os.umask(previous)
+    assert stat.S_IMODE((tmp_path / "shipped.npz").stat().st_mode) == 0o644
