@@ -239,3 +239,15 @@ def test_ridge_shrinks_toward_the_demonstration_level_not_zero() -> None:
         base = ProMP.fit(trajectories, durations, ridge=ridge).trajectory(100)
         moved = ProMP.fit(shifted, durations, ridge=ridge).trajectory(100)
         np.testing.assert_allclose(moved, base - 2.356, atol=1e-9)
+
+
+def test_conditioning_on_start_and_goal_meets_both() -> None:
+    rng = np.random.default_rng(12)
+    trajectories, durations = noisy_sinusoids(rng, 10, 7, noise=0.005)
+    promp = ProMP.fit(trajectories, durations)
+    start = promp.mean_position([0.0])[0] + 0.1
+    goal = promp.mean_position([1.0])[0] - 0.1
+    both = promp.condition_on_start(start).condition(1.0, goal, 1e-10)
+    path = both.trajectory(40)
+    np.testing.assert_allclose(path[0], start, atol=1e-5)
+    np.testing.assert_allclose(path[-1], goal, atol=1e-5)
