@@ -19,6 +19,7 @@ COMMAND_MODULES = [
     "experiments.commands.grammar_commands",
     "experiments.commands.demos_commands",
     "experiments.commands.agent_commands",
+    "experiments.commands.bench_commands",
 ]
 
 

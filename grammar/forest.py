@@ -171,6 +171,32 @@ class ParseForest:
                 inside[v] = top + log(sum([exp(x - top) for x in values]))
         return inside
 
+    @cached_property
+    def _single_tree(self) -> tuple[list[int], list[int]] | None:
+        """``(productions, uses)`` when the sequence has exactly one tree, else None.
+
+        A walk from the root that meets a node with two alternatives stops: every alternative
+        of a node reachable from the root completes to a tree, so that means >= 2 trees.
+        """
+        if self.size == 0:
+            return None
+        starts, left, right, prod = self._alt_start, self._left, self._right, self._prod
+        uses: dict[int, int] = {}
+        stack = [self.size - 1]
+        while stack:
+            v = stack.pop()
+            a = starts[v]
+            if starts[v + 1] - a != 1:
+                return None
+            p = prod[a]
+            if p >= 0:
+                uses[p] = uses.get(p, 0) + 1
+            if left[a] >= 0:
+                stack.append(left[a])
+            if right[a] >= 0:
+                stack.append(right[a])
+        return list(uses), list(uses.values())
+
     def log_inside_with(self, log_probs: NDArray[np.float64]) -> float:
         """The inside log-probability under other probabilities of the same productions.
 
@@ -180,6 +206,9 @@ class ParseForest:
         if self.size == 0:
             return _NEG_INF
         lp = self._check(log_probs)
+        single = self._single_tree
+        if single is not None:
+            return sum([lp[p] * n for p, n in zip(*single, strict=True)])
         if self._plan is not None:
             return float(self._plan.inside(np.asarray(lp[:-1]))[0][self.size - 1])
         return self._inside(lp)[self.size - 1]
@@ -203,6 +232,13 @@ class ParseForest:
         if size == 0:
             return _NEG_INF, counts
         lp = self._check(self.grammar_log_probs if log_probs is None else log_probs)
+        single = self._single_tree
+        if single is not None:  # one tree: its log-probability, and its uses as the counts
+            productions, uses = single
+            log_z = sum([lp[p] * n for p, n in zip(productions, uses, strict=True)])
+            if log_z > _NEG_INF:
+                counts[productions] = uses
+            return log_z, counts
         if self._plan is not None:
             return self._plan.counts(np.asarray(lp[:-1]), size - 1)
         inside = self._inside(lp)

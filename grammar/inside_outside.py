@@ -145,65 +145,113 @@ def inside_outside(
         GrammarError: a demonstration has a symbol that is not a terminal, or has probability 0
             (no parse, or only parses through probability-0 productions) under ``grammar``.
     """
-    distinct = count_distinct(demos)
-    if not distinct:
-        raise GrammarError("inside_outside needs at least one demonstration")
-    parsed = parse_all(grammar, distinct, forests)
-    sequences = list(distinct)
-    weights = [float(distinct[s]) for s in sequences]
-    forest_list = [parsed[s] for s in sequences]
-    productions = grammar.productions
-    lhs_index = np.array([grammar.nonterminals.index(p.lhs) for p in productions])
-    n_nt = len(grammar.nonterminals)
-    probs = np.array([p.prob for p in productions], dtype=np.float64)
-
-    def e_step(probs: NDArray[np.float64]) -> tuple[float, NDArray[np.float64]]:
-        with np.errstate(divide="ignore"):
-            log_probs = np.log(probs)
-        total = 0.0
-        counts = np.zeros(len(productions))
-        for weight, forest in zip(weights, forest_list, strict=True):
-            log_inside, expected = forest.expected_counts(log_probs)
-            if log_inside == _NEG_INF:
-                return _NEG_INF, counts
-            total += weight * log_inside
-            counts += weight * expected
-        return total, counts
-
-    def m_step(counts: NDArray[np.float64], probs: NDArray[np.float64]) -> NDArray[np.float64]:
-        totals = np.bincount(lhs_index, weights=counts, minlength=n_nt)[lhs_index]
-        used = totals > 0.0
-        new = probs.copy()
-        new[used] = counts[used] / totals[used]
-        return new
-
-    likelihood, counts = e_step(probs)
+    problem = EMProblem(grammar, demos, forests)
+    probs = problem.initial_probs
+    likelihood, counts = problem.e_step(probs)
     if likelihood == _NEG_INF:
-        with np.errstate(divide="ignore"):
-            log_probs = np.log(probs)
-        for sequence, forest in zip(sequences, forest_list, strict=True):
-            if forest.log_inside_with(log_probs) == _NEG_INF:
-                shown = " ".join(sequence[:12]) + (" ..." if len(sequence) > 12 else "")
-                raise GrammarError(
-                    f"demonstration '{shown}' has probability 0 under the grammar "
-                    f"({'no parse' if forest.parse_count == 0 else 'only probability-0 parses'})"
-                )
+        problem.raise_for_impossible(probs)
     history = [float(likelihood)]
     rounds = 0
     while rounds < max_rounds:
-        new_probs = m_step(counts, probs)
-        new_likelihood, new_counts = e_step(new_probs)
+        new_probs = problem.m_step(counts, probs)
+        new_likelihood, new_counts = problem.e_step(new_probs)
         rounds += 1
         history.append(float(new_likelihood))
         probs, counts = new_probs, new_counts
         if new_likelihood - likelihood < tolerance:
             break
         likelihood = new_likelihood
-    fitted = Grammar(
-        tuple(
-            Production(p.lhs, p.rhs, float(prob))
-            for p, prob in zip(productions, probs, strict=True)
-        ),
-        grammar.start,
-    )
-    return InsideOutsideResult(fitted, history[-1], rounds, tuple(history))
+    return InsideOutsideResult(problem.grammar_with(probs), history[-1], rounds, tuple(history))
+
+
+class EMProblem:
+    """The fixed part of inside-outside: distinct sequences, multiplicities, forests.
+
+    :func:`inside_outside` is a loop over :meth:`e_step` and :meth:`m_step`; they are public
+    for callers (and the benchmark) that drive rounds themselves.
+
+    Args:
+        grammar: the PCFG whose structure is kept.
+        demos: the demonstrations; duplicates count.
+        forests: already parsed forests keyed by sequence (the rest are parsed).
+
+    Raises:
+        GrammarError: no demonstrations, or a symbol that is not a terminal.
+    """
+
+    def __init__(
+        self,
+        grammar: Grammar,
+        demos: Iterable[Sequence[str]],
+        forests: Mapping[tuple[str, ...], ParseForest] | None = None,
+    ) -> None:
+        distinct = count_distinct(demos)
+        if not distinct:
+            raise GrammarError("inside_outside needs at least one demonstration")
+        parsed = parse_all(grammar, distinct, forests)
+        self.grammar = grammar
+        self.sequences = list(distinct)
+        self.weights = [float(distinct[s]) for s in self.sequences]
+        self.forests = [parsed[s] for s in self.sequences]
+        position = {lhs: i for i, lhs in enumerate(grammar.nonterminals)}
+        self.lhs_index = np.array([position[p.lhs] for p in grammar.productions])
+        self.initial_probs = np.array([p.prob for p in grammar.productions], dtype=np.float64)
+
+    def e_step(self, probs: NDArray[np.float64]) -> tuple[float, NDArray[np.float64]]:
+        """Log-likelihood and expected production counts (weighted by multiplicity).
+
+        Args:
+            probs: (n_productions,) probabilities aligned with ``grammar.productions``.
+
+        Returns:
+            ``(log_likelihood, counts)``; ``(-inf, zeros)`` if some sequence has probability 0.
+        """
+        with np.errstate(divide="ignore"):
+            log_probs = np.log(probs)
+        total = 0.0
+        counts = np.zeros(len(probs))
+        for weight, forest in zip(self.weights, self.forests, strict=True):
+            log_inside, expected = forest.expected_counts(log_probs)
+            if log_inside == _NEG_INF:
+                return _NEG_INF, np.zeros(len(probs))
+            total += weight * log_inside
+            counts += weight * expected
+        return total, counts
+
+    def m_step(
+        self, counts: NDArray[np.float64], probs: NDArray[np.float64]
+    ) -> NDArray[np.float64]:
+        """New probabilities: each count over its nonterminal's total (unused: unchanged)."""
+        lhs_index = self.lhs_index
+        totals = np.bincount(lhs_index, weights=counts)[lhs_index]
+        used = totals > 0.0
+        new = probs.copy()
+        new[used] = counts[used] / totals[used]
+        return new
+
+    def grammar_with(self, probs: NDArray[np.float64]) -> Grammar:
+        """The grammar with these probabilities (same productions, same order)."""
+        productions = self.grammar.productions
+        return Grammar(
+            tuple(
+                Production(p.lhs, p.rhs, float(prob))
+                for p, prob in zip(productions, probs, strict=True)
+            ),
+            self.grammar.start,
+        )
+
+    def raise_for_impossible(self, probs: NDArray[np.float64]) -> None:
+        """Raise for the first sequence of probability 0.
+
+        Raises:
+            GrammarError: naming the sequence and why.
+        """
+        with np.errstate(divide="ignore"):
+            log_probs = np.log(probs)
+        for sequence, forest in zip(self.sequences, self.forests, strict=True):
+            if forest.log_inside_with(log_probs) == _NEG_INF:
+                shown = " ".join(sequence[:12]) + (" ..." if len(sequence) > 12 else "")
+                why = "no parse" if forest.parse_count == 0 else "only probability-0 parses"
+                raise GrammarError(
+                    f"demonstration '{shown}' has probability 0 under the grammar ({why})"
+                )

@@ -1,0 +1,37 @@
+"""``mpgrammar bench NAME``: run a benchmark under ``experiments/benchmarks/`` and print it.
+
+Add a benchmark by adding one entry to ``BENCHMARKS``: a name and a function returning the exit
+status (import inside the function so that ``mpgrammar --help`` stays fast).
+"""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Callable
+
+
+def _parser() -> int:
+    from experiments.benchmarks.parser import main
+
+    return main()
+
+
+BENCHMARKS: dict[str, Callable[[], int]] = {
+    "parser": _parser,
+}
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    bench = subparsers.add_parser("bench", help="run a benchmark and print its table")
+    bench.add_argument("name", choices=[*BENCHMARKS, "all"], help="which benchmark ('all': each)")
+    bench.set_defaults(handler=bench_command)
+
+
+def bench_command(args: argparse.Namespace) -> int:
+    names = list(BENCHMARKS) if args.name == "all" else [args.name]
+    status = 0
+    for name in names:
+        if len(names) > 1:
+            print(f"## {name}\n")
+        status = max(status, BENCHMARKS[name]())
+    return status
