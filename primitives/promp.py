@@ -304,6 +304,12 @@ class ProMP:
         cross = self.weight_cov.reshape(size, self.n_dofs, self.n_basis) @ phi
         innovation_cov = cross.T.reshape(self.n_dofs, self.n_dofs, self.n_basis) @ phi
         innovation_cov = innovation_cov + observation_cov
+        eigenvalues = np.linalg.eigvalsh(innovation_cov)
+        if not eigenvalues[0] > 1e-12 * max(eigenvalues[-1], 1e-300):
+            raise PrimitiveError(
+                f"condition at phase {phase}: the ProMP has (almost) no variance there to move "
+                "(already conditioned, or fitted with cov_reg = 0); pass position_cov > 0"
+            )
         gain = np.linalg.solve(innovation_cov, cross.T).T
         predicted = self.weight_mean.reshape(self.n_dofs, self.n_basis) @ phi
         mean = self.weight_mean + gain @ (target - predicted)
@@ -311,8 +317,13 @@ class ProMP:
         cov = 0.5 * (cov + cov.T)
         return ProMP(mean, cov, self.n_dofs, self.n_basis, self.basis_width, self.duration_s)
 
-    def condition_on_start(self, qpos: ArrayLike, cov: ArrayLike = 1e-10) -> ProMP:
+    def condition_on_start(self, qpos: ArrayLike, cov: ArrayLike = 0.0) -> ProMP:
         """Condition on the current state at phase 0, so the movement starts where the robot is.
+
+        With the default ``cov = 0`` the start is met exactly, even in directions in which the
+        demonstrations did not vary (there only ``cov_reg`` lets the weights move; a small
+        positive ``cov`` of the order of ``cov_reg`` would leave a visible fraction of the
+        offset unmet).
 
         Args:
             qpos: (n_dofs,) current positions.

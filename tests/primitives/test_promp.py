@@ -247,7 +247,26 @@ def test_conditioning_on_start_and_goal_meets_both() -> None:
     promp = ProMP.fit(trajectories, durations)
     start = promp.mean_position([0.0])[0] + 0.1
     goal = promp.mean_position([1.0])[0] - 0.1
-    both = promp.condition_on_start(start).condition(1.0, goal, 1e-10)
+    both = promp.condition_on_start(start).condition(1.0, goal, 0.0)
     path = both.trajectory(40)
     np.testing.assert_allclose(path[0], start, atol=1e-5)
     np.testing.assert_allclose(path[-1], goal, atol=1e-5)
+    with pytest.raises(PrimitiveError, match="no variance"):
+        both.condition_on_start(start + 0.1)  # phase 0 is already pinned
+    # A noisy observation of a pinned start barely moves it (prior variance << 1e-4).
+    np.testing.assert_allclose(
+        both.condition_on_start(start + 0.1, 1e-4).trajectory(2)[0], start, atol=1e-3
+    )
+
+
+def test_condition_on_start_is_exact_where_the_demos_never_varied() -> None:
+    # All demos start at the same pose, so little but cov_reg (1e-8) lets the start move: an
+    # observation covariance of 1e-10 leaves part of the offset unmet; the default 0 meets it.
+    rng = np.random.default_rng(13)
+    trajectories, durations = noisy_sinusoids(rng, 10, 7, noise=0.0)
+    pinned = [t - t[0] for t in trajectories]
+    promp = ProMP.fit(pinned, durations)
+    start = np.full(7, 0.05)
+    np.testing.assert_allclose(promp.condition_on_start(start).trajectory(30)[0], start, atol=1e-8)
+    loose = promp.condition_on_start(start, 1e-10).trajectory(30)[0]
+    assert np.abs(loose - start).max() > 1e-5
