@@ -1,0 +1,147 @@
+"""``mpgrammar parse | next | sample | fit | bench``: outputs and error paths."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from experiments.cli import main
+from grammar.demos import read_demos
+from grammar.inside_outside import inside_outside
+from grammar.text import parse_grammar, read_grammar
+
+DATA = Path(__file__).resolve().parents[2] / "experiments" / "data"
+TICTACTOE = str(DATA / "tictactoe_fig4b.pcfg")
+SENTENCE = "pick_near close place_left open home"
+
+
+def run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
+    status = main(list(argv))
+    out, err = capsys.readouterr()
+    return status, out, err
+
+
+def test_parse_json(capsys):
+    status, out, _ = run(capsys, "parse", TICTACTOE, "--seq", SENTENCE, "--json")
+    report = json.loads(out)
+    assert status == 0
+    assert report["parses"] == 1
+    assert report["log_inside"] == pytest.approx(math.log(0.4 * 0.47))
+    assert report["log_average"] == pytest.approx(report["log_inside"])
+    assert report["viterbi"]["log_prob"] == pytest.approx(report["log_inside"])
+    assert report["viterbi"]["tree"] == (
+        "(START (MOVE pick_near (TO (LEFT close place_left open) home)))"
+    )
+
+
+def test_parse_outside_the_language(capsys):
+    status, out, _ = run(capsys, "parse", TICTACTOE, "--seq", "pick_near home", "--json")
+    assert status == 0
+    assert json.loads(out) == {
+        "log_inside": None,
+        "log_average": None,
+        "parses": 0,
+        "viterbi": None,
+    }
+    status, out, _ = run(capsys, "parse", TICTACTOE, "--seq", "pick_near home")
+    assert status == 0 and "not in the language" in out
+
+
+def test_parse_readable_report(capsys):
+    status, out, _ = run(capsys, "parse", TICTACTOE, "--seq", SENTENCE)
+    assert status == 0 and "parses:      1" in out and "(START (MOVE" in out
+
+
+def test_next_json_and_empty_prefix(capsys):
+    status, out, _ = run(capsys, "next", TICTACTOE, "--prefix", "pick_near close", "--json")
+    distribution = json.loads(out)["distribution"]
+    assert status == 0
+    assert distribution["place_left"] == pytest.approx(0.47)
+    assert distribution["place_right"] == pytest.approx(0.53)
+    assert math.fsum(distribution.values()) == pytest.approx(1.0)
+    status, out, _ = run(capsys, "next", TICTACTOE, "--prefix", "", "--json")
+    distribution = json.loads(out)["distribution"]
+    assert distribution["pick_far"] == pytest.approx(0.6) and distribution["<end>"] == 0.0
+    status, out, _ = run(capsys, "next", TICTACTOE, "--prefix", SENTENCE)
+    assert status == 0 and out.strip() == "1.000000  <end>"
+
+
+def test_next_impossible_prefix_exits_1(capsys):
+    status, out, err = run(capsys, "next", TICTACTOE, "--prefix", "home", "--json")
+    assert status == 1 and out == ""
+    assert err.count("\n") == 1 and "no sentence of the language starts with 'home'" in err
+
+
+def test_sample_is_reproducible(capsys):
+    _, first, _ = run(capsys, "sample", TICTACTOE, "-n", "5", "--seed", "3")
+    _, again, _ = run(capsys, "sample", TICTACTOE, "-n", "5", "--seed", "3")
+    lines = first.splitlines()
+    assert first == again and len(lines) == 5
+    assert all(len(line.split()) == 5 for line in lines)
+
+
+def test_fit_prints_the_reestimated_grammar(capsys):
+    demos = str(DATA / "tictactoe.demos")
+    status, out, err = run(capsys, "fit", TICTACTOE, demos, "--max-rounds", "3")
+    assert status == 0 and "inside-outside" in err
+    expected = inside_outside(read_grammar(TICTACTOE), read_demos(demos), max_rounds=3)
+    assert parse_grammar(out) == expected.grammar
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["parse", "missing.pcfg", "--seq", "a"], "missing.pcfg: cannot read grammar"),
+        (["parse", TICTACTOE, "--seq", "pik_near close"], "--seq: symbol 'pik_near'"),
+        (["parse", TICTACTOE, "--seq", "MOVE"], "'MOVE' at position 1 is a nonterminal"),
+        (
+            ["next", TICTACTOE, "--prefix", "pick_near nope"],
+            "--prefix: symbol 'nope' at position 2",
+        ),
+        (["sample", TICTACTOE, "-n", "-1"], "-n must be >= 0"),
+        (["fit", TICTACTOE, "missing.demos"], "missing.demos: cannot read demonstrations"),
+    ],
+)
+def test_user_mistakes_exit_2_with_one_line(capsys, argv, message):
+    status, out, err = run(capsys, *argv)
+    assert status == 2 and out == ""
+    assert err.count("\n") == 1 and message in err and "Traceback" not in err
+
+
+def test_malformed_files_name_file_and_line(capsys, tmp_path):
+    grammar = tmp_path / "bad.pcfg"
+    grammar.write_text("S -> a [0.5] | b [0.4]\n", encoding="utf-8")
+    status, _, err = run(capsys, "parse", str(grammar), "--seq", "a")
+    assert status == 2 and f"{grammar}:1: rule S: probabilities sum to 0.9" in err
+    grammar.write_text("# header\nS -> a b\n  nonsense\n", encoding="utf-8")
+    status, _, err = run(capsys, "sample", str(grammar))
+    assert status == 2 and f"{grammar}:3: expected 'LHS -> production'" in err
+    demos = tmp_path / "d.demos"
+    demos.write_text("# two demos\npick_near close place_left open home\npick_near clse\n")
+    status, _, err = run(capsys, "fit", TICTACTOE, str(demos))
+    assert status == 2 and f"{demos}:3: unknown primitive 'clse'" in err
+    demos.write_text("pick_near close place_left open home\n\npick_near home\n")
+    status, _, err = run(capsys, "fit", TICTACTOE, str(demos))
+    assert status == 2 and f"{demos}:3: not in the language" in err
+
+
+def test_no_traceback_in_a_real_process(tmp_path):
+    result = subprocess.run(
+        [sys.executable, "-m", "experiments.cli", "parse", str(tmp_path / "x.pcfg"), "--seq", "a"],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert result.returncode == 2
+    assert result.stderr.count("\n") == 1 and "Traceback" not in result.stderr
+
+
+def test_bench_lists_the_parser_benchmark():
+    from experiments.commands.bench_commands import BENCHMARKS
+
+    assert "parser" in BENCHMARKS and callable(BENCHMARKS["parser"])
