@@ -29,8 +29,9 @@ from primitives.hand import GRIPPER_OPEN_M
 from primitives.library import PrimitiveLibrary
 
 DATA_DIR = Path(__file__).parent / "data"
-#: The arm is "at home" when every joint is this close to the home keyframe.
-HOME_TOLERANCE_RAD = 0.1
+#: The arm is "at home" when the point between the fingers is this close to where it is in the
+#: home keyframe (a hand pose: the redundant joints may differ).
+HOME_RADIUS_M = 0.05
 
 
 @cache
@@ -131,7 +132,10 @@ class PrimitiveEnv(gym.Env[NDArray[np.float64], np.int64]):
         self._primitives = [self.library[name] for name in self.primitive_names]
         self.scene = self._make_scene()
         self.model, self.data = self.scene.model, self.scene.data
-        self._home_qpos = self.model.key("home").qpos[self.scene.arm_qpos_adr].copy()
+        home = mujoco.MjData(self.model)
+        mujoco.mj_resetDataKeyframe(self.model, home, self.model.key("home").id)
+        mujoco.mj_kinematics(self.model, home)
+        self._home_hand = home.site_xpos[self.scene.hand_site].copy()
         self.layout = self._observation_layout()
         self.action_space = gym.spaces.Discrete(len(self.primitive_names))
         self.observation_space = self.layout.space()
@@ -291,9 +295,9 @@ class PrimitiveEnv(gym.Env[NDArray[np.float64], np.int64]):
         return bool(self.data.ctrl[7] + self.data.ctrl[8] < 0.5 * GRIPPER_OPEN_M)
 
     def _at_home(self) -> bool:
-        """Every arm joint is within ``HOME_TOLERANCE_RAD`` of the home posture."""
-        qpos = self.data.qpos[self.scene.arm_qpos_adr]
-        return bool(np.max(np.abs(qpos - self._home_qpos)) < HOME_TOLERANCE_RAD)
+        """The hand is within ``HOME_RADIUS_M`` of its home position."""
+        offset = self.data.site_xpos[self.scene.hand_site] - self._home_hand
+        return bool(np.linalg.norm(offset) < HOME_RADIUS_M)
 
     # --- pickling: constructor arguments plus the full simulation and task state ------------
 

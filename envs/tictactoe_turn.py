@@ -85,7 +85,8 @@ class TicTacToeTurnEnv(PrimitiveEnv):
     ## Rewards
     +1 (term ``"turn"``) when, after a primitive, a stone rests (speed < 5 cm/s, not held) in a
     target cell that was free at reset, the gripper is open and holds nothing, and the arm is at
-    home (every joint within 0.1 rad of the home keyframe); 0 otherwise. The terms are in
+    home (the point between the fingers within 5 cm of its position in the home keyframe);
+    0 otherwise. The terms are in
     ``info["reward_terms"]``.
 
     ## Starting State

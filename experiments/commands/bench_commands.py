@@ -16,8 +16,15 @@ def _parser() -> int:
     return main()
 
 
+def _envs() -> int:
+    from experiments.benchmarks.envs import main
+
+    return main()
+
+
 BENCHMARKS: dict[str, Callable[[], int]] = {
     "parser": _parser,
+    "envs": _envs,
 }
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import pickle
 import subprocess
 import sys
@@ -120,3 +121,45 @@ def test_unknown_action_is_a_clear_error() -> None:
         env.step(7)
     with pytest.raises(EnvError, match="not in 0..6"):
         env.step(0.5)
+
+
+# A partial of gym.make pickles by reference, and "envs:" makes a spawned worker import envs.
+_make_tictactoe = functools.partial(gym.make, "envs:MPGrammar/TicTacToeTurn-v0")
+
+
+@pytest.mark.slow
+def test_vector_envs_in_subprocesses_match_one_process() -> None:
+    """gymnasium's AsyncVectorEnv and SB3's SubprocVecEnv (2 workers) give the single env's obs."""
+    from stable_baselines3.common.vec_env import SubprocVecEnv
+
+    actions = [0, 5, 2]  # pick_near close place_left
+    single = _make_tictactoe()
+    expected = []
+    for seed in (11, 12):
+        obs, _ = single.reset(seed=seed)
+        trajectory = [obs]
+        for action in actions:
+            trajectory.append(single.step(action)[0])
+        expected.append(np.stack(trajectory))
+    expected_steps = np.stack(expected, axis=1)  # (n_steps + 1, n_envs, obs_dim)
+
+    vec = gym.vector.AsyncVectorEnv([_make_tictactoe, _make_tictactoe])
+    try:
+        got = [vec.reset(seed=[11, 12])[0]]
+        for action in actions:
+            got.append(vec.step(np.array([action, action]))[0])
+    finally:
+        vec.close()
+    np.testing.assert_array_equal(np.stack(got), expected_steps)
+
+    sb3 = SubprocVecEnv([_make_tictactoe, _make_tictactoe])
+    try:
+        sb3.seed(11)  # SB3 seeds worker i with seed + i at the next reset
+        got = [sb3.reset()]
+        for action in actions:
+            got.append(sb3.step(np.array([action, action]))[0])
+        masks = sb3.env_method("action_masks")
+    finally:
+        sb3.close()
+    np.testing.assert_array_equal(np.stack(got), expected_steps)
+    assert [mask.tolist() for mask in masks] == [[False, False, True, True, True, False, True]] * 2
