@@ -53,21 +53,22 @@ class Budget:
     induction_iterations: int = 400
 
 
+# ci: sized for <= 20 minutes on a 2-core machine (~40 ms per primitive step on one core).
 BUDGETS = {
     "ci": Budget(
         "ci",
-        ppo_steps={"tictactoe": 1536, "toolbox": 1536},
-        eval_every={"tictactoe": 256, "toolbox": 512},
+        ppo_steps={"tictactoe": 3072, "toolbox": 2048},
+        eval_every={"tictactoe": 512, "toolbox": 1024},
         curve_episodes=10,
         final_episodes=20,
         seeds=1,
     ),
     "full": Budget(
         "full",
-        ppo_steps={"tictactoe": 20_000, "toolbox": 40_000},
-        eval_every={"tictactoe": 1000, "toolbox": 2000},
+        ppo_steps={"tictactoe": 6144, "toolbox": 8192},
+        eval_every={"tictactoe": 512, "toolbox": 1024},
         curve_episodes=20,
-        final_episodes=100,
+        final_episodes=50,
         seeds=3,
     ),
 }

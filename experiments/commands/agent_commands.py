@@ -55,15 +55,17 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
 
 
 def _user_errors(handler: Callable[[argparse.Namespace], int]) -> Callable[..., int]:
-    """AgentError is the agents' user error; the dispatcher does not know it, so map it here."""
+    """AgentError and an unknown env ID are user errors the dispatcher does not know: map them."""
 
     @functools.wraps(handler)
     def wrapped(args: argparse.Namespace) -> int:
+        from gymnasium.error import Error as GymError
+
         from agents.errors import AgentError
 
         try:
             return handler(args)
-        except AgentError as error:
+        except (AgentError, GymError) as error:
             print(f"mpgrammar {args.command}: error: {error}", file=sys.stderr)
             return 2
 
@@ -82,10 +84,10 @@ def train_command(args: argparse.Namespace) -> int:
     from agents.training import tensorboard_available, train_gating
     from grammar.text import read_grammar
 
-    grammar = read_grammar(args.grammar) if args.grammar else None
-    if args.agent == "grammar-ppo" and grammar is None:
+    if args.agent == "grammar-ppo" and not args.grammar:
         print("mpgrammar train: error: grammar-ppo needs --grammar FILE", file=sys.stderr)
         return 2
+    grammar = read_grammar(args.grammar) if args.grammar else None
     if not tensorboard_available():
         print("mpgrammar train: tensorboard is not installed: no TensorBoard logs", file=sys.stderr)
     result = train_gating(
@@ -113,25 +115,18 @@ def train_command(args: argparse.Namespace) -> int:
     return 0
 
 
-def _load_for_evaluation(args: argparse.Namespace, primitive_names: Any) -> Any:
+def _load_for_evaluation(args: argparse.Namespace, primitive_names: Any, grammar: Any) -> Any:
     import numpy as np
 
     from agents.errors import AgentError
     from agents.gating import GatingAgent
     from agents.pcfg_policy import PCFGPolicy
-    from grammar.text import read_grammar
 
     rng = np.random.default_rng(args.seed)
     if args.agent == "pcfg":
-        if args.grammar:
-            grammar = read_grammar(args.grammar)
-        elif args.model:
+        if grammar is None:
             grammar = PCFGPolicy.load(args.model).grammar
-        else:
-            raise AgentError("--agent pcfg needs --grammar FILE or --model DIR")
         return PCFGPolicy(grammar, primitive_names, not args.no_masks, args.mode, rng)
-    if not args.model:
-        raise AgentError(f"--agent {args.agent} needs --model DIR (train's OUT/agent)")
     agent = GatingAgent.load(args.model)
     if agent.kind != args.agent:
         raise AgentError(f"{args.model}: holds a {agent.kind} agent, not {args.agent}")
@@ -143,12 +138,19 @@ def evaluate_command(args: argparse.Namespace) -> int:
     import gymnasium as gym
 
     import envs  # noqa: F401
+    from agents.errors import AgentError
     from agents.evaluation import evaluate_agent
     from agents.gating import configure_torch
+    from grammar.text import read_grammar
 
+    if args.agent == "pcfg" and not (args.grammar or args.model):
+        raise AgentError("--agent pcfg needs --grammar FILE or --model DIR")
+    if args.agent != "pcfg" and not args.model:
+        raise AgentError(f"--agent {args.agent} needs --model DIR (train's OUT/agent)")
+    grammar = read_grammar(args.grammar) if args.grammar else None
     configure_torch()
     env = gym.make(args.env)
-    agent = _load_for_evaluation(args, env.unwrapped.primitive_names)
+    agent = _load_for_evaluation(args, env.unwrapped.primitive_names, grammar)
     result = evaluate_agent(
         agent, env, args.episodes, args.seed, args.deterministic, _language(args.env)
     )
