@@ -21,6 +21,7 @@ from dataclasses import dataclass
 from grammar.errors import GrammarError
 from grammar.forest import ParseForest
 from grammar.model import Grammar, Production
+from grammar.packing import pack_forest
 from grammar.prefix import END, ImpossiblePrefixError, PrefixState, PrefixTables
 
 __all__ = [
@@ -206,7 +207,7 @@ class EarleyParser:
         chart = self._recognize(codes)
         if chart is None:
             return ParseForest.empty(self.grammar, tuple(sequence))
-        return self._build_forest(tuple(sequence), codes, *chart)
+        return pack_forest(self, tuple(sequence), codes, *chart)
 
     def chart(self, sequence: Sequence[str]) -> list[list[EarleyItem]]:
         """The non-predicted Earley items of each column, for inspection and debugging.
@@ -321,109 +322,6 @@ class EarleyParser:
         if 0 not in constituents[n] and not keep_dead_ends:
             return None
         return items, constituents
-
-    def _build_forest(
-        self,
-        sequence: tuple[str, ...],
-        codes: list[int],
-        items: list[dict[int, list[int]]],
-        constituents: list[dict[int, list[int]]],
-    ) -> ParseForest:
-        """Pack the chart's trees into a DAG, numbering nodes bottom-up (children first).
-
-        Nodes are constituents ``(lhs, start, end)`` (their alternatives carry the production,
-        so complete items need no node of their own) and incomplete items ``(dotted rule,
-        start, end)`` with dot >= 1. Every alternative is ``(left, right, production)``: the
-        item before the last symbol (-1 when dot is 1), the constituent of the last symbol (-1
-        for a terminal) and the production (-1 for items). Column by column, constituents by
-        decreasing start and, within one start, by unit depth, then the column's items: an
-        order in which every node follows its children. Nodes numbered after the root are
-        dropped (they cannot be below it).
-        """
-        n = len(codes)
-        n_nt = self.n_nonterminals
-        n_dr = self.n_dotted
-        dr_dot = self.dr_dot
-        dr_prod = self.dr_prod
-        dr_next = self.dr_next
-        depth = self.unit_depth
-        item_level = self.max_unit_depth + 1
-        stride = self.max_unit_depth + 2
-        item_ids: list[dict[int, int]] = [{} for _ in range(n + 1)]
-        alt_start = [0]
-        left: list[int] = []
-        right: list[int] = []
-        prod: list[int] = []
-        level: list[int] = []
-        root = -1
-        for i in range(1, n + 1):
-            col_items = items[i]
-            col_cons = constituents[i]
-            cons_ids: dict[int, int] = {}
-            order = sorted(col_cons, key=lambda ck: (-(ck // n_nt), depth[ck % n_nt]))
-            for ck in order:
-                start, lhs = divmod(ck, n_nt)
-                node = len(level)
-                cons_ids[ck] = node
-                level.append((i - start) * stride + depth[lhs])
-                base = start * n_dr
-                for dr in col_cons[ck]:
-                    p = dr_prod[dr]
-                    last = dr - 1
-                    symbol = dr_next[last]
-                    if dr_dot[last] > 0:
-                        key = base + last
-                        splits = col_items[base + dr]
-                        left.extend([item_ids[k][key] for k in splits])
-                        if symbol < n_nt:
-                            right.extend([cons_ids[k * n_nt + symbol] for k in splits])
-                        else:
-                            right.extend([-1] * len(splits))
-                        prod.extend([p] * len(splits))
-                    else:  # a one-symbol production: one alternative
-                        left.append(-1)
-                        right.append(cons_ids[ck - lhs + symbol] if symbol < n_nt else -1)
-                        prod.append(p)
-                alt_start.append(len(left))
-            if i == n:
-                root = cons_ids.get(0, -1)
-                break
-            ids = item_ids[i]
-            for key, splits in col_items.items():
-                dr = key % n_dr
-                if dr_next[dr] < 0:
-                    continue  # complete: an alternative of its constituent
-                start = key // n_dr
-                node = len(level)
-                ids[key] = node
-                level.append((i - start) * stride + item_level)
-                last = dr - 1
-                symbol = dr_next[last]
-                if dr_dot[last] > 0:
-                    before = start * n_dr + last
-                    left.extend([item_ids[k][before] for k in splits])
-                    if symbol < n_nt:
-                        right.extend([cons_ids[k * n_nt + symbol] for k in splits])
-                    else:
-                        right.extend([-1] * len(splits))
-                    prod.extend([-1] * len(splits))
-                else:
-                    left.append(-1)
-                    right.append(cons_ids[start * n_nt + symbol] if symbol < n_nt else -1)
-                    prod.append(-1)
-                alt_start.append(len(left))
-        if root < 0:  # pragma: no cover - _recognize returns None then
-            return ParseForest.empty(self.grammar, sequence)
-        n_alt = alt_start[root + 1]
-        return ParseForest(
-            self.grammar,
-            sequence,
-            alt_start[: root + 2],
-            left[:n_alt],
-            right[:n_alt],
-            prod[:n_alt],
-            level[: root + 1],
-        )
 
     # -- prefixes ----------------------------------------------------------------------------
 

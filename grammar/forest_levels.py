@@ -1,7 +1,7 @@
 """Vectorised (numpy) forest recursions, level by level, for large forests.
 
 A node's level is ``span * (max unit depth + 2) + sublevel`` (see
-:meth:`grammar.earley.EarleyParser._build_forest`): every node's children lie on lower levels,
+:func:`grammar.packing.pack_forest`): every node's children lie on lower levels,
 so one level is evaluated with a handful of array operations (gather, segment max / sum with
 ``reduceat``). Small forests are faster with the plain loops of :mod:`grammar.forest`; both give
 the same numbers (tests compare them).
