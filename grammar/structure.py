@@ -1,0 +1,265 @@
+"""Grammar structures for the induction: rules without probabilities, canonical keys, validity.
+
+The induction (paper Section IV-B) moves between grammar *structures*: the probabilities are
+re-estimated for every new structure, so an operator only has to produce rules. Two structures
+that differ only in the names of their nonterminals (START excepted) are the same state of the
+Markov chain; :attr:`Structure.key` is a canonical form that identifies them.
+
+The key comes from colour refinement (Weisfeiler-Lehman): every nonterminal starts with a colour
+from its terminal skeleton (and whether it is START), and is then repeatedly recoloured by the
+set of its productions written in the colours of their symbols. The refinement is name-free, so
+isomorphic structures get the same key. When the final colouring gives every nonterminal its own
+colour ("discrete"), equal keys also imply isomorphism, and the colours give the isomorphism.
+A structure whose colouring is not discrete has two nonterminals that derive exactly alike
+(e.g. ``A -> x y`` and ``B -> x y``); :func:`structure_problem` declares it invalid, which keeps
+every state of the chain identified exactly by its key.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+from grammar.model import Grammar
+
+Rhs = tuple[str, ...]
+
+_TERMINAL_IDS: dict[str, int] = {}
+
+
+def _terminal_id(symbol: str) -> int:
+    """A process-wide integer for a terminal (keys compare within one process only)."""
+    found = _TERMINAL_IDS.get(symbol)
+    if found is None:
+        found = _TERMINAL_IDS[symbol] = len(_TERMINAL_IDS)
+    return found
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class Structure:
+    """The rules of a grammar without probabilities.
+
+    Args:
+        start: the start symbol.
+        rules: ``{lhs: (rhs, ...)}`` in a fixed order, start first; productions of a rule are
+            distinct and listed in a fixed order (the order makes runs reproducible).
+    """
+
+    start: str
+    rules: Mapping[str, tuple[Rhs, ...]]
+    _key: Any = field(init=False, default=None, repr=False)
+    _colors: Any = field(init=False, default=None, repr=False)
+    memo: dict[str, Any] = field(init=False, default_factory=dict, repr=False, compare=False)
+    """Per-object cache for name-dependent derived data (e.g. operator domains)."""
+
+    @classmethod
+    def from_grammar(cls, grammar: Grammar) -> Structure:
+        rules = {lhs: tuple(p.rhs for p in prods) for lhs, prods in grammar.rules().items()}
+        return cls(grammar.start, rules)
+
+    @classmethod
+    def from_pairs(cls, pairs: Iterable[tuple[str, Rhs]], start: str) -> Structure:
+        """Build from ``(lhs, rhs)`` pairs; repeated pairs collapse; START is put first."""
+        rules: dict[str, dict[Rhs, None]] = {start: {}}
+        for lhs, rhs in pairs:
+            rules.setdefault(lhs, {})[tuple(rhs)] = None
+        return cls(start, {lhs: tuple(rhss) for lhs, rhss in rules.items()})
+
+    def to_grammar(self) -> Grammar:
+        """The grammar with uniform probabilities per nonterminal.
+
+        Raises:
+            GrammarError: the structure is not a valid grammar.
+        """
+        return Grammar.uniform(
+            [(lhs, rhs) for lhs, rhss in self.rules.items() for rhs in rhss], self.start
+        )
+
+    @property
+    def nonterminals(self) -> tuple[str, ...]:
+        return tuple(self.rules)
+
+    @property
+    def production_count(self) -> int:
+        return sum(len(rhss) for rhss in self.rules.values())
+
+    def pairs(self) -> list[tuple[str, Rhs]]:
+        """Every production as ``(lhs, rhs)`` in order."""
+        return [(lhs, rhs) for lhs, rhss in self.rules.items() for rhs in rhss]
+
+    def occurrences(self, symbol: str) -> int:
+        """How often ``symbol`` occurs across all right-hand sides."""
+        return sum(rhs.count(symbol) for rhss in self.rules.values() for rhs in rhss)
+
+    def fresh_name(self, taken: Iterable[str] = ()) -> str:
+        """The first name ``N1, N2, ...`` used by no symbol of the structure (nor in ``taken``)."""
+        used = set(self.rules) | set(taken)
+        for rhss in self.rules.values():
+            for rhs in rhss:
+                used.update(rhs)
+        index = 1
+        while f"N{index}" in used:
+            index += 1
+        return f"N{index}"
+
+    # -- canonical form -------------------------------------------------------------------------
+
+    def _refine(self) -> None:
+        rules = self.rules
+        skeletons = {
+            name: tuple(
+                sorted(tuple(-1 if s in rules else _terminal_id(s) for s in rhs) for rhs in rhss)
+            )
+            for name, rhss in rules.items()
+        }
+        signatures: dict[str, Any] = {
+            name: (name == self.start, skeleton) for name, skeleton in skeletons.items()
+        }
+        colors = _rank(signatures)
+        count = len(set(colors.values()))
+        while True:
+            signatures = {
+                name: (
+                    colors[name],
+                    tuple(
+                        sorted(
+                            tuple(-2 - colors[s] if s in rules else _terminal_id(s) for s in rhs)
+                            for rhs in rhss
+                        )
+                    ),
+                )
+                for name, rhss in rules.items()
+            }
+            colors = _rank(signatures)
+            new_count = len(set(colors.values()))
+            if new_count == count:
+                break
+            count = new_count
+        object.__setattr__(self, "_colors", colors)
+        object.__setattr__(self, "_key", tuple(sorted(signatures.values())))
+
+    @property
+    def key(self) -> Any:
+        """A hashable canonical form: equal for structures equal up to renaming nonterminals."""
+        if self._key is None:
+            self._refine()
+        return self._key
+
+    @property
+    def colors(self) -> Mapping[str, int]:
+        """The canonical colour of every nonterminal (see the module docstring)."""
+        if self._colors is None:
+            self._refine()
+        return self._colors
+
+    @property
+    def is_discrete(self) -> bool:
+        """Whether every nonterminal has its own canonical colour."""
+        return len(set(self.colors.values())) == len(self.rules)
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Structure):
+            return NotImplemented
+        return self.key == other.key
+
+    def __hash__(self) -> int:
+        return hash(self.key)
+
+    def __str__(self) -> str:
+        return "\n".join(
+            f"{lhs} -> " + " | ".join(" ".join(rhs) for rhs in rhss)
+            for lhs, rhss in self.rules.items()
+        )
+
+
+def _rank(signatures: Mapping[str, Any]) -> dict[str, int]:
+    order = {signature: index for index, signature in enumerate(sorted(set(signatures.values())))}
+    return {name: order[signature] for name, signature in signatures.items()}
+
+
+def isomorphism(source: Structure, target: Structure) -> dict[str, str] | None:
+    """The renaming of nonterminals that turns ``source`` into ``target``, or None.
+
+    Only defined for discrete structures (valid ones, see :func:`structure_problem`).
+    """
+    if source.key != target.key or not source.is_discrete or not target.is_discrete:
+        return None
+    by_color = {color: name for name, color in target.colors.items()}
+    return {name: by_color[color] for name, color in source.colors.items()}
+
+
+def structure_problem(structure: Structure) -> str | None:
+    """Why ``structure`` is not a valid state of the induction, or None if it is.
+
+    A valid structure: has START; every rule has a production and every production a symbol;
+    every nonterminal is reachable from START and derives a terminal string; there is no cycle of
+    unit productions; and no two nonterminals derive exactly alike (a discrete canonical colouring).
+    """
+    rules = structure.rules
+    if structure.start not in rules:
+        return f"start symbol {structure.start} has no rule"
+    for lhs, rhss in rules.items():
+        if not rhss:
+            return f"rule {lhs} has no production"
+        if any(not rhs for rhs in rhss):
+            return f"rule {lhs} has an empty production"
+    reachable = {structure.start}
+    frontier = [structure.start]
+    while frontier:
+        for rhs in rules[frontier.pop()]:
+            for symbol in rhs:
+                if symbol in rules and symbol not in reachable:
+                    reachable.add(symbol)
+                    frontier.append(symbol)
+    if len(reachable) != len(rules):
+        missing = next(lhs for lhs in rules if lhs not in reachable)
+        return f"rule {missing} is unreachable from {structure.start}"
+    productive: set[str] = set()
+    changed = True
+    while changed:
+        changed = False
+        for lhs, rhss in rules.items():
+            if lhs not in productive and any(
+                all(s not in rules or s in productive for s in rhs) for rhs in rhss
+            ):
+                productive.add(lhs)
+                changed = True
+    if len(productive) != len(rules):
+        barren = next(lhs for lhs in rules if lhs not in productive)
+        return f"rule {barren} derives no terminal string"
+    cycle = _unit_cycle(rules)
+    if cycle:
+        return "unit-production cycle " + " -> ".join(cycle)
+    if not structure.is_discrete:
+        return "two nonterminals derive exactly alike"
+    return None
+
+
+def _unit_cycle(rules: Mapping[str, tuple[Rhs, ...]]) -> list[str]:
+    edges = {
+        lhs: [rhs[0] for rhs in rhss if len(rhs) == 1 and rhs[0] in rules]
+        for lhs, rhss in rules.items()
+    }
+    state: dict[str, int] = {}
+    for root in rules:
+        if root in state:
+            continue
+        stack: list[tuple[str, int]] = [(root, 0)]
+        path: list[str] = []
+        while stack:
+            node, index = stack.pop()
+            if index == 0:
+                state[node] = 1
+                path.append(node)
+            if index < len(edges[node]):
+                stack.append((node, index + 1))
+                successor = edges[node][index]
+                if state.get(successor) == 1:
+                    return path[path.index(successor) :] + [successor]
+                if successor not in state:
+                    stack.append((successor, 0))
+            else:
+                state[node] = 2
+                path.pop()
+    return []

@@ -1,0 +1,95 @@
+"""The proposal reports the true total probability of every grammar it proposes."""
+
+from __future__ import annotations
+
+import math
+from collections import Counter
+
+import numpy as np
+import pytest
+
+from grammar.proposal import OPERATORS, REVERSE, ProposalDistribution, parse_operator_weights
+from grammar.structure import Structure, structure_problem
+from grammar.text import parse_grammar
+
+SMALL = """
+START -> A B | A C | B A
+A -> x y | x z | A w
+B -> y z w x
+C -> w x y
+"""
+
+SYMMETRIC = """
+START -> D1 | D2 | D3
+D1 -> a b c
+D2 -> a b d
+D3 -> a b c d
+"""
+
+
+def structure(text: str) -> Structure:
+    return Structure.from_grammar(parse_grammar(text))
+
+
+@pytest.mark.parametrize("text", [SMALL, SYMMETRIC])
+@pytest.mark.parametrize("duplicate", [0.0, 0.25])
+def test_reported_probability_matches_sampling_frequency(text: str, duplicate: float) -> None:
+    """Seed 0, 40,000 proposals: every valid grammar's frequency lies within 4.5 binomial
+    standard deviations (+0.002) of the reported total probability exp(log_forward)."""
+    source = structure(text)
+    proposal = ProposalDistribution(duplicate_probability=duplicate)
+    rng = np.random.default_rng(0)
+    draws = 40_000
+    seen: Counter[tuple[str, object]] = Counter()
+    reported: dict[tuple[str, object], float] = {}
+    for _ in range(draws):
+        move = proposal.sample(source, rng)
+        if move.problem is not None:
+            continue
+        key = (move.operator, move.structure.key)
+        seen[key] += 1
+        previous = reported.setdefault(key, move.log_forward)
+        assert previous == pytest.approx(move.log_forward)
+    assert len(seen) > 10
+    for key, count in seen.items():
+        expected = math.exp(reported[key])
+        tolerance = 4.5 * math.sqrt(expected * (1 - expected) / draws) + 0.002
+        assert abs(count / draws - expected) <= tolerance, (key[0], count / draws, expected)
+
+
+@pytest.mark.parametrize("text", [SMALL, SYMMETRIC])
+def test_valid_proposals_have_positive_forward_probability(text: str) -> None:
+    source = structure(text)
+    proposal = ProposalDistribution()
+    rng = np.random.default_rng(1)
+    for _ in range(500):
+        move = proposal.sample(source, rng)
+        if move.problem is None:
+            assert math.isfinite(move.log_forward)
+            assert structure_problem(move.structure) is None
+            back = proposal.log_probability(REVERSE[move.operator], move.structure, source)
+            assert back == move.log_reverse
+
+
+def test_operator_mixture_is_eq_10() -> None:
+    source = structure("START -> a b c")
+    probabilities = ProposalDistribution({"chunk": 2.0}).operator_probabilities(source)
+    # Only chunk has a non-empty domain (no nonterminal besides START).
+    assert probabilities == {"merge": 0.0, "split": 0.0, "chunk": 1.0, "insert": 0.0}
+    # Chunk ("c d", "A c") and split (A) apply; merge needs two nonterminals, insert one with
+    # a single production.
+    source = structure("START -> A c d | A d\nA -> a b | b a")
+    probabilities = ProposalDistribution({"chunk": 2.0}).operator_probabilities(source)
+    assert probabilities["chunk"] == pytest.approx(2 / 3)
+    assert probabilities["split"] == pytest.approx(1 / 3)
+    assert probabilities["merge"] == probabilities["insert"] == 0.0
+
+
+def test_parse_operator_weights() -> None:
+    assert parse_operator_weights("chunk=2,insert=2") == {
+        "merge": 1.0,
+        "split": 1.0,
+        "chunk": 2.0,
+        "insert": 2.0,
+    }
+    assert set(OPERATORS) == set(parse_operator_weights(""))
