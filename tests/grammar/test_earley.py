@@ -289,3 +289,11 @@ def toolbox() -> tuple[Grammar, list[tuple[str, ...]]]:
 
     data = Path(__file__).resolve().parents[2] / "experiments" / "data"
     return read_grammar(data / "toolbox_fig8.pcfg"), read_demos(data / "toolbox.demos")
+
+
+def test_left_corner_cycle_of_probability_one_is_a_clear_error():
+    """S -> S a [1.0] | b [0.0]: no sentence has probability > 0; prefixes are undefined."""
+    parser = EarleyParser(parse_grammar("S -> S a [1.0] | b [0.0]"))
+    assert parser.parse(["b", "a"]).parse_count == 1
+    with pytest.raises(GrammarError, match="left-corner relation has a cycle of probability 1"):
+        parser.next_distribution([])
