@@ -105,9 +105,11 @@ def test_vectorised_recursions_equal_loops(oracle, name, monkeypatch):
     parser = EarleyParser(grammar)
     rng = np.random.default_rng(5)
     sequences = list(oracle.derivations(grammar, MAX_LENGTH[name]))[:30]
-    log_probs = np.array([p.log_prob for p in grammar.productions]) + rng.normal(
+    noisy = np.array([p.log_prob for p in grammar.productions]) + rng.normal(
         0, 0.2, len(grammar.productions)
     )
+    with_zero = noisy.copy()
+    with_zero[int(np.argmin(noisy))] = -math.inf  # probability-0 production: -inf values
     for sequence in sequences:
         monkeypatch.setattr(ParseForest, "VECTORISE_ABOVE", 10**9)
         loops = parser.parse(sequence)
@@ -116,18 +118,19 @@ def test_vectorised_recursions_equal_loops(oracle, name, monkeypatch):
         vectorised = parser.parse(sequence)
         assert vectorised._plan is not None
         assert vectorised.parse_count == loops.parse_count
-        assert vectorised.log_inside_with(log_probs) == pytest.approx(
-            loops.log_inside_with(log_probs), abs=TOL
-        )
-        best_v, tree_v = vectorised.viterbi_with(log_probs)
-        best_l, tree_l = loops.viterbi_with(log_probs)
-        assert best_v == pytest.approx(best_l, abs=TOL)
-        assert str(tree_v) == str(tree_l)
-        np.testing.assert_allclose(
-            vectorised.expected_counts(log_probs)[1],
-            loops.expected_counts(log_probs)[1],
-            atol=TOL,
-        )
+        for log_probs in (noisy, with_zero):
+            assert vectorised.log_inside_with(log_probs) == pytest.approx(
+                loops.log_inside_with(log_probs), abs=TOL
+            )
+            best_v, tree_v = vectorised.viterbi_with(log_probs)
+            best_l, tree_l = loops.viterbi_with(log_probs)
+            assert best_v == pytest.approx(best_l, abs=TOL)
+            assert str(tree_v) == str(tree_l)
+            np.testing.assert_allclose(
+                vectorised.expected_counts(log_probs)[1],
+                loops.expected_counts(log_probs)[1],
+                atol=TOL,
+            )
 
 
 @pytest.mark.parametrize("name", sorted(MAX_LENGTH))
