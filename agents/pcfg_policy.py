@@ -15,10 +15,11 @@ When the grammar offers nothing (documented choices):
 - ``<end>`` is never an action: the env decides when the episode ends, so its mass is dropped
   and the primitives' probabilities renormalised. If ``<end>`` has all the mass mid-episode
   (the sentence is complete), the next primitive begins a new sentence from the start symbol.
-- If no primitive with positive probability is feasible under the mask (or the history has left
-  the grammar's language), the policy falls back to a uniform choice among the feasible
-  primitives (among all, without a mask) and counts the step in ``state.fallback_steps``. So a
-  masked primitive is never chosen.
+- If no primitive with positive probability is feasible under the mask (a grasp slipped, say,
+  and the grammar's ``give_*`` is infeasible), the policy falls back to a uniform choice among
+  the feasible primitives, counts the step in ``state.fallback_steps``, and begins a new
+  sentence after it (the grammar re-plans from its start symbol, so a failed turn can be
+  retried). So a masked primitive is never chosen.
 
 Open loop (``mode="open-loop"``): at the first step of an episode the policy samples a whole
 sentence from the grammar (deterministic: the greedy sentence, the most probable next symbol,

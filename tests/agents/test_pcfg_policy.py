@@ -152,3 +152,16 @@ def test_unknown_terminal_is_rejected(tictactoe_grammar):
 
     with pytest.raises(AgentError, match="place_left"):
         PCFGPolicy(tictactoe_grammar, tuple(n for n in NAMES if n != "place_left"))
+
+
+def test_fallback_is_uniform_over_the_mask_and_replans(tictactoe_grammar):
+    policy = PCFGPolicy(tictactoe_grammar, NAMES, rng=np.random.default_rng(0))
+    prefix = tuple(NAMES.index(s) for s in ("pick_far", "close"))  # the grasp "slipped":
+    mask = np.array([name in ("open", "home") for name in NAMES])  # no place_* is feasible
+    np.testing.assert_allclose(policy.action_distribution(prefix, mask), mask / 2)
+    state = (PCFGState(history=prefix, sentence=prefix),)
+    action, state = policy.predict(np.zeros(3), state, np.array([False]), True, mask)
+    assert NAMES[int(action)] == "home" and state[0].fallback_steps == 1  # lowest index
+    assert state[0].sentence == ()  # the next primitive begins a new turn
+    action, state = policy.predict(np.zeros(3), state, np.array([False]), True)
+    assert NAMES[int(action)] == "pick_far"
