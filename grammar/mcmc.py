@@ -16,7 +16,7 @@ import math
 import os
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import IO, Any
 
@@ -153,6 +153,9 @@ class MetropolisHastings:
                 accept = False
                 if proposal.problem is None:
                     score = self.posterior.score(proposal.structure)
+                    if score.grammar is None:
+                        # A split may lose a demonstration: likelihood 0, a rejection.
+                        proposal = replace(proposal, problem="a demonstration has no parse")
                     log_ratio = (
                         (score.log_posterior - current_score.log_posterior) / temperature
                         + proposal.log_reverse

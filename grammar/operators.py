@@ -196,14 +196,19 @@ def chunk_domain(structure: Structure, min_occurrences: int = 1) -> dict[Rhs, No
                     counts[piece] = counts.get(piece, 0) + 1
     if min_occurrences <= 1:
         return {piece: None for piece in counts if piece not in whole}
-    # Raw counts bound the non-overlapping ones from above; only candidates need the exact count.
+    # Raw counts equal the non-overlapping ones unless occurrences can overlap.
     return {
         piece: None
         for piece, count in counts.items()
         if count >= min_occurrences
         and piece not in whole
-        and sequence_occurrences(structure, piece) >= min_occurrences
+        and (not _has_border(piece) or sequence_occurrences(structure, piece) >= min_occurrences)
     }
+
+
+def _has_border(piece: Rhs) -> bool:
+    """Whether a proper prefix equals a suffix: only then can two occurrences overlap."""
+    return any(piece[:size] == piece[-size:] for size in range(1, len(piece)))
 
 
 def sequence_occurrences(structure: Structure, sequence: Rhs) -> int:

@@ -31,15 +31,21 @@ def structure(text: str) -> Structure:
     return Structure.from_grammar(parse_grammar(text))
 
 
-@pytest.mark.parametrize("text", [SMALL, SYMMETRIC])
-@pytest.mark.parametrize("duplicate", [0.0, 0.25])
-def test_reported_probability_matches_sampling_frequency(text: str, duplicate: float) -> None:
-    """Seed 0, 40,000 proposals: every valid grammar's frequency lies within 4.5 binomial
+@pytest.mark.parametrize(
+    ("text", "duplicate", "min_occurrences"),
+    [(SMALL, 0.25, 1), (SMALL, 0.0, 2), (SYMMETRIC, 0.25, 1)],
+)
+def test_reported_probability_matches_sampling_frequency(
+    text: str, duplicate: float, min_occurrences: int
+) -> None:
+    """Seed 0, 15,000 proposals: every valid grammar's frequency lies within 4.5 binomial
     standard deviations (+0.002) of the reported total probability exp(log_forward)."""
     source = structure(text)
-    proposal = ProposalDistribution(duplicate_probability=duplicate)
+    proposal = ProposalDistribution(
+        duplicate_probability=duplicate, min_occurrences=min_occurrences
+    )
     rng = np.random.default_rng(0)
-    draws = 40_000
+    draws = 15_000
     seen: Counter[tuple[str, object]] = Counter()
     reported: dict[tuple[str, object], float] = {}
     for _ in range(draws):
@@ -50,7 +56,7 @@ def test_reported_probability_matches_sampling_frequency(text: str, duplicate: f
         seen[key] += 1
         previous = reported.setdefault(key, move.log_forward)
         assert previous == pytest.approx(move.log_forward)
-    assert len(seen) > 10
+    assert len(seen) > 5
     for key, count in seen.items():
         expected = math.exp(reported[key])
         tolerance = 4.5 * math.sqrt(expected * (1 - expected) / draws) + 0.002

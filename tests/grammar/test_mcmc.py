@@ -1,0 +1,180 @@
+"""Metropolis-Hastings: detailed balance on enumerable problems, reproducibility, traces."""
+
+from __future__ import annotations
+
+import itertools
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from grammar.induction import InductionSettings, induce, make_posterior
+from grammar.initial import initial_grammar
+from grammar.mcmc import MetropolisHastings, TemperatureSchedule
+from grammar.operators import (
+    chunk,
+    insert,
+    involved_productions,
+    merge,
+    split,
+    variant_count,
+)
+from grammar.proposal import REVERSE, ProposalDistribution
+from grammar.structure import Structure, structure_problem
+from grammar.text import parse_grammar
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def neighbours(state: Structure, proposal: ProposalDistribution) -> list[tuple[str, Structure]]:
+    """Every structure one move away (all splits enumerated: one or two variants each)."""
+    domains = proposal.domains(state)
+    out = [("merge", merge(state, a, b)) for a, b in domains.merge]
+    out += [("chunk", chunk(state, r)) for r in domains.chunk]
+    out += [("insert", insert(state, n)) for n in domains.insert]
+    for target in domains.split:
+        options = []
+        for lhs, rhs in involved_productions(state, target):
+            count = variant_count(lhs, rhs, target)
+            options.append(
+                [(v,) for v in range(count)] + list(itertools.combinations(range(count), 2))
+            )
+        out += [("split", split(state, target, list(c))) for c in itertools.product(*options)]
+    return [(op, s) for op, s in out if structure_problem(s) is None]
+
+
+def reachable(demos, proposal, posterior):  # type: ignore[no-untyped-def]
+    """The states the chain can move between (both directions have positive probability)."""
+    start = Structure.from_grammar(initial_grammar(demos))
+    states = {start.key: start}
+    frontier = [start]
+    while frontier:
+        state = frontier.pop()
+        for op, other in neighbours(state, proposal):
+            if other.key in states or not math.isfinite(posterior.score(other).log_posterior):
+                continue
+            forward = proposal.log_probability(op, state, other)
+            backward = proposal.log_probability(REVERSE[op], other, state)
+            if forward > -math.inf and backward > -math.inf:
+                states[other.key] = other
+                frontier.append(other)
+        assert len(states) < 60, "the test problem should stay enumerable"
+    return start, states
+
+
+@pytest.mark.parametrize(
+    ("demos", "weights", "expected_states"),
+    [
+        # DEMO1 over every bracketing of a b c d with >= 2 symbols per rule: 11 (super-Catalan).
+        ([("a", "b", "c", "d")], {"merge": 0, "split": 0}, 11),
+        ([("a",), ("b",)], {"chunk": 0, "insert": 0}, 5),
+        ([("a",), ("b",), ("a",)], {"chunk": 0, "insert": 0}, 5),
+    ],
+)
+def test_detailed_balance_visits_match_the_posterior(demos, weights, expected_states) -> None:  # type: ignore[no-untyped-def]
+    """Seed 7, 12,000 iterations at T = 1: the visit frequencies are within total-variation
+    distance 0.05 of the normalised posterior over the enumerated reachable grammars."""
+    settings = InductionSettings(eta_rules=3, eta_productions=2, eta_length=2)
+    posterior = make_posterior(demos, settings)
+    proposal = ProposalDistribution(weights)
+    start, states = reachable(demos, proposal, posterior)
+    assert len(states) == expected_states
+    log_post = {key: posterior.score(s).log_posterior for key, s in states.items()}
+    top = max(log_post.values())
+    total = sum(math.exp(v - top) for v in log_post.values())
+    target = {key: math.exp(v - top) / total for key, v in log_post.items()}
+    sampler = MetropolisHastings(posterior, proposal, TemperatureSchedule(1.0, 1.0))
+    iterations = 12_000
+    result = sampler.run(start, iterations, np.random.default_rng(7), record_visits=True)
+    assert set(result.visits) <= set(states)
+    distance = 0.5 * sum(
+        abs(result.visits.get(key, 0) / iterations - p) for key, p in target.items()
+    )
+    assert distance < 0.05, (distance, sorted(target.values()))
+
+
+def test_runs_are_reproducible_and_the_trace_is_complete(tmp_path: Path) -> None:
+    demos = [tuple(line.split()) for line in ["a b c d", "a b d", "c d a b"]]
+    settings = InductionSettings(iterations=60, seed=5)
+    first, second = tmp_path / "one.jsonl", tmp_path / "two.jsonl"
+    best = tmp_path / "best.pcfg"
+    result = induce(demos, settings, trace_path=first, best_path=best)
+    induce(demos, settings, trace_path=second)
+    assert first.read_text() == second.read_text()
+    records = [json.loads(line) for line in first.read_text().splitlines()]
+    assert len(records) == 61 and records[0]["operator"] == "initial"
+    assert sum(r["accepted"] for r in records[1:]) == result.accepted
+    assert set(records[1]["log_prior"] or {}) <= {
+        "grammar-poisson",
+        "mdl",
+        "poisson-mdl",
+        "avg-poisson",
+    }
+    best_seen = max(r["log_posterior"] for r in records if r["accepted"])
+    assert result.log_posterior == pytest.approx(best_seen)
+    assert Structure.from_grammar(parse_grammar(best.read_text())) == Structure.from_grammar(
+        result.grammar
+    )
+
+
+def test_chains_run_in_parallel_and_the_best_is_returned(tmp_path: Path) -> None:
+    demos = [("a", "b", "c"), ("a", "b", "d")]
+    settings = InductionSettings(iterations=30, seed=1, chains=2)
+    result = induce(demos, settings, trace_path=tmp_path / "t.jsonl")
+    assert len(result.chains) == 2
+    assert result.log_posterior == max(c.best_log_posterior for c in result.chains)
+    assert (tmp_path / "t.chain0.jsonl").exists() and (tmp_path / "t.chain1.jsonl").exists()
+    assert (tmp_path / "t.chain0.jsonl").read_text() != (tmp_path / "t.chain1.jsonl").read_text()
+
+
+def test_beam_search_improves_on_the_initial_grammar() -> None:
+    demos = [tuple(d.split()) for d in ["a b c a b", "a b c", "c a b"]]
+    settings = InductionSettings(search="beam", iterations=20)
+    result = induce(demos, settings)
+    posterior = make_posterior(demos, settings)
+    initial = posterior.score(Structure.from_grammar(initial_grammar(demos))).log_posterior
+    assert result.log_posterior > initial
+
+
+def test_an_interrupted_run_leaves_a_valid_trace_and_best_grammar(tmp_path: Path) -> None:
+    trace, best = tmp_path / "trace.jsonl", tmp_path / "best.pcfg"
+    command = [
+        sys.executable,
+        "-m",
+        "experiments.cli",
+        "induce",
+        str(ROOT / "experiments/data/toolbox.demos"),
+        "--iterations",
+        "100000",
+        "--trace",
+        str(trace),
+        "--out",
+        str(best),
+        "--no-progress",
+    ]
+    process = subprocess.Popen(
+        command, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
+    )
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:
+            if trace.exists() and trace.read_text().count("\n") >= 20:
+                break
+            time.sleep(0.2)
+        os.kill(process.pid, signal.SIGKILL)
+    finally:
+        process.wait()
+    lines = trace.read_text().splitlines()
+    assert len(lines) >= 20
+    # Every complete line parses (at most the last one can be cut off by the kill).
+    for line in lines[:-1]:
+        json.loads(line)
+    grammar = parse_grammar(best.read_text())
+    assert Structure.from_grammar(grammar) is not None and grammar.start == "START"
