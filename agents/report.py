@@ -150,7 +150,33 @@ def markdown_table(rows: Sequence[dict[str, Any]], steps: Sequence[dict[str, Any
         lines.append(
             f"| {row['agent']} | {row['task']} | {value} | {row['reached']}/{row['seeds']} |"
         )
+    lines += ["", *ratio_lines(steps)]
     return "\n".join(lines) + "\n"
+
+
+def ratio_lines(steps: Sequence[dict[str, Any]]) -> list[str]:
+    """Per task: plain PPO's env steps to 90% over grammar-masked PPO's, or what bounds it."""
+    lines = []
+    for task in sorted({row["task"] for row in steps}):
+        by_agent = {row["agent"]: row for row in steps if row["task"] == task}
+        ppo, masked = by_agent.get("ppo"), by_agent.get("grammar-ppo")
+        if ppo is None or masked is None:
+            continue
+        if masked["mean_reached"] is None:
+            text = "grammar-ppo did not reach 90%: no ratio"
+        elif masked["mean_reached"] == 0:
+            ppo_text = (
+                f"not reached within {ppo['budget']:,}"
+                if ppo["mean_reached"] is None
+                else f"{ppo['mean_reached']:,.0f}"
+            )
+            text = f"grammar-ppo is at 90% before any training (the mask alone); ppo: {ppo_text}"
+        elif ppo["mean_reached"] is None:
+            text = f"> {ppo['budget'] / masked['mean_reached']:.1f} (ppo did not reach 90%)"
+        else:
+            text = f"{ppo['mean_reached'] / masked['mean_reached']:.1f}"
+        lines.append(f"- {task}: env steps to 90%, ppo / grammar-ppo: {text}")
+    return lines
 
 
 def write_report(
