@@ -26,7 +26,8 @@ _WORD = re.compile(r"[A-Za-z0-9]+")
 
 
 def shortest_yields(grammar: Grammar) -> dict[str, tuple[str, ...]]:
-    """A shortest terminal string each nonterminal derives (ties: the first found in order)."""
+    """A shortest terminal string each nonterminal derives (ties: the lexicographically least,
+    so the result does not depend on the order of the productions)."""
     rules = grammar.rules()
     best: dict[str, tuple[str, ...]] = {}
     changed = True
@@ -39,7 +40,8 @@ def shortest_yields(grammar: Grammar) -> dict[str, tuple[str, ...]]:
                 candidate = tuple(
                     t for s in production.rhs for t in (best[s] if s in rules else (s,))
                 )
-                if lhs not in best or len(candidate) < len(best[lhs]):
+                old = best.get(lhs)
+                if old is None or (len(candidate), candidate) < (len(old), old):
                     best[lhs] = candidate
                     changed = True
     return best
@@ -69,7 +71,9 @@ def readable_name(grammar: Grammar, nonterminal: str, max_words: int = 3) -> str
     if len(productions) == 1:
         words = _words(yields[nonterminal])[:max_words]
         return "_".join(words) or "RULE"
-    word_lists = [_words(_production_yield(p, yields, rules)) for p in productions]
+    word_lists = [
+        _words(y) for y in sorted(_production_yield(p, yields, rules) for p in productions)
+    ]
     shared = [w for w in word_lists[0] if all(w in other for other in word_lists[1:])]
     distinct: list[str] = []
     for words in word_lists:

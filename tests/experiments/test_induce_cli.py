@@ -1,0 +1,101 @@
+"""The induce / score / reproduce commands."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from experiments.cli import main
+
+DATA = Path(__file__).resolve().parents[2] / "experiments" / "data"
+
+
+def test_induce_prints_grammar_and_summary(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "best.pcfg"
+    status = main(
+        [
+            "induce",
+            str(DATA / "tictactoe.demos"),
+            "--iterations",
+            "40",
+            "--seed",
+            "3",
+            "--op-weights",
+            "merge=1,split=1,chunk=2,insert=2",
+            "--out",
+            str(out),
+            "--trace",
+            str(tmp_path / "t.jsonl"),
+            "--no-progress",
+        ]
+    )
+    assert status == 0
+    printed = capsys.readouterr().out
+    assert printed.startswith("START -> ")
+    assert (
+        "iterations=40" in printed and "accepted=" in printed and "best_log_posterior=" in printed
+    )
+    assert out.read_text().startswith("START -> ")
+    assert len((tmp_path / "t.jsonl").read_text().splitlines()) == 41
+
+
+def test_induce_beam(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["induce", str(DATA / "tictactoe.demos"), "--search", "beam", "--no-progress"]) == 0
+    assert "search=beam" in capsys.readouterr().out
+
+
+def test_score_json(capsys: pytest.CaptureFixture[str]) -> None:
+    status = main(
+        [
+            "score",
+            str(DATA / "tictactoe_fig4b.pcfg"),
+            str(DATA / "tictactoe.demos"),
+            "--fit",
+            "--json",
+        ]
+    )
+    assert status == 0
+    values = json.loads(capsys.readouterr().out)
+    assert values["log_posterior"] == pytest.approx(values["log_prior"] + values["log_likelihood"])
+    # Re-estimated on the demos every turn has probability 1/4 and one parse.
+    assert values["log_likelihood"] == pytest.approx(16 * -1.3862943611198906)
+
+
+def test_reproduce_writes_trace_and_plot(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    status = main(
+        [
+            "reproduce",
+            "tictactoe",
+            "--out",
+            str(tmp_path),
+            "--iterations",
+            "30",
+            "--chains",
+            "1",
+            "--no-progress",
+        ]
+    )
+    assert status == 0
+    printed = capsys.readouterr().out
+    assert "\u2192" in printed and "(paper: 324/400)" in printed
+    assert (tmp_path / "tictactoe.posteriors.png").stat().st_size > 1000
+    assert (tmp_path / "tictactoe.trace.jsonl").exists()
+
+
+@pytest.mark.parametrize(
+    "arguments",
+    [["--prior", "nope"], ["--op-weights", "merge=x"], ["--op-weights", "fuse=1"]],
+)
+def test_user_errors_exit_2(arguments: list[str], capsys: pytest.CaptureFixture[str]) -> None:
+    try:
+        status = main(["induce", str(DATA / "tictactoe.demos"), "--no-progress", *arguments])
+    except SystemExit as exit_:  # argparse rejects unknown choices itself
+        status = int(exit_.code or 0)
+    assert status == 2
+    assert "Traceback" not in capsys.readouterr().err
