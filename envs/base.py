@@ -217,7 +217,13 @@ class PrimitiveEnv(gym.Env[NDArray[np.float64], np.int64]):
         }
         if sim_error:
             # Unstable physics: the state is meaningless, so neither reward nor success.
-            info.update(sim_error=sim_error, reward_terms={}, is_success=False)
+            info.update(
+                sim_error=sim_error,
+                reward_terms={},
+                is_success=False,
+                reason="sim_error",
+                action_mask=self.action_masks(),
+            )
             return self._observation(), 0.0, False, True, info
         terms = dict(self._reward())
         success = self._is_success()
