@@ -101,6 +101,12 @@ class PrimitiveEnv(gym.Env[NDArray[np.float64], np.int64]):
     task_state_attributes: ClassVar[tuple[str, ...]] = ()
     #: Likewise for attributes of the scene (e.g. the toolbox's handed-over items).
     scene_state_attributes: ClassVar[tuple[str, ...]] = ()
+    #: MjModel arrays a scene changes while it runs (the toolbox takes items out of play).
+    mutable_model_fields: ClassVar[tuple[str, ...]] = (
+        "geom_contype",
+        "geom_conaffinity",
+        "body_gravcomp",
+    )
 
     def __init__(
         self,
@@ -314,6 +320,7 @@ class PrimitiveEnv(gym.Env[NDArray[np.float64], np.int64]):
         return {
             "init_kwargs": self._init_kwargs,
             "physics": physics,
+            "model": {name: getattr(self.model, name).copy() for name in self.mutable_model_fields},
             "np_random": None if self._np_random is None else self._np_random.bit_generator.state,
             "n_primitives": self._n_primitives,
             "previous_action": self._previous_action,
@@ -322,6 +329,8 @@ class PrimitiveEnv(gym.Env[NDArray[np.float64], np.int64]):
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         self.__init__(**state["init_kwargs"])  # type: ignore[misc]
+        for name, value in state["model"].items():
+            getattr(self.model, name)[:] = value
         mujoco.mj_setState(
             self.model, self.data, state["physics"], mujoco.mjtState.mjSTATE_INTEGRATION
         )
