@@ -44,7 +44,8 @@ class InductionSettings:
         average: the paper's average over parse trees in the likelihood (False: plain inside).
         can_follow: the merge continuity relation (a set of pairs or a picklable callable).
         beam_width: states kept per step of the beam search.
-        min_occurrences: restrict chunk and insert to what occurs this often (1: the paper).
+        min_occurrences: restrict chunk and insert to what occurs this often (1: the paper's
+            domains; 2, the default, see :data:`grammar.reproduce.MIN_OCCURRENCES`).
         duplicate_probability: the probability that a split keeps two variants of a production.
     """
 
@@ -63,7 +64,7 @@ class InductionSettings:
     average: bool = True
     can_follow: CanFollow | None = None
     beam_width: int = 3
-    min_occurrences: int = 1
+    min_occurrences: int = 2
     duplicate_probability: float = 0.25
 
 

@@ -33,15 +33,17 @@ from grammar.text import format_grammar
 class TemperatureSchedule:
     """A geometric decay from ``initial`` to ``final`` over the run:
     ``T_i = initial * (final / initial) ** (i / (iterations - 1))``; ``final == initial`` gives
-    a constant temperature (T = 1: the plain sampler of the posterior).
+    a constant temperature (T = 1: the plain sampler of the posterior). The default 0.3 -> 0.03
+    was chosen on the paper's two experiments: at T = 1 the chain drifts among the many grammars
+    whose posteriors differ by a few hundredths of a nat, below 0.03 it is a greedy search.
 
     Args:
         initial: the temperature of the first iteration.
         final: the temperature of the last iteration.
     """
 
-    initial: float = 1.0
-    final: float = 0.1
+    initial: float = 0.3
+    final: float = 0.03
 
     def __call__(self, iteration: int, iterations: int) -> float:
         if iterations <= 1 or self.final == self.initial:

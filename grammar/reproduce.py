@@ -54,6 +54,7 @@ class Experiment:
 
 
 SCHEDULE = TemperatureSchedule(initial=0.3, final=0.03)
+"""The temperature schedule of both reproductions (the package default)."""
 
 EXPERIMENTS = {
     "tictactoe": Experiment(

@@ -22,9 +22,16 @@ def _envs() -> int:
     return main()
 
 
+def _induction() -> int:
+    from experiments.benchmarks.induction import main
+
+    return main()
+
+
 BENCHMARKS: dict[str, Callable[[], int]] = {
     "parser": _parser,
     "envs": _envs,
+    "induction": _induction,
 }
 
 
