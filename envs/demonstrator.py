@@ -153,7 +153,9 @@ class ScriptedDemonstrator:
         return gripper_controls(np.concatenate([ramp, hold]), self.scene.data.ctrl[:7].copy())
 
     def _arm(self, targets: NDArray) -> NDArray[np.float64]:
-        return arm_controls(targets, self.scene.robot_state()[7])
+        scene = self.scene
+        state = scene.robot_state()
+        return arm_controls(state[:7], targets, state[7], scene.arm_lead_s, scene.control_dt)
 
     def _hold_at(self, q: NDArray) -> NDArray:
         return np.repeat(q[None], round(HOLD_S / self.scene.control_dt), axis=0)

@@ -55,10 +55,31 @@ def track(
     return len(controls) * CONTROL_STEPS
 
 
-def arm_controls(arm_targets: NDArray[np.float64], gripper_m: float) -> NDArray[np.float64]:
-    """(n, 9) control rows moving the arm through ``arm_targets`` (n, 7), gripper held."""
+def arm_controls(
+    start_qpos: NDArray[np.float64],
+    arm_targets: NDArray[np.float64],
+    gripper_m: float,
+    lead_s: NDArray[np.float64],
+    control_dt: float,
+) -> NDArray[np.float64]:
+    """(n, 9) control rows moving the arm through ``arm_targets`` (n, 7), gripper held.
+
+    The joints' viscous damping makes a position servo lag a moving target by ``damping / kp``
+    seconds; each target is led by that time along the path's velocity (finite differences from
+    ``start_qpos``), so the joints follow the path itself instead of a delayed copy of it.
+
+    Args:
+        start_qpos: (7,) the arm's current joint positions (the path's sample before the first).
+        arm_targets: (n, 7) joint positions, one per control update.
+        gripper_m: gripper opening held during the motion.
+        lead_s: (7,) per-joint lag ``damping / kp`` (``Scene.arm_lead_s``).
+        control_dt: seconds between control updates.
+    """
+    path = np.vstack([start_qpos, arm_targets])
+    velocity = np.gradient(path, control_dt, axis=0)
+    velocity[-1] = 0.0  # the path ends at rest: no lead beyond its final point
     controls = np.empty((len(arm_targets), N_CONTROLS))
-    controls[:, :7] = arm_targets
+    controls[:, :7] = path[1:] + lead_s * velocity[1:]
     controls[:, 7:] = 0.5 * gripper_m
     return controls
 
@@ -84,20 +105,92 @@ class ExecutionResult:
     physics_steps: int
 
 
-def plan_primitive(scene: Scene, primitive: Primitive) -> NDArray[np.float64]:
+def plan_primitive_exact(scene: Scene, primitive: Primitive) -> NDArray[np.float64]:
     """(n_updates, 9) control rows of ``primitive`` from the scene's current robot state.
 
     The ProMP is conditioned on the current state at phase 0 and its mean is sampled at the
     control rate over the ProMP's duration; the first sample (the current state) is dropped.
     Arm primitives hold the gripper command; hand primitives hold the arm at its current target.
+    This is the reference computation; :func:`plan_primitive` gives the same rows faster.
     """
     state = scene.robot_state()
-    promp = primitive.promp.condition_on_start(state[primitive.dofs])
+    return _rows_from_start(scene, primitive, state[primitive.dofs], state)
+
+
+def _rows_from_start(
+    scene: Scene, primitive: Primitive, start: NDArray[np.float64], state: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    promp = primitive.promp.condition_on_start(start)
     n_steps = max(2, round(promp.duration_s / scene.control_dt) + 1)
     targets = promp.trajectory(n_steps)[1:]
     if primitive.kind == "arm":
-        return arm_controls(targets, state[7])
+        return arm_controls(start, targets, state[7], scene.arm_lead_s, scene.control_dt)
     return gripper_controls(targets[:, 0], scene.data.ctrl[:7].copy())
+
+
+@dataclass(frozen=True, slots=True)
+class _AffinePlan:
+    """Control rows as an affine function of the start state: ``base + gains @ (start - origin)``.
+
+    Gaussian conditioning of a ProMP's mean on its phase-0 position is linear in that position,
+    and so are sampling the mean, differencing it and adding the servo lead; only the columns
+    that a primitive holds (the gripper for arm primitives, the arm for hand primitives) and the
+    gripper's range clip are applied per execution.
+    """
+
+    primitive: Primitive
+    origin: NDArray[np.float64]  # (d,)
+    base: NDArray[np.float64]  # (n_updates, k) the primitive's own columns
+    gains: NDArray[np.float64]  # (n_updates, k, d)
+
+
+_PLANS: dict[tuple[int, float, bytes], _AffinePlan] = {}
+
+
+def _affine_plan(scene: Scene, primitive: Primitive) -> _AffinePlan:
+    key = (id(primitive), scene.control_dt, scene.arm_lead_s.tobytes())
+    plan = _PLANS.get(key)
+    if plan is not None and plan.primitive is primitive:
+        return plan
+    origin = primitive.start_mean[primitive.dofs].copy()
+    state = np.zeros(8)
+
+    def own_columns(start: NDArray[np.float64]) -> NDArray[np.float64]:
+        if primitive.kind == "arm":
+            return _rows_from_start(scene, primitive, start, state)[:, :7]
+        # The raw (unclipped) gripper targets: the range clip is applied per execution.
+        promp = primitive.promp.condition_on_start(start)
+        n_steps = max(2, round(promp.duration_s / scene.control_dt) + 1)
+        return promp.trajectory(n_steps)[1:]
+
+    base = own_columns(origin)
+    gains = np.stack(
+        [own_columns(origin + np.eye(len(origin))[i]) - base for i in range(len(origin))], axis=-1
+    )
+    plan = _AffinePlan(primitive, origin, base, gains)
+    if len(_PLANS) > 256:  # libraries are loaded once per process; this bounds stale entries
+        _PLANS.clear()
+    _PLANS[key] = plan
+    return plan
+
+
+def plan_primitive(scene: Scene, primitive: Primitive) -> NDArray[np.float64]:
+    """(n_updates, 9) control rows of ``primitive`` from the scene's current robot state.
+
+    Equal (to rounding) to :func:`plan_primitive_exact`, but evaluated as a precomputed affine
+    function of the start state, so planning costs microseconds instead of a conditioning.
+    """
+    state = scene.robot_state()
+    plan = _affine_plan(scene, primitive)
+    own = plan.base + plan.gains @ (state[primitive.dofs] - plan.origin)
+    controls = np.empty((len(own), N_CONTROLS))
+    if primitive.kind == "arm":
+        controls[:, :7] = own
+        controls[:, 7:] = 0.5 * state[7]
+    else:
+        controls[:, :7] = scene.data.ctrl[:7]
+        controls[:, 7] = controls[:, 8] = 0.5 * np.clip(own[:, 0], 0.0, 0.08)
+    return controls
 
 
 def execute_primitive(scene: Scene, primitive: Primitive) -> ExecutionResult:

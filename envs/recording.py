@@ -8,6 +8,7 @@ control update, cut at the primitive boundaries and labelled with the primitives
 from __future__ import annotations
 
 import json
+import zipfile
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -128,8 +129,23 @@ def record_demonstrations(
     return demos
 
 
+#: ``PrimitiveLibrary.fit`` options for recorded demonstrations. ``cov_reg``: a weight-covariance
+#: regulariser of 1e-4 (0.01 rad std per weight) instead of the package's 1e-8. With a few dozen
+#: demonstrations of 140 weights, the sample covariance is rank deficient and full of spurious
+#: start-goal correlations; conditioning on the start state then moves the goal by centimetres
+#: (measured: 0/15 toolbox replays succeed at 1e-8, 60/60 at 1e-4). The regulariser keeps the
+#: correction of a start offset local to the beginning of the motion.
+FIT_OPTIONS: dict[str, float] = {"cov_reg": 1e-4}
+
+
 def fit_library(demos: list[Demonstration], **fit_options: float) -> PrimitiveLibrary:
-    """Learn the primitive library (ProMPs, start/end states) from labelled segments."""
+    """Learn the primitive library (ProMPs, start/end states) from labelled segments.
+
+    Args:
+        demos: recorded demonstrations.
+        fit_options: ``PrimitiveLibrary.fit`` keyword options overriding :data:`FIT_OPTIONS`.
+    """
+    fit_options = {**FIT_OPTIONS, **fit_options}
     segments: dict[str, list[Segment]] = {}
     for demo in demos:
         for label, segment in demo.segments():
@@ -176,7 +192,7 @@ def load_trajectories(path: str | Path) -> tuple[str, list[Demonstration]]:
                 )
                 for i, labels in enumerate(header["labels"])
             ]
-    except (OSError, KeyError, ValueError) as error:
+    except (OSError, KeyError, ValueError, zipfile.BadZipFile) as error:
         if isinstance(error, EnvError):
             raise
         raise EnvError(f"{path}: cannot read demonstrations ({error})") from None

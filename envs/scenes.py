@@ -137,6 +137,8 @@ class Scene:
         self.arm_dof_adr = m.jnt_dofadr[joints]
         self.finger_qpos_adr = m.jnt_qposadr[_ids(m, mujoco.mjtObj.mjOBJ_JOINT, FINGER_JOINTS)]
         self.home_qpos = HOME_QPOS.copy()
+        # A position servo with joint damping lags a moving target by damping / kp seconds.
+        self.arm_lead_s = m.dof_damping[self.arm_dof_adr] / m.actuator_gainprm[:7, 0]
         # The package's actuators are in joint order: 7 arm joints, then the two fingers.
         if not np.array_equal(m.actuator_trnid[:7, 0], joints):
             raise EnvError("Panda actuators are not in arm-joint order")
@@ -148,6 +150,10 @@ class Scene:
         self.left_finger_geoms = frozenset(
             g for g in self.finger_geoms if m.body(m.geom_bodyid[g]).name == FINGER_BODIES[0]
         )
+        self._left_mask = np.zeros(m.ngeom, dtype=bool)
+        self._left_mask[list(self.left_finger_geoms)] = True
+        self._right_mask = np.zeros(m.ngeom, dtype=bool)
+        self._right_mask[list(self.finger_geoms - self.left_finger_geoms)] = True
         self.hand_site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, HAND_SITE)
         self.home_key = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_KEY, "home")
         self.rng = np.random.default_rng(0)
@@ -192,19 +198,24 @@ class Scene:
         """(3,) world position of a body's frame."""
         return self.data.xpos[self.model.body(body).id].copy()
 
+    def touched_bodies(self) -> tuple[frozenset[int], frozenset[int]]:
+        """Ids of the bodies that the (left, right) finger touches now."""
+        ncon = self.data.ncon
+        if ncon == 0:
+            return frozenset(), frozenset()
+        geoms = self.data.contact.geom[:ncon]
+        bodies = self.model.geom_bodyid[geoms]
+        touched = []
+        for mask in (self._left_mask, self._right_mask):
+            first, second = mask[geoms[:, 0]], mask[geoms[:, 1]]
+            touched.append(frozenset(bodies[first, 1].tolist() + bodies[second, 0].tolist()))
+        return touched[0], touched[1]
+
     def finger_contacts(self, body: str) -> tuple[bool, bool]:
         """Whether the (left, right) finger touches ``body``."""
         body_id = self.model.body(body).id
-        left = right = False
-        for i in range(self.data.ncon):
-            contact = self.data.contact[i]
-            for mine, other in ((contact.geom1, contact.geom2), (contact.geom2, contact.geom1)):
-                if mine in self.finger_geoms and self.model.geom_bodyid[other] == body_id:
-                    if mine in self.left_finger_geoms:
-                        left = True
-                    else:
-                        right = True
-        return left, right
+        left, right = self.touched_bodies()
+        return body_id in left, body_id in right
 
     def is_grasped(self, body: str) -> bool:
         """Both fingers touch ``body``."""

@@ -9,6 +9,10 @@ Two pieces of simulated bookkeeping run between primitives (``after_primitive``)
   kind (from the stock rows at the table's sides) is put at the slot, with the reset's jitter.
   So every ``take_*`` finds its item at the same place, as a person teaching the task would set
   it up, and a single ProMP per primitive suffices.
+
+Items waiting in the stock and items in the person's bin are out of play: their collisions are
+disabled and they are gravity-compensated, so they stay where they are at no solver cost (only
+the presented items, the tray and the robot make contacts). ``reset`` restores all of this.
 """
 
 from __future__ import annotations
@@ -58,15 +62,32 @@ class ToolboxScene(Scene):
         self.handed_items: list[str] = []
         self.presented = dict.fromkeys(KINDS, 0)
         self._slots = {kind: self.model.site(f"{kind}_slot").pos[:2].copy() for kind in KINDS}
+        model = self.model
+        self._body_ids = {item: model.body(item).id for item in self.objects}
+        self._geom_ids = {
+            item: np.flatnonzero(
+                (model.geom_bodyid == model.body(item).id) & (model.geom_contype > 0)
+            )
+            for item in self.objects
+        }
+
+    def set_in_play(self, item: str, in_play: bool) -> None:
+        """Enable (True) or disable the item's collisions and gravity."""
+        geoms = self._geom_ids[item]
+        self.model.geom_contype[geoms] = self.model.geom_conaffinity[geoms] = int(in_play)
+        self.model.body_gravcomp[self._body_ids[item]] = 0.0 if in_play else 1.0
 
     def _reset_objects(self) -> None:
         self.handed, self.handed_items = [], []
         self.presented = dict.fromkeys(KINDS, 0)
+        for item in self.objects:
+            self.set_in_play(item, False)
         for kind in KINDS:
             self._present(kind)
 
     def _present(self, kind: str) -> None:
         item = ITEMS[kind][self.presented[kind]]
+        self.set_in_play(item, True)
         xy = self._slots[kind] + self.rng.uniform(-self.object_jitter_m, self.object_jitter_m, 2)
         self.place_free_body(item, np.array([*xy, HALF_HEIGHT_M[kind]]))
 
@@ -94,16 +115,19 @@ class ToolboxScene(Scene):
     def after_primitive(self, name: str) -> None:
         """The person takes released items from the zone; the dispenser presents the next."""
         changed = False
-        for item in self.objects:
-            if item in self.handed_items or not self.in_handover_zone(item):
-                continue
-            if any(self.finger_contacts(item)):
-                continue
-            position = np.array([BIN_X_M, BIN_Y_M[len(self.handed)], HALF_HEIGHT_M[item[:5]]])
-            self.place_free_body(item, position)
-            self.handed.append(item[:5])
-            self.handed_items.append(item)
-            changed = True
+        left, right = self.touched_bodies()
+        for kind in KINDS:
+            for item in ITEMS[kind][: self.presented[kind] + 1]:
+                if item in self.handed_items or not self.in_handover_zone(item):
+                    continue
+                if self._body_ids[item] in left or self._body_ids[item] in right:
+                    continue
+                position = np.array([BIN_X_M, BIN_Y_M[len(self.handed)], HALF_HEIGHT_M[kind]])
+                self.place_free_body(item, position)
+                self.set_in_play(item, False)
+                self.handed.append(kind)
+                self.handed_items.append(item)
+                changed = True
         for kind in KINDS:
             index = self.presented[kind]
             item = ITEMS[kind][index]
@@ -112,8 +136,8 @@ class ToolboxScene(Scene):
                 self.presented[kind] = index + 1
                 self._present(kind)
                 changed = True
-        if changed:
-            mujoco.mj_forward(self.model, self.data)
+        if changed:  # body poses for the observation; the next mj_step recomputes the rest
+            mujoco.mj_kinematics(self.model, self.data)
 
     def is_success(self) -> bool:
         """All eight items have been handed over."""

@@ -12,11 +12,13 @@
 
   <default>
     <default class="task">
+      <!-- Task objects are simple shapes that are their own visuals, so the collision class is
+           rendered (group 0); decorations use the non-colliding visual class. -->
       <default class="visual">
-        <geom contype="0" conaffinity="0" group="1"/>
+        <geom contype="0" conaffinity="0" group="2"/>
       </default>
       <default class="collision">
-        <geom contype="1" conaffinity="1" group="3" condim="4" friction="1 0.01 0.001"/>
+        <geom contype="1" conaffinity="1" group="0" condim="4" friction="1 0.01 0.001"/>
       </default>
     </default>
   </default>

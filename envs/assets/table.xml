@@ -20,6 +20,6 @@
     <geom class="visual" type="box" size="0.03 0.03 0.36" pos="-0.25 0.75 -0.41" material="wood"/>
     <geom class="visual" type="box" size="0.03 0.03 0.36" pos="1.15 -0.75 -0.41" material="wood"/>
     <geom class="visual" type="box" size="0.03 0.03 0.36" pos="1.15 0.75 -0.41" material="wood"/>
-    <camera name="overview" pos="1.55 -1.05 0.95" xyaxes="0.6 0.8 0 -0.35 0.26 0.9"/>
+    <camera name="overview" pos="1.750 -1.350 1.350" xyaxes="0.720 0.694 -0.000 -0.363 0.377 0.852"/>
   </worldbody>
 </mujoco>

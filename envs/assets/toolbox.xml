@@ -29,7 +29,7 @@
     <!-- The person (visual only) and the bin of taken items. -->
     <geom class="visual" type="capsule" size="0.16 0.3" pos="1.45 0 0.2" material="person"/>
     <geom class="visual" type="sphere" size="0.11" pos="1.45 0 0.68" material="skin"/>
-    <geom class="visual" type="capsule" size="0.04" fromto="1.4 -0.2 0.35 1.0 -0.1 0.1"
+    <geom class="visual" type="capsule" size="0.04" fromto="1.38 -0.14 0.42 1.18 -0.22 0.08"
           material="person"/>
     <geom class="visual" type="box" size="0.08 0.42 0.003" pos="1.06 0 0.003" rgba=".3 .3 .3 1"/>
 

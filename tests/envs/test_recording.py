@@ -1,0 +1,99 @@
+"""Recorded demonstrations: segmentation, files, the learned library and its can_follow relation."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from envs.errors import EnvError
+from envs.recording import (
+    TASK_SEQUENCES,
+    load_trajectories,
+    record_and_learn,
+    save_trajectories,
+)
+from primitives.library import PrimitiveLibrary
+
+DATA = Path(__file__).parents[2] / "envs" / "data"
+
+
+@pytest.fixture(scope="module")
+def recorded(tmp_path_factory):
+    out = tmp_path_factory.mktemp("demos")
+    return out, record_and_learn("tictactoe", 4, seed=11, out_dir=out)
+
+
+def test_demos_file_lists_the_four_turns_one_per_line(recorded):
+    out, output = recorded
+    lines = [
+        line.split()
+        for line in output.demos_path.read_text().splitlines()
+        if line and not line.startswith("#")
+    ]
+    assert [tuple(line) for line in lines] == list(TASK_SEQUENCES["tictactoe"])
+
+
+def test_segments_are_contiguous_and_start_where_the_previous_one_ended(recorded):
+    _, output = recorded
+    task, demos = load_trajectories(output.trajectories_path)
+    assert task == "tictactoe" and len(demos) == 4
+    for demo in demos:
+        segments = demo.segments()
+        assert [label for label, _ in segments] == list(demo.labels)
+        for (_, before), (_, after) in zip(segments, segments[1:], strict=False):
+            np.testing.assert_array_equal(before.end_state, after.start_state)
+        # The gripper closes only in `close` and opens only in `open`.
+        gripper = {label: seg.gripper for label, seg in segments}
+        assert gripper["close"][-1] == pytest.approx(0.0) and gripper["open"][-1] == 0.08
+
+
+def test_can_follow_holds_for_every_recorded_pair_and_fails_for_distant_states(recorded):
+    _, output = recorded
+    library = output.library
+    _, demos = load_trajectories(output.trajectories_path)
+    for demo in demos:
+        for first, second in zip(demo.labels, demo.labels[1:], strict=False):
+            assert library.can_follow(first, second), (first, second)
+    for place in ("place_left", "place_right"):
+        assert not library.can_follow("home", place)
+    assert not library.can_follow("home", "open")  # open needs the hand at a cell, closed
+    assert not library.can_follow("pick_near", "place_left")  # place needs a closed hand
+
+
+@pytest.mark.parametrize("task", ["tictactoe", "toolbox"])
+def test_shipped_library_relation_contains_every_demonstrated_pair(task):
+    library = PrimitiveLibrary.load(DATA / f"{task}_library.npz")
+    pairs = {pair for seq in TASK_SEQUENCES[task] for pair in zip(seq, seq[1:], strict=False)}
+    assert set(library.names) == {name for seq in TASK_SEQUENCES[task] for name in seq}
+    assert pairs <= library.follow_relation()
+    carry = ("place_left", "place_right") if task == "tictactoe" else ("give_board", "give_screw")
+    assert all(not library.can_follow("home", name) for name in carry)
+
+
+def test_trajectory_file_errors_name_the_file(tmp_path, recorded):
+    _, output = recorded
+    missing = tmp_path / "missing.npz"
+    with pytest.raises(EnvError, match="missing.npz"):
+        load_trajectories(missing)
+    truncated = tmp_path / "truncated.npz"
+    truncated.write_bytes(output.trajectories_path.read_bytes()[:200])
+    with pytest.raises(EnvError, match="truncated.npz"):
+        load_trajectories(truncated)
+    _, demos = load_trajectories(output.trajectories_path)
+    save_trajectories(tmp_path / "ok.npz", "tictactoe", demos)
+    with np.load(tmp_path / "ok.npz") as data:
+        arrays = dict(data)
+    header = json.loads(str(arrays["header"]))
+    header["version"] = 99
+    arrays["header"] = np.array(json.dumps(header))
+    np.savez(tmp_path / "future.npz", **arrays)
+    with pytest.raises(EnvError, match="future.npz: demonstrations file version 99"):
+        load_trajectories(tmp_path / "future.npz")
+
+
+def test_bad_counts_and_tasks_are_user_errors(tmp_path):
+    with pytest.raises(EnvError, match="at least 1"):
+        record_and_learn("tictactoe", 0, 0, tmp_path)
+    with pytest.raises(EnvError, match="unknown task"):
+        record_and_learn("chess", 1, 0, tmp_path)
