@@ -3,7 +3,9 @@ this future work; the paper named its nonterminals by hand).
 
 ``readable`` names: primitive names are split into words at ``_`` (``place_left`` -> ``place``,
 ``left``). A nonterminal with one production is named after the distinct words of its shortest
-terminal yield, at most ``max_words`` of them (``close place_left open`` -> ``CLOSE_PLACE_LEFT``).
+terminal yield: all of them if there are at most ``max_words + 1``, else the first
+``max_words - 1`` and the last (``close place_left open`` -> ``CLOSE_PLACE_LEFT_OPEN``,
+``take_board close_board give_board open_board home`` -> ``TAKE_BOARD_HOME``).
 A nonterminal with several productions is named after the first word its yields share, followed
 by the first word of each production's yield that the others do not share, joined by ``OR``
 (``pick_near TO | pick_far TO`` -> ``PICK_NEAR_OR_FAR``). Names are upper case, START stays
@@ -69,7 +71,10 @@ def readable_name(grammar: Grammar, nonterminal: str, max_words: int = 3) -> str
     rules = set(grammar.nonterminals)
     productions = grammar.productions_of(nonterminal)
     if len(productions) == 1:
-        words = _words(yields[nonterminal])[:max_words]
+        words = _words(yields[nonterminal])
+        if len(words) > max_words + 1:
+            # The first words and the last: nested chunks that share a beginning stay apart.
+            words = words[: max_words - 1] + words[-1:]
         return "_".join(words) or "RULE"
     word_lists = [
         _words(y) for y in sorted(_production_yield(p, yields, rules) for p in productions)

@@ -31,8 +31,8 @@ def test_readable_names_come_from_the_primitives() -> None:
         "START",
         "PICK_FAR_OR_NEAR",
         "CLOSE_LEFT_OR_RIGHT",
-        "CLOSE_PLACE_LEFT",
-        "CLOSE_PLACE_RIGHT",
+        "CLOSE_PLACE_LEFT_OPEN",
+        "CLOSE_PLACE_RIGHT_OPEN",
     }
     assert Structure.from_grammar(named) == Structure.from_grammar(parse_grammar(FIG4B))
 
