@@ -1,7 +1,16 @@
 """Movement primitives: ProMPs, hand primitives and the primitive library (numpy/scipy only)."""
 
+from primitives.continuity import StateDistribution
 from primitives.errors import PrimitiveError
-from primitives.library import Primitive, PrimitiveLibrary, Segment
+from primitives.library import Primitive, PrimitiveLibrary
 from primitives.promp import ProMP
+from primitives.segment import Segment
 
-__all__ = ["Primitive", "PrimitiveError", "PrimitiveLibrary", "ProMP", "Segment"]
+__all__ = [
+    "Primitive",
+    "PrimitiveError",
+    "PrimitiveLibrary",
+    "ProMP",
+    "Segment",
+    "StateDistribution",
+]

@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.stats import chi2
+from scipy.special import chdtri
 
 from primitives._arrays import frozen_array
 from primitives._npzio import read_npz, write_npz
@@ -237,7 +237,7 @@ class PrimitiveLibrary:
     @property
     def follow_threshold(self) -> float:
         """The largest follow distance for which ``can_follow`` holds."""
-        return float(chi2.ppf(self.follow_prob, df=STATE_DIM))
+        return float(chdtri(STATE_DIM, 1.0 - self.follow_prob))  # chi2.ppf(follow_prob, 8)
 
     def follow_distance(self, first: str, second: str) -> float:
         """Squared Mahalanobis distance between ``first``'s end and ``second``'s start.
