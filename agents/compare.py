@@ -10,7 +10,9 @@ evaluated. Jobs run in a local process pool, or as Ray tasks when ``ray_address`
 Costs in the table: "env steps used" and "physics steps" are what it took to obtain the agent
 (training for PPO; the PCFG agent takes no env step: it learns from the demonstrations, whose
 count is its own column); "wall-clock" is the seconds to obtain the agent (induction for PCFG,
-training with its periodic evaluations for PPO), per seed on average.
+training with its periodic evaluations for PPO), per seed on average. ``runs.csv`` also holds
+each job's CPU seconds (``cpu_s``, training and final evaluation), which unlike wall-clock do
+not depend on what else the machine runs.
 """
 
 from __future__ import annotations
@@ -107,6 +109,7 @@ def run_job(job: Job) -> dict[str, Any]:
     from grammar.text import parse_grammar
 
     configure_torch()
+    cpu_started = time.process_time()
     grammar = parse_grammar(job.grammar_text, f"<induced grammar {job.task} seed {job.seed}>")
     env = gym.make(job.env_id, **job.env_kwargs)
     eval_seed = 2 * EVAL_SEED_OFFSET + 1000 * job.seed
@@ -153,6 +156,7 @@ def run_job(job: Job) -> dict[str, Any]:
         "physics_steps": physics_steps,
         "wall_clock_s": wall_clock,
         "steps_to_90": steps_to_90,
+        "cpu_s": round(time.process_time() - cpu_started, 1),
         "curve": curve,
         **{f"eval_{key}": value for key, value in result.to_dict().items()},
     }

@@ -189,7 +189,9 @@ def write_report(
     seeds = sorted({r["seed"] for r in runs})
     markdown += (
         f"\nBudget `{budget.name}`, seeds {seeds}, {budget.final_episodes} final evaluation "
-        f"episodes per run; total wall-clock {wall_clock_s:.0f} s.\n"
+        f"episodes per run; total wall-clock {wall_clock_s:.0f} s, CPU of all jobs "
+        f"{sum(r.get('cpu_s', 0.0) for r in runs):.0f} s (longest job "
+        f"{max(r.get('cpu_s', 0.0) for r in runs):.0f} s).\n"
     )
     (out / "comparison.md").write_text(markdown, encoding="utf-8")
     _write_csv(out / "comparison.csv", CSV_FIELDS, rows)
