@@ -147,6 +147,11 @@ class ProMP:
             gram = phi.T @ phi / n_steps + ridge * np.eye(n_basis)
             level = demo.mean(axis=0)
             # (n_basis, n_dofs); shrinks toward the demo's mean level, see the docstring.
+            if ridge == 0 and n_steps < n_basis:
+                raise PrimitiveError(
+                    f"ProMP.fit: trajectory {index} has {n_steps} samples for {n_basis} basis "
+                    "functions; use ridge > 0 or fewer basis functions"
+                )
             solved = np.linalg.solve(gram, phi.T @ (demo - level) / n_steps) + level
             weights.append(solved.T.reshape(-1))
         assert n_dofs is not None

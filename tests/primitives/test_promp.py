@@ -194,6 +194,8 @@ def test_fit_rejects_bad_input() -> None:
         ProMP.fit([np.zeros((10, 3))], [1.0, 2.0])
     with pytest.raises(PrimitiveError, match="n_steps >= 2"):
         ProMP.fit([np.zeros((1, 3))], [1.0])
+    with pytest.raises(PrimitiveError, match="trajectory 0 has 3 samples for 20 basis"):
+        ProMP.fit([np.zeros((3, 2))], [1.0], ridge=0.0)
 
 
 def test_save_load_round_trips_exactly(tmp_path: Path) -> None:
