@@ -143,3 +143,36 @@ class _physics_snapshots:  # noqa: N801 - used as a context manager, like a func
         mujoco.mj_setState(model, data, current, self._spec)
         mujoco.mj_forward(model, data)
         return frames
+
+
+def save_episode_video(
+    env_id: str,
+    primitives: Sequence[str],
+    path: str | Path,
+    seed: int = 0,
+    width: int = 240,
+    height: int = 180,
+    frames_per_primitive: int = 3,
+    fps: float = 6.0,
+) -> Path:
+    """Make ``env_id`` with ``render_mode="rgb_array"``, run ``primitives`` and save the video.
+
+    The README's GIFs were made with (``MUJOCO_GL=osmesa`` on a headless machine)::
+
+        python -c "from envs.video import save_episode_video as s; from envs.recording import \\
+            TASK_SEQUENCES as t; \\
+            s('MPGrammar/TicTacToeTurn-v0', t['tictactoe'][3], 'docs/tictactoe_turn.gif'); \\
+            s('MPGrammar/ToolboxAssembly-v0', t['toolbox'][0], 'docs/toolbox_assembly.gif', \\
+              frames_per_primitive=1, width=200, height=150, fps=8)"
+    """
+    import gymnasium as gym
+
+    import envs  # noqa: F401 - registers the MPGrammar IDs
+
+    env = gym.make(env_id, render_mode="rgb_array", width=width, height=height)
+    try:
+        frames = record_episode(env, primitives, seed, frames_per_primitive)
+    finally:
+        env.close()
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    return save_video(frames, path, fps)

@@ -1,0 +1,58 @@
+"""Rendering and saving an episode (skips where MuJoCo finds no OpenGL backend)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import envs  # noqa: F401 - registers the MPGrammar IDs
+from envs.errors import EnvError
+from envs.video import record_episode, save_video
+
+TURN = ("pick_near", "close", "place_left", "open", "home")
+
+
+@pytest.fixture
+def rendering_env() -> gym.Env:
+    env = gym.make("MPGrammar/TicTacToeTurn-v0", render_mode="rgb_array", width=64, height=48)
+    env.reset(seed=0)
+    try:
+        env.render()
+    except Exception as error:  # any GL failure means "cannot render here"
+        pytest.skip(f"no OpenGL backend for MuJoCo's renderer: {error}")
+    yield env
+    env.close()
+
+
+def test_render_shape_and_episode_gif(rendering_env: gym.Env, tmp_path: Path) -> None:
+    import imageio.v3 as iio
+
+    image = rendering_env.render()
+    assert image.shape == (48, 64, 3) and image.dtype == np.uint8 and image.std() > 0
+    frames = record_episode(rendering_env, TURN, seed=0, frames_per_primitive=2)
+    # One frame after reset, then per primitive one replayed mid-motion frame and its end.
+    assert len(frames) == 1 + 2 * len(TURN)
+    assert not np.array_equal(frames[0], frames[3])  # the arm moved
+    path = save_video(frames, tmp_path / "turn.gif", fps=4)
+    back = iio.imread(path)
+    assert back.shape == (len(frames), 48, 64, 3)
+
+
+def test_recording_leaves_the_episode_unchanged(rendering_env: gym.Env) -> None:
+    record_episode(rendering_env, TURN[:2], seed=5, frames_per_primitive=3)
+    recorded = rendering_env.unwrapped.data.qpos.copy()
+    plain = gym.make("MPGrammar/TicTacToeTurn-v0")
+    plain.reset(seed=5)
+    for name in TURN[:2]:
+        plain.step(plain.unwrapped.primitive_names.index(name))
+    np.testing.assert_array_equal(plain.unwrapped.data.qpos, recorded)
+
+
+def test_save_video_errors(tmp_path: Path) -> None:
+    with pytest.raises(EnvError, match="no frames"):
+        save_video([], tmp_path / "x.gif")
+    with pytest.raises(EnvError, match="unknown video format"):
+        save_video([np.zeros((4, 4, 3), np.uint8)], tmp_path / "x.avi")
