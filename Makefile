@@ -16,7 +16,7 @@ $(STAMP): pyproject.toml constraints.txt
 	touch $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/mpgrammar demo $(TASK)
+	MUJOCO_GL=$${MUJOCO_GL:-osmesa} $(BIN)/mpgrammar demo $(TASK)
 
 test: $(STAMP)
 	MUJOCO_GL=$${MUJOCO_GL:-osmesa} $(BIN)/python -m pytest -q

@@ -16,6 +16,7 @@ from collections.abc import Sequence
 
 # One line per subcommand module; the order is the order of ``mpgrammar --help``.
 COMMAND_MODULES = [
+    "experiments.commands.demo_commands",
     "experiments.commands.grammar_commands",
     "experiments.commands.induce_commands",
     "experiments.commands.demos_commands",

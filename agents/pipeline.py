@@ -1,0 +1,184 @@
+"""The main job, end to end on one task: the pipeline behind ``mpgrammar demo`` / ``make demo``.
+
+Scripted demonstrations in MuJoCo -> the ProMP library learned from them -> a grammar induced by
+MCMC from the labelled sequences (the paper's settings for the task, merges restricted by the
+library's ``can_follow`` relation) -> the PCFG policy executing the task in the registered env
+with that library -> a GIF of one episode.
+
+Every step writes its files into ``out_dir`` as it finishes, so an interruption keeps what is
+done.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+
+import envs  # noqa: F401 - registers the MPGrammar/ tasks
+from agents.evaluation import EvaluationResult, evaluate_agent
+from agents.induction import PAPER_SETTINGS
+from agents.pcfg_policy import PCFGPolicy
+from agents.tasks import get_task
+from envs.recording import record_and_learn
+from envs.video import record_episode, save_video
+from grammar.induction import InductionSettings, induce
+from grammar.model import Grammar
+from grammar.naming import name_nonterminals
+from grammar.reproduce import SCHEDULE
+from grammar.sampling import sample
+from grammar.text import write_grammar
+
+
+@dataclass(frozen=True)
+class MainJobResult:
+    """What the main job produced.
+
+    Attributes:
+        task: ``"tictactoe"`` or ``"toolbox"``.
+        demos_path: the labelled sequences (DEMOS format).
+        library_path: the learned primitive library.
+        grammar: the induced grammar (readable nonterminal names).
+        grammar_path: that grammar in the text format.
+        trace_path: the induction's JSONL trace.
+        accepted: accepted MCMC proposals.
+        log_posterior: the induced grammar's log posterior (grammar-poisson).
+        evaluation: the PCFG policy's episodes in the env.
+        gif_path: one episode rendered, or None when rendering is unavailable.
+    """
+
+    task: str
+    demos_path: Path
+    library_path: Path
+    grammar: Grammar
+    grammar_path: Path
+    trace_path: Path
+    accepted: int
+    log_posterior: float
+    evaluation: EvaluationResult
+    gif_path: Path | None
+
+
+def run_main_job(
+    task: str,
+    out_dir: str | Path,
+    seed: int = 0,
+    episodes: int = 20,
+    iterations: int = 400,
+    gif: bool = True,
+    log: Callable[[str], None] = print,
+) -> MainJobResult:
+    """Run the whole pipeline on ``task``.
+
+    Args:
+        task: ``"tictactoe"`` (16 demonstrations) or ``"toolbox"`` (3), as in the paper.
+        out_dir: where every file goes (created).
+        seed: seeds the demonstrations, the induction and the evaluation episodes.
+        episodes: evaluation episodes of the PCFG policy.
+        iterations: MCMC iterations.
+        gif: render one episode into ``<out_dir>/<task>_episode.gif``.
+        log: receives one line per step (progress output).
+
+    Raises:
+        AgentError: unknown task.
+        EnvError: a demonstration keeps failing in physics.
+    """
+    spec = get_task(task)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+
+    log(f"[1/4] recording {spec.n_demos} scripted {task} demonstrations in MuJoCo")
+    recorded = record_and_learn(
+        task,
+        spec.n_demos,
+        seed,
+        out,
+        progress=lambda done, total, labels: log(f"      {done}/{total}: {' '.join(labels)}"),
+    )
+    library = recorded.library
+    relation = library.follow_relation()
+    log(
+        f"      library: {len(library.names)} ProMPs -> {recorded.library_path}; "
+        f"can_follow holds for {len(relation)} ordered pairs"
+    )
+
+    log(f"[2/4] inducing a grammar by MCMC ({iterations} iterations, grammar-poisson prior)")
+    demos = [
+        tuple(line.split())
+        for line in recorded.demos_path.read_text(encoding="utf-8").splitlines()
+        if line.strip() and not line.startswith("#")
+    ]
+    settings = InductionSettings(
+        prior="grammar-poisson",
+        iterations=iterations,
+        seed=seed,
+        schedule=SCHEDULE,
+        can_follow=relation,
+        **PAPER_SETTINGS[task],  # type: ignore[arg-type]
+    )
+    trace_path = out / f"{task}_induction.jsonl"
+    grammar_path = out / f"{task}_grammar.pcfg"
+    induced = induce(demos, settings, trace_path=trace_path, best_path=grammar_path)
+    grammar = name_nonterminals(induced.grammar)
+    write_grammar(grammar, grammar_path)
+    log(
+        f"      accepted {induced.accepted} of {iterations}; best log posterior "
+        f"{induced.log_posterior:.3f} -> {grammar_path}"
+    )
+
+    log(f"[3/4] the PCFG policy in {spec.env_id}: {episodes} episodes")
+    env = gym.make(spec.env_id, library_path=str(recorded.library_path))
+    try:
+        names = env.unwrapped.primitive_names  # type: ignore[attr-defined]
+        policy = PCFGPolicy(grammar, names, rng=np.random.default_rng(seed))
+        evaluation = evaluate_agent(policy, env, episodes, seed=seed, language=spec.language)
+    finally:
+        env.close()
+    log(
+        f"      success {evaluation.successes}/{evaluation.episodes} "
+        f"({evaluation.success_rate:.0%}, 95% CI {evaluation.success_low:.2f}-"
+        f"{evaluation.success_high:.2f}); distinct successful sequences "
+        f"{evaluation.distinct_valid}/{evaluation.language_size}"
+    )
+
+    gif_path = None
+    if gif:
+        log("[4/4] rendering one episode of the policy")
+        gif_path = _render_episode(spec.env_id, recorded.library_path, grammar, seed, out, task)
+        log(f"      {gif_path}" if gif_path else "      skipped: no OpenGL backend for MuJoCo")
+    return MainJobResult(
+        task,
+        recorded.demos_path,
+        recorded.library_path,
+        grammar,
+        grammar_path,
+        trace_path,
+        induced.accepted,
+        induced.log_posterior,
+        evaluation,
+        gif_path,
+    )
+
+
+def _render_episode(
+    env_id: str, library_path: Path, grammar: Grammar, seed: int, out: Path, task: str
+) -> Path | None:
+    """One episode of the policy's sentence as a GIF; None when MuJoCo cannot render here."""
+    env = gym.make(env_id, library_path=str(library_path), render_mode="rgb_array")
+    env.reset(seed=seed)
+    try:
+        env.render()
+    except (mujoco.FatalError, RuntimeError):  # no OpenGL context can be made on this machine
+        env.close()
+        return None
+    try:
+        # The open-loop policy's choice: one sentence of the grammar, executed from reset.
+        sentence = sample(grammar, np.random.default_rng(seed))
+        frames = record_episode(env, sentence, seed=seed)
+    finally:
+        env.close()
+    return save_video(frames, out / f"{task}_episode.gif")
