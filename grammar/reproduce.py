@@ -23,10 +23,12 @@ from grammar.priors import PRIORS
 from grammar.structure import Structure
 from grammar.text import read_grammar, write_grammar
 
-REPRODUCE_CHAINS = {"tictactoe": 8, "toolbox": 2}
+REPRODUCE_CHAINS = {"tictactoe": 16, "toolbox": 2}
 """Independent chains of 400 iterations each per reproduction (the best is reported). One
-chain of this exact sampler reaches a grammar at least as good as the paper's in about half of
-the tic-tac-toe runs and in nearly all toolbox runs (see /work/notes/induction_bench.md)."""
+chain of this exact sampler reaches a grammar at least as good as the paper's in about 1 of 5
+tic-tac-toe runs (it usually ends in a local optimum 0.055 nats below, two rules of two turns
+each) and in every toolbox run we tried (10 of 10); 16 chains make a tic-tac-toe failure rare
+(about 0.8^16 = 3 %)."""
 
 MIN_OCCURRENCES = 2
 """Chunk only sequences, and insert only nonterminals, that occur at least twice (the paper's
