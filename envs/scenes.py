@@ -30,7 +30,9 @@ import importlib.util
 import os
 import shutil
 import tempfile
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -117,15 +119,17 @@ class Scene:
     positions (rad) and the commanded gripper opening (m, the sum of the two finger targets,
     0 closed to 0.08 open).
 
-    Subclasses place the task's objects in ``_reset_objects`` and implement the task's hooks
-    ``after_primitive`` (called by the executor after every primitive) and ``is_success``.
+    Subclasses name their movable ``objects``, place them in ``_reset_objects`` and implement
+    the task's hooks ``after_primitive`` (called by the executor after every primitive),
+    ``is_success``, and, for the scripted demonstrator, ``demonstrated_motions`` and
+    ``half_height``.
 
     Args:
-        task: "tictactoe" or "toolbox".
         object_jitter_m: half-width of the uniform jitter of object positions at reset.
     """
 
     task = ""
+    objects: tuple[str, ...] = ()
 
     def __init__(self, object_jitter_m: float = 0.01) -> None:
         self.model = load_model(self.task)
@@ -221,10 +225,28 @@ class Scene:
         """Both fingers touch ``body``."""
         return all(self.finger_contacts(body))
 
+    def held_object(self) -> str | None:
+        """The object both fingers touch, if any."""
+        left, right = self.touched_bodies()
+        for item in self.objects:
+            body = self.model.body(item).id
+            if body in left and body in right:
+                return item
+        return None
+
     def after_primitive(self, name: str) -> None:
         """Task hook run after each executed primitive (e.g. the person taking an item)."""
 
     def is_success(self) -> bool:
+        raise NotImplementedError
+
+    def half_height(self, kind: str) -> float:
+        """Half the height of an object of ``kind`` (for grasp poses)."""
+        raise NotImplementedError
+
+    def demonstrated_motions(self, demo: Any) -> dict[str, Callable[[], NDArray[np.float64]]]:
+        """Primitive name -> the scripted motion (control rows) of ``demo``, a
+        ``envs.demonstrator.ScriptedDemonstrator``."""
         raise NotImplementedError
 
 

@@ -27,6 +27,7 @@ class TicTacToeScene(Scene):
     """The tic-tac-toe scene. ``reset`` jitters both stones uniformly by ``object_jitter_m``."""
 
     task = "tictactoe"
+    objects = STONES
 
     def _reset_objects(self) -> None:
         for stone, supply in zip(STONES, SUPPLY, strict=True):

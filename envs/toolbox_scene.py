@@ -105,13 +105,6 @@ class ToolboxScene(Scene):
         offset = np.abs(position[:2] - HANDOVER_CENTER)
         return bool(np.all(offset < HANDOVER_HALF_WIDTH_M) and position[2] < 0.1)
 
-    def held_object(self) -> str | None:
-        """The item both fingers touch, if any."""
-        for item in self.objects:
-            if self.is_grasped(item):
-                return item
-        return None
-
     def after_primitive(self, name: str) -> None:
         """The person takes released items from the zone; the dispenser presents the next."""
         changed = False
