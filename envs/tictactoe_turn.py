@@ -156,7 +156,8 @@ class TicTacToeTurnEnv(PrimitiveEnv):
         return CELL_NAMES[3 * min(row, 2) + min(col, 2)]
 
     def _held(self) -> list[bool]:
-        return [self.scene.is_grasped(stone) for stone in STONES]
+        held = self.scene.held_object()
+        return [held == stone for stone in STONES]
 
     def _stone_states(self) -> list[StoneState]:
         held = self._held()
