@@ -167,12 +167,18 @@ class ProposalDistribution:
 
     def operator_probabilities(self, structure: Structure) -> dict[str, float]:
         """Eq. (10): ``p(op | G)`` for every operator."""
+        found = structure.memo.get("operator_probabilities")
+        if found is not None:
+            return dict(found)
         domains = self.domains(structure)
         raw = {op: self.operator_weights[op] if domains.size(op) > 0 else 0.0 for op in OPERATORS}
         total = sum(raw.values())
         if total <= 0:
-            return dict.fromkeys(OPERATORS, 0.0)
-        return {op: weight / total for op, weight in raw.items()}
+            found = dict.fromkeys(OPERATORS, 0.0)
+        else:
+            found = {op: weight / total for op, weight in raw.items()}
+        structure.memo["operator_probabilities"] = found
+        return dict(found)
 
     # -- sampling ------------------------------------------------------------------------------
 

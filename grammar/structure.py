@@ -195,7 +195,15 @@ def structure_problem(structure: Structure) -> str | None:
     A valid structure: has START; every rule has a production and every production a symbol;
     every nonterminal is reachable from START and derives a terminal string; there is no cycle of
     unit productions; and no two nonterminals derive exactly alike (a discrete canonical colouring).
+    The answer is memoised on the structure.
     """
+    if "problem" not in structure.memo:
+        structure.memo["problem"] = _problem(structure)
+    found: str | None = structure.memo["problem"]
+    return found
+
+
+def _problem(structure: Structure) -> str | None:
     rules = structure.rules
     if structure.start not in rules:
         return f"start symbol {structure.start} has no rule"
