@@ -178,3 +178,19 @@ def test_an_interrupted_run_leaves_a_valid_trace_and_best_grammar(tmp_path: Path
         json.loads(line)
     grammar = parse_grammar(best.read_text())
     assert Structure.from_grammar(grammar) is not None and grammar.start == "START"
+
+
+def test_traces_do_not_depend_on_the_string_hash_seed(tmp_path: Path) -> None:
+    """Bit-for-bit reproducibility across processes: no choice depends on set/hash order."""
+    outputs = []
+    for hash_seed in ("1", "2"):
+        trace = tmp_path / f"trace{hash_seed}.jsonl"
+        command = [
+            sys.executable, "-m", "experiments.cli", "induce",
+            str(ROOT / "experiments/data/tictactoe.demos"), "--iterations", "80", "--seed", "4",
+            "--trace", str(trace), "--no-progress",
+        ]  # fmt: skip
+        environment = {**os.environ, "PYTHONHASHSEED": hash_seed}
+        subprocess.run(command, cwd=ROOT, env=environment, check=True, capture_output=True)
+        outputs.append(trace.read_text())
+    assert outputs[0] == outputs[1]
