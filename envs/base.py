@@ -90,7 +90,8 @@ class PrimitiveEnv(gym.Env[NDArray[np.float64], np.int64]):
         library_path: primitive library file (default: the shipped ``envs/data`` file).
         width: rendered image width, pixels.
         height: rendered image height, pixels.
-        camera: name of the scene camera used by ``render``.
+        camera: name of the scene camera used by ``render``, or ``"closeup"`` for a free
+            camera nearer to the task's objects.
     """
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 4}
@@ -101,6 +102,8 @@ class PrimitiveEnv(gym.Env[NDArray[np.float64], np.int64]):
     task_state_attributes: ClassVar[tuple[str, ...]] = ()
     #: Likewise for attributes of the scene (e.g. the toolbox's handed-over items).
     scene_state_attributes: ClassVar[tuple[str, ...]] = ()
+    #: Point (m, world) that the free ``camera="closeup"`` of ``render`` looks at.
+    closeup_lookat: ClassVar[tuple[float, float, float]] = (0.5, 0.0, 0.2)
     #: MjModel arrays a scene changes while it runs (the toolbox takes items out of play).
     mutable_model_fields: ClassVar[tuple[str, ...]] = (
         "geom_contype",
@@ -260,7 +263,12 @@ class PrimitiveEnv(gym.Env[NDArray[np.float64], np.int64]):
             return None
         if self._renderer is None:
             self._renderer = mujoco.Renderer(self.model, self._height, self._width)
-        self._renderer.update_scene(self.data, camera=self._camera)
+        camera: str | mujoco.MjvCamera = self._camera
+        if camera == "closeup":
+            camera = mujoco.MjvCamera()
+            camera.lookat[:] = self.closeup_lookat
+            camera.distance, camera.azimuth, camera.elevation = 1.5, 120.0, -30.0
+        self._renderer.update_scene(self.data, camera=camera)
         return self._renderer.render()
 
     def close(self) -> None:

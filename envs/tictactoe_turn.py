@@ -104,13 +104,15 @@ class TicTacToeTurnEnv(PrimitiveEnv):
     library_path=None, width=320, height=240, camera="overview")``: ``render_mode`` ``None`` or
     ``"rgb_array"``; ``library_path`` another primitive library (default: the shipped
     ``envs/data/tictactoe_library.npz``, loaded once per process); ``width``/``height``/``camera``
-    of ``render()``. ``info`` of ``step`` holds ``primitive``, ``feasible``, ``physics_steps``,
+    of ``render()`` (``camera`` a scene camera, ``"overview"``, or ``"closeup"``, a free camera
+    nearer to the task). ``info`` of ``step`` holds ``primitive``, ``feasible``, ``physics_steps``,
     ``reward_terms``, ``is_success``, ``reason`` and ``action_mask``.
     """
 
     task = "tictactoe"
     primitive_order = TICTACTOE_PRIMITIVES
     default_max_primitives = 10
+    closeup_lookat = (0.45, -0.1, 0.2)
     task_state_attributes = ("_supply_xy", "_free_targets", "_outcome")
 
     def _observation_layout(self) -> ObservationLayout:

@@ -106,7 +106,8 @@ class ToolboxAssemblyEnv(PrimitiveEnv):
     library_path=None, width=320, height=240, camera="overview")``: ``render_mode`` ``None`` or
     ``"rgb_array"``; ``library_path`` another primitive library (default: the shipped
     ``envs/data/toolbox_library.npz``, loaded once per process); ``width``/``height``/``camera``
-    of ``render()``. ``info`` of ``step`` holds ``primitive``, ``feasible``, ``physics_steps``,
+    of ``render()`` (``camera`` a scene camera, ``"overview"``, or ``"closeup"``, a free camera
+    nearer to the task). ``info`` of ``step`` holds ``primitive``, ``feasible``, ``physics_steps``,
     ``reward_terms``, ``is_success``, ``reason``, ``handed`` (kinds in order) and
     ``action_mask``.
     """
@@ -114,6 +115,7 @@ class ToolboxAssemblyEnv(PrimitiveEnv):
     task = "toolbox"
     primitive_order = TOOLBOX_PRIMITIVES
     default_max_primitives = 60
+    closeup_lookat = (0.6, 0.0, 0.2)
     task_state_attributes = ("_handed_before", "_outcome")
     scene_state_attributes = ("handed", "handed_items", "presented")
 

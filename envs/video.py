@@ -154,6 +154,7 @@ def save_episode_video(
     height: int = 180,
     frames_per_primitive: int = 3,
     fps: float = 6.0,
+    camera: str = "closeup",
 ) -> Path:
     """Make ``env_id`` with ``render_mode="rgb_array"``, run ``primitives`` and save the video.
 
@@ -163,13 +164,13 @@ def save_episode_video(
             TASK_SEQUENCES as t; \\
             s('MPGrammar/TicTacToeTurn-v0', t['tictactoe'][3], 'docs/tictactoe_turn.gif'); \\
             s('MPGrammar/ToolboxAssembly-v0', t['toolbox'][0], 'docs/toolbox_assembly.gif', \\
-              frames_per_primitive=1, width=200, height=150, fps=8)"
+              frames_per_primitive=1, fps=8)"
     """
     import gymnasium as gym
 
     import envs  # noqa: F401 - registers the MPGrammar IDs
 
-    env = gym.make(env_id, render_mode="rgb_array", width=width, height=height)
+    env = gym.make(env_id, render_mode="rgb_array", width=width, height=height, camera=camera)
     try:
         frames = record_episode(env, primitives, seed, frames_per_primitive)
     finally:
