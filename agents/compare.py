@@ -20,7 +20,7 @@ from __future__ import annotations
 import os
 import time
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -177,6 +177,7 @@ class ComparisonResult:
     """The runs and where their tables went."""
 
     runs: tuple[dict[str, Any], ...]
+    failures: tuple[dict[str, Any], ...]
     rows: tuple[dict[str, Any], ...]
     thresholds: tuple[dict[str, Any], ...]
     markdown: str
@@ -231,32 +232,44 @@ def run_jobs(
     progress: Callable[[str], None],
     runner: Callable[[Job], dict[str, Any]] = run_job,
 ) -> list[dict[str, Any]]:
-    """Run the jobs in a process pool (``workers`` > 1), in this process, or on Ray."""
+    """Run the jobs in a process pool (``workers`` > 1), in this process, or on Ray.
+
+    A job that raises does not stop the others: its row carries ``error`` (the exception's
+    type and message) and the report lists it as failed.
+    """
     done: list[dict[str, Any]] = []
 
-    def report(row: dict[str, Any]) -> None:
+    def report(job: Job, row: dict[str, Any] | None, error: BaseException | None) -> None:
+        if row is None:
+            row = {"agent": job.agent, "task": job.task, "seed": job.seed}
+            row["error"] = f"{type(error).__name__}: {error}"
+            status = f"FAILED ({row['error']})"
+        else:
+            status = f"success {row['eval_success_rate']:.2f}"
         done.append(row)
-        progress(
-            f"[{len(done)}/{len(jobs)}] {row['task']} {row['agent']} seed {row['seed']}: "
-            f"success {row['eval_success_rate']:.2f}"
-        )
+        progress(f"[{len(done)}/{len(jobs)}] {job.task} {job.agent} seed {job.seed}: {status}")
 
     if ray_address is not None:
-        for row in _run_on_ray(jobs, ray_address, runner):
-            report(row)
+        for job, (row, error) in zip(jobs, _run_on_ray(jobs, ray_address, runner), strict=True):
+            report(job, row, error)
     elif workers <= 1:
         for job in jobs:
-            report(runner(job))
+            try:
+                report(job, runner(job), None)
+            except Exception as error:  # noqa: BLE001  (reported in the table, not lost)
+                report(job, None, error)
     else:
         with ProcessPoolExecutor(max_workers=workers) as pool:
-            for row in pool.map(runner, jobs):
-                report(row)
+            futures = {pool.submit(runner, job): job for job in jobs}
+            for future in as_completed(futures):
+                error = future.exception()
+                report(futures[future], None if error else future.result(), error)
     return done
 
 
 def _run_on_ray(
     jobs: Sequence[Job], address: str, runner: Callable[[Job], dict[str, Any]]
-) -> list[dict[str, Any]]:
+) -> list[tuple[dict[str, Any] | None, BaseException | None]]:
     try:
         import ray
     except ImportError:
@@ -267,7 +280,13 @@ def _run_on_ray(
         ray.init(address=None if address == "local" else address)
     remote = ray.remote(num_cpus=1)(runner)
     pending = [remote.remote(job) for job in jobs]
-    return list(ray.get(pending))
+    results: list[tuple[dict[str, Any] | None, BaseException | None]] = []
+    for reference in pending:
+        try:
+            results.append((ray.get(reference), None))
+        except Exception as error:  # noqa: BLE001
+            results.append((None, error))
+    return results
 
 
 def compare(
@@ -318,10 +337,17 @@ def compare(
     seed_list = list(range(seeds if seeds is not None else spec.seeds))
     jobs = build_jobs(spec, seed_list, specs, agents, out, progress, env_kwargs)
     n_workers = workers if workers is not None else min(len(jobs), os.cpu_count() or 1)
-    runs = run_jobs(jobs, n_workers, ray_address, progress)
-    rows, thresholds, markdown = write_report(runs, out, spec, time.perf_counter() - started)
+    done = run_jobs(jobs, n_workers, ray_address, progress)
+    runs = [row for row in done if "error" not in row]
+    failures = [row for row in done if "error" in row]
+    if not runs:
+        raise AgentError(f"every job failed; the first: {failures[0]['error']}")
+    rows, thresholds, markdown = write_report(
+        runs, out, spec, time.perf_counter() - started, failures
+    )
     return ComparisonResult(
         runs=tuple(runs),
+        failures=tuple(failures),
         rows=tuple(rows),
         thresholds=tuple(thresholds),
         markdown=markdown,

@@ -180,9 +180,16 @@ def ratio_lines(steps: Sequence[dict[str, Any]]) -> list[str]:
 
 
 def write_report(
-    runs: Sequence[dict[str, Any]], out: Path, budget: Any, wall_clock_s: float
+    runs: Sequence[dict[str, Any]],
+    out: Path,
+    budget: Any,
+    wall_clock_s: float,
+    failures: Sequence[dict[str, Any]] = (),
 ) -> tuple[list[dict[str, Any]], list[dict[str, Any]], str]:
-    """Write the tables, the per-run CSV, the learning curves (CSV and PNG)."""
+    """Write the tables, the per-run CSV, the learning curves (CSV and PNG).
+
+    ``failures`` (jobs that raised) are listed under the tables; their cells are missing.
+    """
     rows = aggregate(runs)
     steps = thresholds(runs)
     markdown = markdown_table(rows, steps)
@@ -193,6 +200,11 @@ def write_report(
         f"{sum(r.get('cpu_s', 0.0) for r in runs):.0f} s (longest job "
         f"{max(r.get('cpu_s', 0.0) for r in runs):.0f} s).\n"
     )
+    for failure in failures:
+        markdown += (
+            f"\n**FAILED**: {failure['agent']} on {failure['task']}, seed {failure['seed']}: "
+            f"{failure['error']}\n"
+        )
     (out / "comparison.md").write_text(markdown, encoding="utf-8")
     _write_csv(out / "comparison.csv", CSV_FIELDS, rows)
     run_fields = [k for k in runs[0] if k != "curve"]

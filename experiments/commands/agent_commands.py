@@ -189,4 +189,7 @@ def compare_command(args: argparse.Namespace) -> int:
     )
     print(result.markdown)
     print(f"written: {result.out_dir}/comparison.md, comparison.csv, learning_curves.png")
+    if result.failures:
+        print(f"mpgrammar compare: {len(result.failures)} job(s) failed", file=sys.stderr)
+        return 1
     return 0

@@ -77,3 +77,25 @@ def test_compare_on_a_local_ray(tmp_path):
     rows = {(row["agent"], row["task"]) for row in result.rows}
     assert rows == {("pcfg", "tictactoe"), ("ppo", "tictactoe")}
     assert next(r for r in result.rows if r["agent"] == "pcfg")["success_rate"] >= 0.9
+
+
+def _runner(job):
+    if job.agent == "ppo":
+        raise RuntimeError("boom")
+    return {"agent": job.agent, "task": job.task, "seed": job.seed, "eval_success_rate": 1.0}
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_a_failing_job_is_reported_not_fatal(workers):
+    from agents.compare import Job, run_jobs
+
+    jobs = [
+        Job("tictactoe", "X-v0", agent, 0, "S -> a", 16, 0.0, (("a",),), 1, 1, 1, 1, ".")
+        for agent in ("pcfg", "ppo", "maskable-ppo")
+    ]
+    messages: list[str] = []
+    rows = run_jobs(jobs, workers, None, messages.append, runner=_runner)
+    assert sorted(r["agent"] for r in rows) == ["maskable-ppo", "pcfg", "ppo"]
+    failed = [r for r in rows if "error" in r]
+    assert [r["agent"] for r in failed] == ["ppo"] and "boom" in failed[0]["error"]
+    assert any("FAILED" in m for m in messages)
