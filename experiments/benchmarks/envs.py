@@ -10,7 +10,8 @@ In one run, for each registered ``MPGrammar/`` task:
   ``mujoco.mj_step(model, data, nstep=5)`` calls (target <= 1.15);
 * **2-process speed-up**: physics steps per second of ``gymnasium.vector.AsyncVectorEnv`` with
   2 workers against one env in this process, both under the same feasible-random policy
-  (actions drawn uniformly from ``action_masks()``, seed 0) (target >= 1.7 on 2 free cores).
+  (actions drawn uniformly from ``action_masks()``, seed 0), best of 3 alternating runs each
+  (target >= 1.7 on 2 free cores).
 
 Wall clock with ``time.perf_counter``; the load average is printed beside the table, since other
 processes on the machine share the cores. Run: ``python -m experiments.benchmarks.envs`` or
@@ -134,12 +135,16 @@ def vector_physics_rate(env_id: str, n_primitives: int, n_envs: int = 2) -> floa
         vec.close()
 
 
-def run(n_primitives: int = 200) -> list[Row]:
+def run(n_primitives: int = 200, repeats: int = 3) -> list[Row]:
+    """One row per task; the speed-up is the best vector rate over the best single rate of
+    ``repeats`` alternating runs, which is the most stable figure on a shared machine."""
     rows = []
     for env_id in DEMOS:
         steps_per_s, per_primitive, ratio = step_over_raw(env_id, n_primitives)
-        single = single_physics_rate(env_id, n_primitives)
-        vector = vector_physics_rate(env_id, 2 * n_primitives)
+        single = vector = 0.0
+        for _ in range(repeats):
+            single = max(single, single_physics_rate(env_id, n_primitives))
+            vector = max(vector, vector_physics_rate(env_id, 2 * n_primitives))
         rows.append(Row(env_id, n_primitives, steps_per_s, per_primitive, ratio, vector / single))
     return rows
 
