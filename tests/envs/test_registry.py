@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import functools
 import pickle
+import re
 import subprocess
 import sys
 
@@ -15,6 +16,7 @@ import envs  # noqa: F401 - registers the MPGrammar IDs
 from envs.tasks import TICTACTOE_PRIMITIVES, TOOLBOX_PRIMITIVES
 
 ENV_IDS = sorted(env_id for env_id in gym.registry if env_id.startswith("MPGrammar/"))
+MAX_PRIMITIVES = {"MPGrammar/TicTacToeTurn-v0": 10, "MPGrammar/ToolboxAssembly-v0": 60}
 PRIMITIVES = {
     "MPGrammar/TicTacToeTurn-v0": TICTACTOE_PRIMITIVES,
     "MPGrammar/ToolboxAssembly-v0": TOOLBOX_PRIMITIVES,
@@ -68,6 +70,21 @@ def test_action_order_documentation_and_layout(env_id: str) -> None:
         assert section in doc, section
     for name in (*base.layout.names(), *base.primitive_names):
         assert f"`{name}`" in doc, name
+    # The documented index ranges are the layout's slices.
+    documented = {
+        name: (int(first), int(last or first))
+        for first, last, name in re.findall(r"\|\s*(\d+)(?:-(\d+))?\s*\|\s*`(\w+)`", doc)
+    }
+    actions = {
+        name: first for name, (first, _) in documented.items() if name in base.primitive_names
+    }
+    assert actions == {name: i for i, name in enumerate(base.primitive_names)}
+    for name in base.layout.names():
+        piece = base.layout[name]
+        assert documented[name] == (piece.start, piece.stop - 1), name
+    assert f"({base.layout.size},)" in doc
+    assert base.max_primitives == MAX_PRIMITIVES[env_id]
+    assert gym.make(env_id).unwrapped.library is base.library  # loaded once per process
     obs, info = env.reset(seed=0)
     assert obs.shape == env.observation_space.shape and np.isfinite(obs).all()
     mask = base.action_masks()
@@ -163,3 +180,14 @@ def test_vector_envs_in_subprocesses_match_one_process() -> None:
         sb3.close()
     np.testing.assert_array_equal(np.stack(got), expected_steps)
     assert [mask.tolist() for mask in masks] == [[False, False, True, True, True, False, True]] * 2
+
+
+def test_maskable_ppo_reads_the_masks_through_wrappers() -> None:
+    from sb3_contrib.common.maskable.utils import get_action_masks
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    vec = DummyVecEnv([_make_tictactoe])
+    vec.reset()
+    np.testing.assert_array_equal(
+        get_action_masks(vec), [[True, True, False, False, True, True, False]]
+    )
