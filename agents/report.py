@@ -266,7 +266,7 @@ def plot_learning_curves(runs: Sequence[dict[str, Any]], path: Path) -> None:
         axis.set_ylabel("success rate")
         axis.set_ylim(-0.03, 1.03)
         axis.grid(alpha=0.3)
-        axis.legend(loc="lower right", fontsize=8)
+        axis.legend(loc="center right", fontsize=8, framealpha=0.8)
     figure.tight_layout()
     figure.savefig(path, dpi=120)
     plt.close(figure)
