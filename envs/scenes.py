@@ -89,8 +89,27 @@ def _adapt_robot(spec: mujoco.MjSpec) -> None:
         body.gravcomp = 1.0
         collides = body.name in _COLLIDING_LINKS or body.name.endswith("finger")
         for geom in body.geoms:
-            if not collides:
+            is_pad = body.name.endswith("finger") and geom.type == mujoco.mjtGeom.mjGEOM_CAPSULE
+            if not collides or is_pad:
                 geom.contype = geom.conaffinity = 0
+        if body.name.endswith("finger"):
+            # One box pad per finger instead of the package's twelve capsules: the same contact
+            # surface (inner face at the finger's joint position, 6 cm long), but box-box and
+            # box-capsule contacts are analytic, whereas capsules against the objects needed
+            # the general convex solver at ~10 us per pair while grasping.
+            side = 1.0 if body.name == FINGER_BODIES[0] else -1.0
+            pad = body.add_geom()
+            pad.name = body.name + "_pad"
+            pad.type = mujoco.mjtGeom.mjGEOM_BOX
+            pad.size = [0.0095, 0.0075, 0.03]
+            pad.pos = [0.0, side * 0.0075, 0.0625]
+            pad.contype, pad.conaffinity, pad.condim = 1, 0, 4
+            pad.friction = [1.0, 0.005, 0.0001]
+            pad.solref = [0.01, 1.0]
+            pad.solimp = [0.8, 0.9, 0.001, 0.5, 2.0]
+            pad.margin = 0.001
+            pad.group = 3
+            pad.mass = 0.0
     for name in ARM_JOINTS:
         spec.joint(name).armature = _ARMATURE
 
