@@ -15,6 +15,9 @@ Changes made to the packaged robot with ``mujoco.MjSpec`` (why in brackets):
 - only the forearm (links 5-7), the hand and the fingers collide [the scripted and learned
   motions keep the upper arm far above the table; dropping the meshes of links 0-4 removes the
   permanent base-table contact and most of the narrow phase].
+- each finger's twelve pad capsules are replaced by one box pad of the same extent [box contacts
+  are analytic; the capsules against a held object needed the general convex solver and made a
+  grasping step 3-6x as expensive as a free one].
 
 Simulation options (``envs/assets/panda.xml``): 4 ms steps with the ``implicitfast`` integrator,
 elliptic friction cones and ``impratio=10``. The implicit integration of the position actuators'
