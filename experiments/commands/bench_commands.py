@@ -28,9 +28,16 @@ def _induction() -> int:
     return main()
 
 
+def _primitives() -> int:
+    from experiments.benchmarks.primitives import main
+
+    return main()
+
+
 BENCHMARKS: dict[str, Callable[[], int]] = {
     "parser": _parser,
     "envs": _envs,
+    "primitives": _primitives,
     "induction": _induction,
 }
 
