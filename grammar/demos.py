@@ -9,6 +9,7 @@ from collections.abc import Iterable
 from pathlib import Path
 
 from grammar.errors import GrammarError
+from grammar.files import read_text_file
 
 Demonstration = tuple[str, ...]
 
@@ -71,13 +72,7 @@ def read_numbered_demos(path: str | Path) -> list[tuple[int, Demonstration]]:
     Raises:
         GrammarError: the file is missing, unreadable or empty.
     """
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as error:
-        raise GrammarError(
-            f"{path}: cannot read demonstrations ({error.strerror or error})"
-        ) from None
+    text = read_text_file(path, "demonstrations")
     return parse_numbered_demos(text, str(path))
 
 

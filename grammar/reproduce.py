@@ -14,6 +14,7 @@ from pathlib import Path
 
 from grammar.demos import read_demos
 from grammar.errors import GrammarError
+from grammar.files import read_text_file
 from grammar.induction import InductionResult, InductionSettings, chain_paths, induce
 from grammar.mcmc import TemperatureSchedule
 from grammar.model import Grammar
@@ -187,10 +188,7 @@ def accepted_series(trace_path: str | Path) -> dict[str, list[float]]:
     Raises:
         GrammarError: the trace cannot be read.
     """
-    try:
-        lines = Path(trace_path).read_text(encoding="utf-8").splitlines()
-    except OSError as error:
-        raise GrammarError(f"{trace_path}: cannot read trace ({error.strerror})") from None
+    lines = read_text_file(trace_path, "trace").splitlines()
     rows = []
     for number, line in enumerate(lines, start=1):
         try:

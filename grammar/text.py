@@ -24,6 +24,7 @@ from pathlib import Path
 from typing import Any
 
 from grammar.errors import GrammarError
+from grammar.files import read_text_file
 from grammar.model import Grammar, Production
 
 _PROBABILITY = re.compile(r"\[\s*([^\]]*?)\s*\]\s*$")
@@ -184,10 +185,7 @@ def read_grammar(path: str | Path) -> Grammar:
         GrammarError: the file is missing, unreadable or not a valid grammar.
     """
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as error:
-        raise GrammarError(f"{path}: cannot read grammar ({error.strerror or error})") from None
+    text = read_text_file(path, "grammar")
     if path.suffix == ".json":
         try:
             data = json.loads(text)

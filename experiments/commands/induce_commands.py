@@ -79,7 +79,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
 
 def _read_follow(path: str) -> frozenset[tuple[str, str]]:
     pairs = set()
-    for number, line in enumerate(Path(path).read_text(encoding="utf-8").splitlines(), start=1):
+    from grammar.files import read_text_file
+
+    for number, line in enumerate(read_text_file(path, "follow relation").splitlines(), start=1):
         fields = line.split("#", 1)[0].split()
         if not fields:
             continue

@@ -145,3 +145,27 @@ def test_bench_lists_the_parser_benchmark():
     from experiments.commands.bench_commands import BENCHMARKS
 
     assert "parser" in BENCHMARKS and callable(BENCHMARKS["parser"])
+
+
+@pytest.mark.parametrize("command", ["parse", "fit", "induce", "follow"])
+def test_a_binary_file_is_a_user_error(capsys, tmp_path, command):
+    binary = tmp_path / "binary.txt"
+    binary.write_bytes(b"S -> a\n\xff\xfe\n")
+    argv = {
+        "parse": ["parse", str(binary), "--seq", "a"],
+        "fit": ["fit", TICTACTOE, str(binary)],
+        "induce": ["induce", str(binary), "--iterations", "1", "--no-progress"],
+        "follow": [
+            "induce",
+            str(DATA / "tictactoe.demos"),
+            "--follow",
+            str(binary),
+            "--iterations",
+            "1",
+            "--no-progress",
+        ],
+    }[command]
+    status, out, err = run(capsys, *argv)
+    assert status == 2 and out == ""
+    assert err.count("\n") == 1 and f"{binary}:2: cannot read " in err
+    assert "not UTF-8 text (byte 0xff)" in err
