@@ -12,6 +12,7 @@ import zipfile
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -135,10 +136,10 @@ def record_demonstrations(
 #: start-goal correlations; conditioning on the start state then moves the goal by centimetres
 #: (measured: 0/15 toolbox replays succeed at 1e-8, 60/60 at 1e-4). The regulariser keeps the
 #: correction of a start offset local to the beginning of the motion.
-FIT_OPTIONS: dict[str, float] = {"cov_reg": 1e-4}
+FIT_OPTIONS: dict[str, Any] = {"cov_reg": 1e-4}
 
 
-def fit_library(demos: list[Demonstration], **fit_options: float) -> PrimitiveLibrary:
+def fit_library(demos: list[Demonstration], **fit_options: Any) -> PrimitiveLibrary:
     """Learn the primitive library (ProMPs, start/end states) from labelled segments.
 
     Args:
@@ -163,7 +164,7 @@ def save_trajectories(path: str | Path, task: str, demos: list[Demonstration]) -
         "labels": [list(d.labels) for d in demos],
         "state": "q1..q7 (rad), commanded gripper opening (m)",
     }
-    arrays: dict[str, NDArray] = {"header": np.array(json.dumps(header))}
+    arrays: dict[str, Any] = {"header": np.array(json.dumps(header))}
     for i, demo in enumerate(demos):
         arrays[f"states_{i}"] = demo.states
         arrays[f"boundaries_{i}"] = demo.boundaries
