@@ -23,7 +23,7 @@ Simulation options (``envs/assets/panda.xml``): 4 ms steps with the ``implicitfa
 elliptic friction cones and ``impratio=10``. The implicit integration of the position actuators'
 stiffness and the joint damping is what makes steps twice the package's 2 ms stable; elliptic
 cones with a high impratio make the finger grasps hold without slip, so no weld assist is needed.
-A primitive of about 1.5 s is then about 375 physics steps.
+A primitive lasts 1.4 s on average: about 350 physics steps (70 control updates).
 """
 
 from __future__ import annotations

@@ -16,6 +16,7 @@ from envs.recording import (
 from primitives.library import PrimitiveLibrary
 
 DATA = Path(__file__).parents[2] / "envs" / "data"
+ARM = ("pick_far", "pick_near", "place_left", "place_right", "home")
 
 
 @pytest.fixture(scope="module")
@@ -97,3 +98,17 @@ def test_bad_counts_and_tasks_are_user_errors(tmp_path):
         record_and_learn("tictactoe", 0, 0, tmp_path)
     with pytest.raises(EnvError, match="unknown task"):
         record_and_learn("chess", 1, 0, tmp_path)
+
+
+def test_demonstrations_of_the_same_turn_vary_naturally(tmp_path):
+    from envs.recording import record_demonstrations
+
+    demos = record_demonstrations("tictactoe", 5, seed=2)
+    first, fifth = demos[0].segments(), demos[4].segments()  # both pick_far ... place_right
+    assert demos[0].labels == demos[4].labels
+    arm = [(a, b) for (label, a), (_, b) in zip(first, fifth, strict=True) if label in ARM]
+    # Different jitter, via-point noise and timing: the joint paths differ, but stay close.
+    assert any(a.duration_s != b.duration_s for a, b in arm)
+    for a, b in arm:
+        gap = np.abs(a.end_state[:7] - b.end_state[:7]).max()
+        assert 1e-4 < gap < 0.2
