@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from grammar.demos import check_terminals
 from grammar.earley import EarleyParser
 from grammar.errors import GrammarError
 from grammar.forest import ParseForest
@@ -71,6 +72,39 @@ def parse_all(
             forest = parser.parse(sequence)
         out[sequence] = forest
     return out
+
+
+def parse_numbered_demos(
+    grammar: Grammar,
+    numbered: Iterable[tuple[int, tuple[str, ...]]],
+    demos_source: str,
+    grammar_source: str = "the grammar",
+) -> dict[tuple[str, ...], ParseForest]:
+    """The forest of each distinct demonstration of a DEMOS file, every one in the language.
+
+    Args:
+        grammar: the PCFG.
+        numbered: ``(line, demonstration)`` pairs, from :func:`grammar.demos.read_numbered_demos`.
+        demos_source: the DEMOS file's name, for messages.
+        grammar_source: the grammar's name, for messages.
+
+    Raises:
+        GrammarError: ``demos:line: unknown primitive 'x'`` or ``demos:line: not in the language
+            of grammar`` for the first offending demonstration.
+    """
+    numbered = list(numbered)
+    check_terminals(numbered, grammar.terminals, demos_source)
+    parser = EarleyParser(grammar)
+    forests: dict[tuple[str, ...], ParseForest] = {}
+    for number, demo in numbered:
+        if demo not in forests:
+            forest = parser.parse(demo)
+            if forest.parse_count == 0:
+                raise GrammarError(
+                    f"{demos_source}:{number}: not in the language of {grammar_source}"
+                )
+            forests[demo] = forest
+    return forests
 
 
 def log_likelihood(
@@ -143,8 +177,13 @@ def inside_outside(
 
     Raises:
         GrammarError: a demonstration has a symbol that is not a terminal, or has probability 0
-            (no parse, or only parses through probability-0 productions) under ``grammar``.
+            (no parse, or only parses through probability-0 productions) under ``grammar``;
+            ``max_rounds < 0`` or ``tolerance`` negative or NaN.
     """
+    if max_rounds < 0:
+        raise GrammarError(f"max_rounds must be >= 0, got {max_rounds}")
+    if not tolerance >= 0.0:
+        raise GrammarError(f"tolerance must be >= 0, got {tolerance}")
     problem = EMProblem(grammar, demos, forests)
     probs = problem.initial_probs
     likelihood, counts = problem.e_step(probs)

@@ -92,7 +92,13 @@ class Posterior:
         return found
 
     def score_grammar(self, grammar: Grammar, fit: bool = True) -> Score:
-        """The posterior of ``grammar``; with ``fit`` its probabilities are re-estimated first."""
+        """The posterior of ``grammar``; with ``fit`` its probabilities are re-estimated first.
+
+        A demonstration outside the language (or with a symbol that is not a terminal) gives
+        ``log_likelihood = log_posterior = -inf``; the prior is still that of ``grammar``
+        without ``fit``, and ``-inf`` (with ``grammar=None``) with ``fit``, since there are no
+        re-estimated probabilities to score.
+        """
         self.evaluations += 1
         clock = time.perf_counter()
         parser = EarleyParser(grammar)
@@ -102,7 +108,12 @@ class Posterior:
             forests = {}
         self.seconds["parse"] += time.perf_counter() - clock
         if not forests or any(f.parse_count == 0 for f in forests.values()):
-            return Score(None, -math.inf, -math.inf, -math.inf, dict.fromkeys(PRIORS, -math.inf))
+            if fit:  # no probabilities to score a prior with
+                return Score(
+                    None, -math.inf, -math.inf, -math.inf, dict.fromkeys(PRIORS, -math.inf)
+                )
+            log_prior, priors = self._log_priors(grammar)
+            return Score(grammar, -math.inf, log_prior, -math.inf, priors)
         if fit:
             clock = time.perf_counter()
             grammar = inside_outside(
@@ -112,10 +123,15 @@ class Posterior:
         clock = time.perf_counter()
         log_like = log_likelihood(grammar, self.demos, average=self.average, forests=forests)
         self.seconds["likelihood"] += time.perf_counter() - clock
+        log_prior, priors = self._log_priors(grammar)
+        return Score(grammar, log_like, log_prior, log_like + log_prior, priors)
+
+    def _log_priors(self, grammar: Grammar) -> tuple[float, dict[str, float]]:
+        """log p(G) under the posterior's prior, and under every registered prior."""
         clock = time.perf_counter()
         priors = {name: prior.log_prob(grammar) for name, prior in self._other_priors.items()}
-        self.seconds["prior"] += time.perf_counter() - clock
         log_prior = priors.get(self.prior.name)
         if log_prior is None or self.prior != self._other_priors[self.prior.name]:
             log_prior = self.prior.log_prob(grammar)
-        return Score(grammar, log_like, log_prior, log_like + log_prior, priors)
+        self.seconds["prior"] += time.perf_counter() - clock
+        return log_prior, priors

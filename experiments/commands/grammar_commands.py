@@ -10,10 +10,10 @@ from typing import Any
 
 import numpy as np
 
-from grammar.demos import check_terminals, read_numbered_demos
+from grammar.demos import read_numbered_demos
 from grammar.earley import EarleyParser, ImpossiblePrefixError
 from grammar.errors import GrammarError
-from grammar.inside_outside import inside_outside
+from grammar.inside_outside import inside_outside, parse_numbered_demos
 from grammar.sampling import DEFAULT_MAX_LENGTH, sample_many
 from grammar.text import format_grammar, read_grammar
 
@@ -128,17 +128,11 @@ def sample_command(args: argparse.Namespace) -> int:
 def fit_command(args: argparse.Namespace) -> int:
     if args.max_rounds < 0:
         raise GrammarError(f"--max-rounds must be >= 0, got {args.max_rounds}")
+    if not args.tolerance >= 0.0:
+        raise GrammarError(f"--tolerance must be >= 0, got {args.tolerance}")
     grammar = read_grammar(args.grammar)
     numbered = read_numbered_demos(args.demos)
-    check_terminals(numbered, grammar.terminals, args.demos)
-    parser = EarleyParser(grammar)
-    forests = {}
-    for number, demo in numbered:
-        if demo not in forests:
-            forest = parser.parse(demo)
-            if forest.parse_count == 0:
-                raise GrammarError(f"{args.demos}:{number}: not in the language of {args.grammar}")
-            forests[demo] = forest
+    forests = parse_numbered_demos(grammar, numbered, args.demos, args.grammar)
     try:
         result = inside_outside(
             grammar,

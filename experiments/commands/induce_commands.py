@@ -135,13 +135,19 @@ def induce_command(args: argparse.Namespace) -> int:
 
 
 def score_command(args: argparse.Namespace) -> int:
-    from grammar.demos import read_demos
+    from grammar.demos import check_terminals, read_numbered_demos
+    from grammar.inside_outside import parse_numbered_demos
     from grammar.posterior import Posterior
     from grammar.priors import make_prior
     from grammar.text import read_grammar
 
     grammar = read_grammar(args.grammar)
-    demos = read_demos(args.demos)
+    numbered = read_numbered_demos(args.demos)
+    if args.fit:  # re-estimation needs every demonstration in the language
+        parse_numbered_demos(grammar, numbered, args.demos, args.grammar)
+    else:  # outside the language is a likelihood of 0, an unknown primitive a mistake
+        check_terminals(numbered, grammar.terminals, args.demos)
+    demos = [demo for _, demo in numbered]
     prior = make_prior(args.prior, args.eta_rules, args.eta_productions, args.eta_length)
     posterior = Posterior(demos, prior, average=args.likelihood == "average")
     score = posterior.score_grammar(grammar, fit=args.fit)

@@ -99,3 +99,29 @@ def test_user_errors_exit_2(arguments: list[str], capsys: pytest.CaptureFixture[
         status = int(exit_.code or 0)
     assert status == 2
     assert "Traceback" not in capsys.readouterr().err
+
+
+def test_score_outside_the_language(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    demos = tmp_path / "d.demos"
+    demos.write_text("pick_near close place_left open home\npick_near close place_left open\n")
+    grammar = str(DATA / "tictactoe_fig4b.pcfg")
+    assert main(["score", grammar, str(demos), "--json"]) == 0
+    values = json.loads(capsys.readouterr().out)
+    # The prior does not depend on the demonstrations; the likelihood is 0.
+    assert values["log_likelihood"] is None and values["log_posterior"] is None
+    assert values["log_prior"] == pytest.approx(-4.612070474762277, abs=1e-9)
+    # Re-estimating needs every demonstration in the language: a user error naming the line.
+    assert main(["score", grammar, str(demos), "--fit", "--json"]) == 2
+    assert f"{demos}:2: not in the language" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("fit", [[], ["--fit"]])
+def test_score_unknown_primitive_exits_2(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], fit: list[str]
+) -> None:
+    demos = tmp_path / "d.demos"
+    demos.write_text("# one typo\npick_near close place_left open home\npick_near clse\n")
+    status = main(["score", str(DATA / "tictactoe_fig4b.pcfg"), str(demos), "--json", *fit])
+    out, err = capsys.readouterr()
+    assert status == 2 and out == ""
+    assert err.count("\n") == 1 and f"{demos}:3: unknown primitive 'clse'" in err

@@ -10,7 +10,7 @@ import pytest
 
 from grammar.earley import EarleyParser
 from grammar.errors import GrammarError
-from grammar.inside_outside import EMProblem, inside_outside, log_likelihood
+from grammar.inside_outside import EMProblem, inside_outside, log_likelihood, parse_numbered_demos
 from grammar.sampling import sample_many
 from grammar.text import parse_grammar
 
@@ -127,3 +127,28 @@ def test_zero_rounds_only_evaluates(oracle):
     result = inside_outside(grammar, demos, max_rounds=0)
     assert result.rounds == 0 and result.grammar == grammar
     assert result.history == (pytest.approx(math.log(0.6 * 0.53)),)
+
+
+@pytest.mark.parametrize(
+    ("options", "message"),
+    [
+        ({"max_rounds": -1}, "max_rounds must be >= 0"),
+        ({"tolerance": -1e-3}, "tolerance must be >= 0"),
+        ({"tolerance": math.nan}, "tolerance must be >= 0"),
+    ],
+)
+def test_bad_em_settings_raise(options, message):
+    grammar = parse_grammar("S -> a S | a")
+    with pytest.raises(GrammarError, match=message):
+        inside_outside(grammar, [("a",), ("a", "a")], **options)
+
+
+def test_parse_numbered_demos_names_the_line():
+    grammar = parse_grammar("S -> a S | a")
+    forests = parse_numbered_demos(grammar, [(1, ("a",)), (3, ("a", "a")), (4, ("a",))], "d.txt")
+    assert list(forests) == [("a",), ("a", "a")]
+    with pytest.raises(GrammarError, match=r"d\.txt:2: unknown primitive 'b'"):
+        parse_numbered_demos(grammar, [(1, ("a",)), (2, ("a", "b"))], "d.txt")
+    grammar = parse_grammar("S -> a b | b")
+    with pytest.raises(GrammarError, match=r"^d\.txt:5: not in the language of g\.pcfg$"):
+        parse_numbered_demos(grammar, [(2, ("b",)), (5, ("b", "a"))], "d.txt", "g.pcfg")

@@ -44,3 +44,15 @@ def test_a_demonstration_outside_the_language_scores_minus_infinity() -> None:
     posterior = Posterior([("a",), ("c",)], make_prior("grammar-poisson"))
     score = posterior.score(Structure.from_grammar(parse_grammar("START -> a | b")))
     assert score.grammar is None and score.log_posterior == -math.inf
+
+
+def test_without_fit_a_grammar_outside_the_language_keeps_its_prior() -> None:
+    grammar = parse_grammar("START -> a [0.25] | b [0.75]")
+    prior = make_prior("grammar-poisson")
+    posterior = Posterior([("a",), ("a", "b")], prior)
+    score = posterior.score_grammar(grammar, fit=False)
+    assert score.log_likelihood == -math.inf and score.log_posterior == -math.inf
+    assert score.log_prior == prior.log_prob(grammar) and math.isfinite(score.log_prior)
+    assert score.log_priors["mdl"] == make_prior("mdl").log_prob(grammar)
+    fitted = posterior.score_grammar(grammar, fit=True)
+    assert fitted.grammar is None and fitted.log_prior == -math.inf
