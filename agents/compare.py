@@ -67,10 +67,10 @@ BUDGETS = {
     ),
     "full": Budget(
         "full",
-        ppo_steps={"tictactoe": 6144, "toolbox": 8192},
-        eval_every={"tictactoe": 512, "toolbox": 1024},
+        ppo_steps={"tictactoe": 10_240, "toolbox": 20_480},
+        eval_every={"tictactoe": 512, "toolbox": 2048},
         curve_episodes=20,
-        final_episodes=50,
+        final_episodes=100,
         seeds=3,
     ),
 }
