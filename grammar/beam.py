@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING, Any
 
 from grammar.initial import initial_grammar
 from grammar.mcmc import write_atomic
-from grammar.operators import chunk, chunk_domain, merge, merge_domain, replace_sequence
+from grammar.operators import chunk, chunk_domain, merge, merge_domain, sequence_occurrences
 from grammar.structure import Structure, structure_problem
 from grammar.text import format_grammar
 
@@ -33,11 +33,7 @@ def _repeated_chunks(structure: Structure) -> list[tuple[str, ...]]:
     ``MAX_CHUNKS_PER_STATE``)."""
     scored = []
     for sequence in chunk_domain(structure):
-        count = 0
-        for rhss in structure.rules.values():
-            for rhs in rhss:
-                count += len(rhs) - len(replace_sequence(rhs, sequence, "\0"))
-        occurrences = count // (len(sequence) - 1)
+        occurrences = sequence_occurrences(structure, sequence)
         if occurrences >= 2:
             scored.append((-(occurrences - 1) * (len(sequence) - 1), sequence))
     scored.sort(key=lambda item: item[0])
@@ -61,10 +57,12 @@ def beam_search(
     seen: set[Any] = {start.key}
     best, best_score = start, start_score
     expanded = 0
+    steps_run = 0
     steps = max_steps if max_steps is not None else settings.iterations
     trace = open(trace_path, "w", encoding="utf-8") if trace_path else None  # noqa: SIM115
     try:
         for step in range(1, steps + 1):
+            steps_run = step
             candidates = []
             for _, state in beam:
                 expanded += 1
@@ -109,5 +107,10 @@ def beam_search(
             trace.close()
     assert best_score.grammar is not None
     return InductionResult(
-        best_score.grammar, best_score.log_posterior, expanded, steps, (), dict(posterior.seconds)
+        best_score.grammar,
+        best_score.log_posterior,
+        expanded,
+        steps_run,
+        (),
+        dict(posterior.seconds),
     )

@@ -47,6 +47,10 @@ class InductionSettings:
         min_occurrences: restrict chunk and insert to what occurs this often (1: the paper's
             domains; 2, the default, see :data:`grammar.reproduce.MIN_OCCURRENCES`).
         duplicate_probability: the probability that a split keeps two variants of a production.
+
+    Raises:
+        GrammarError: an unknown search, or fewer than 0 iterations, 1 chain, 1 beam state or
+            1 occurrence.
     """
 
     prior: str = "grammar-poisson"
@@ -67,6 +71,18 @@ class InductionSettings:
     min_occurrences: int = 2
     duplicate_probability: float = 0.25
 
+    def __post_init__(self) -> None:
+        if self.search not in ("mcmc", "beam"):
+            raise GrammarError(f"unknown search {self.search!r} (mcmc or beam)")
+        for label, value, least in (
+            ("iterations", self.iterations, 0),
+            ("chains", self.chains, 1),
+            ("beam_width", self.beam_width, 1),
+            ("min_occurrences", self.min_occurrences, 1),
+        ):
+            if value < least:
+                raise GrammarError(f"{label} must be >= {least}, got {value}")
+
 
 @dataclass(frozen=True, slots=True)
 class InductionResult:
@@ -76,7 +92,7 @@ class InductionResult:
         grammar: the best grammar (probabilities re-estimated; internal nonterminal names).
         log_posterior: its log posterior.
         accepted: accepted proposals of the chain that found it (beam: expanded states).
-        iterations: iterations per chain (beam: steps).
+        iterations: iterations per chain (beam: the steps run, at most ``settings.iterations``).
         chains: the result of every chain (empty for beam search).
         seconds: timings of the chain that found the best grammar.
     """
@@ -178,10 +194,6 @@ def induce(
         from grammar.beam import beam_search
 
         return beam_search(demos, settings, trace_path=trace_path, best_path=best_path)
-    if settings.search != "mcmc":
-        raise GrammarError(f"unknown search {settings.search!r} (mcmc or beam)")
-    if settings.chains < 1 or settings.iterations < 0:
-        raise GrammarError("chains must be >= 1 and iterations >= 0")
     seeds = np.random.SeedSequence(settings.seed).spawn(settings.chains)
     arguments = [
         (

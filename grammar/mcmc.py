@@ -22,6 +22,7 @@ from typing import IO, Any
 
 import numpy as np
 
+from grammar.errors import GrammarError
 from grammar.model import Grammar
 from grammar.posterior import Posterior, Score
 from grammar.proposal import Proposal, ProposalDistribution
@@ -40,10 +41,18 @@ class TemperatureSchedule:
     Args:
         initial: the temperature of the first iteration.
         final: the temperature of the last iteration.
+
+    Raises:
+        GrammarError: a temperature that is not positive and finite.
     """
 
     initial: float = 0.3
     final: float = 0.03
+
+    def __post_init__(self) -> None:
+        for label, value in (("initial", self.initial), ("final", self.final)):
+            if not 0.0 < value < math.inf:
+                raise GrammarError(f"temperature {label} must be positive and finite, got {value}")
 
     def __call__(self, iteration: int, iterations: int) -> float:
         if iterations <= 1 or self.final == self.initial:

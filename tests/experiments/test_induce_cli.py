@@ -125,3 +125,22 @@ def test_score_unknown_primitive_exits_2(
     out, err = capsys.readouterr()
     assert status == 2 and out == ""
     assert err.count("\n") == 1 and f"{demos}:3: unknown primitive 'clse'" in err
+
+
+@pytest.mark.parametrize(
+    ("arguments", "message"),
+    [
+        (["--temperature", "0", "1"], "temperature initial must be positive"),
+        (["--temperature", "-1", "0.1"], "temperature initial must be positive"),
+        (["--search", "beam", "--beam-width", "0"], "beam_width must be >= 1"),
+        (["--min-occurrences", "0"], "min_occurrences must be >= 1"),
+        (["--chains", "0"], "chains must be >= 1"),
+    ],
+)
+def test_bad_induce_options_exit_2(
+    arguments: list[str], message: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    status = main(["induce", str(DATA / "tictactoe.demos"), "--no-progress", *arguments])
+    out, err = capsys.readouterr()
+    assert status == 2 and out == ""
+    assert err.count("\n") == 1 and message in err

@@ -11,10 +11,12 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
 
+from grammar.errors import GrammarError
 from grammar.induction import InductionSettings, induce, make_posterior
 from grammar.initial import initial_grammar
 from grammar.mcmc import MetropolisHastings, TemperatureSchedule
@@ -194,3 +196,34 @@ def test_traces_do_not_depend_on_the_string_hash_seed(tmp_path: Path) -> None:
         subprocess.run(command, cwd=ROOT, env=environment, check=True, capture_output=True)
         outputs.append(trace.read_text())
     assert outputs[0] == outputs[1]
+
+
+def test_beam_search_reports_the_steps_it_ran() -> None:
+    demos = [tuple(d.split()) for d in ["a b c a b", "a b c", "c a b"]]
+    result = induce(demos, InductionSettings(search="beam", iterations=50))
+    # It stops at the first step without improvement, long before 50 on three short demos.
+    assert 1 <= result.iterations < 50
+    assert induce(demos, InductionSettings(search="beam", iterations=1)).iterations == 1
+
+
+@pytest.mark.parametrize(
+    ("settings", "message"),
+    [
+        ({"chains": 0}, "chains must be >= 1, got 0"),
+        ({"iterations": -1}, "iterations must be >= 0, got -1"),
+        ({"beam_width": 0}, "beam_width must be >= 1, got 0"),
+        ({"min_occurrences": 0}, "min_occurrences must be >= 1, got 0"),
+        ({"search": "anneal"}, "unknown search 'anneal'"),
+    ],
+)
+def test_bad_settings_raise(settings: dict[str, Any], message: str) -> None:
+    with pytest.raises(GrammarError, match=message):
+        InductionSettings(**settings)
+
+
+@pytest.mark.parametrize(
+    ("initial", "final"), [(0.0, 1.0), (-1.0, 0.1), (math.nan, 0.1), (1, math.inf)]
+)
+def test_temperatures_must_be_positive_and_finite(initial: float, final: float) -> None:
+    with pytest.raises(GrammarError, match="temperature .* must be positive and finite"):
+        TemperatureSchedule(initial, final)
