@@ -54,8 +54,18 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
     )
     induce.add_argument("--follow", help="file of 'a b' lines: terminal b may follow a (merge)")
     induce.add_argument("--names", choices=["readable", "index", "raw"], default="readable")
-    induce.add_argument("--trace", help="JSONL trace, one line per iteration")
-    induce.add_argument("--out", help="best grammar file (rewritten whenever it improves)")
+    induce.add_argument(
+        "--trace",
+        metavar="FILE",
+        help="JSONL trace, one line per iteration (with --chains > 1 one per chain: "
+        "t.jsonl -> t.chain0.jsonl, t.chain1.jsonl, ...)",
+    )
+    induce.add_argument(
+        "--out",
+        metavar="FILE",
+        help="best grammar file, rewritten whenever it improves (with --chains > 1: "
+        "b.chain0.pcfg, ... per chain while running, the best of all in FILE at the end)",
+    )
     induce.add_argument("--no-progress", action="store_true", help="no progress bar")
     induce.set_defaults(handler=induce_command)
 
