@@ -86,7 +86,7 @@ def record_episode(
             if primitive not in names:
                 raise EnvError(f"record_episode: unknown primitive {primitive!r}")
             primitive = names.index(primitive)
-        snapshots = _physics_snapshots(base, frames_per_primitive)
+        snapshots = _PhysicsSnapshots(base, frames_per_primitive)
         with snapshots:
             _, _, terminated, truncated, _ = env.step(primitive)
         frames.extend(snapshots.render(base))
@@ -96,7 +96,7 @@ def record_episode(
     return frames
 
 
-class _physics_snapshots:  # noqa: N801 - used as a context manager, like a function
+class _PhysicsSnapshots:
     """Records the physics state every few ``mj_step`` calls during one env step.
 
     It wraps ``mujoco.mj_step`` for the duration of the ``with`` block, which leaves the
@@ -109,7 +109,7 @@ class _physics_snapshots:  # noqa: N801 - used as a context manager, like a func
         self.states: list[NDArray[np.float64]] = []
         self._spec = mujoco.mjtState.mjSTATE_INTEGRATION
 
-    def __enter__(self) -> _physics_snapshots:
+    def __enter__(self) -> _PhysicsSnapshots:
         model = self.base.model
         self._original = mujoco.mj_step
         size = mujoco.mj_stateSize(model, self._spec)
