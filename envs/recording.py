@@ -207,6 +207,7 @@ class DemosOutput:
     demos_path: Path
     trajectories_path: Path
     library_path: Path
+    follow_path: Path
     library: PrimitiveLibrary
 
 
@@ -220,8 +221,9 @@ def record_and_learn(
     """Record ``n_demos`` demonstrations of ``task``, save them and the learned library.
 
     Writes ``<out_dir>/<task>.demos`` (DEMOS text format: one demonstration per line),
-    ``<task>_trajectories.npz`` (:func:`save_trajectories`) and ``<task>_library.npz``
-    (``PrimitiveLibrary.save``).
+    ``<task>_trajectories.npz`` (:func:`save_trajectories`), ``<task>_library.npz``
+    (``PrimitiveLibrary.save``) and ``<task>.follow`` (its follow relation, the
+    ``mpgrammar induce --follow`` format).
 
     Raises:
         EnvError: bad task or count, or a demonstration keeps failing in physics.
@@ -240,4 +242,6 @@ def record_and_learn(
     library = fit_library(demos)
     library_path = out / f"{task}_library.npz"
     library.save(library_path)
-    return DemosOutput(demos_path, trajectories_path, library_path, library)
+    follow_path = out / f"{task}.follow"
+    follow_path.write_text(library.follow_relation_text(), encoding="utf-8")
+    return DemosOutput(demos_path, trajectories_path, library_path, follow_path, library)

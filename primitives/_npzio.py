@@ -71,8 +71,15 @@ def read_npz(
             another version.
     """
     source = Path(path)
-    if not source.is_file():
+    if not source.exists():
         raise PrimitiveError(f"{source}: no such {file_format} file")
+    if not source.is_file():
+        raise PrimitiveError(f"{source}: not a {file_format} file (not a regular file)")
+    if not zipfile.is_zipfile(source):
+        # np.load would try to unpickle it and complain about pickled data.
+        raise PrimitiveError(
+            f"{source}: not a readable {file_format} file (truncated, or not an npz archive)"
+        )
     try:
         with np.load(source, allow_pickle=False) as data:
             arrays = {key: np.array(data[key]) for key in data.files}

@@ -270,6 +270,28 @@ class PrimitiveLibrary:
         """All ordered pairs ``(first, second)``, including ``first == second``, that can follow."""
         return frozenset((a, b) for a in self.names for b in self.names if self.can_follow(a, b))
 
+    def follow_relation_text(self) -> str:
+        """The follow relation as ``mpgrammar induce --follow`` reads it: one ``a b`` line per pair.
+
+        Comment lines (``#``) first name the measure, its threshold and each primitive.
+
+        Returns:
+            The text, ending in a newline.
+        """
+        lines = [
+            f"# {len(self)} primitives; b may follow a iff follow_distance(a, b) <= "
+            f"{self.follow_threshold:.2f} (measure {self.follow_measure!r}, "
+            f"follow_prob {self.follow_prob})"
+        ]
+        for primitive in self.primitives:
+            lines.append(
+                f"# {primitive.name}: {primitive.kind}, {primitive.promp.duration_s:.2f} s, "
+                f"{primitive.promp.n_basis} basis functions"
+            )
+        relation = self.follow_relation()
+        lines += [f"{a} {b}" for a in self.names for b in self.names if (a, b) in relation]
+        return "\n".join(lines) + "\n"
+
     def save(self, path: str | os.PathLike[str]) -> None:
         """Save as one npz file with a JSON header (format name, version, metadata); no pickle.
 

@@ -15,7 +15,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="record task demonstrations in physics and learn the primitive library",
         description=(
             "Run the scripted IK demonstrator of a task in MuJoCo, segment and label the "
-            "recordings, and learn a ProMP library. Writes TASK.demos, "
+            "recordings, and learn a ProMP library. Writes TASK.demos, TASK.follow (the "
+            "library's follow relation, for 'mpgrammar induce --follow'), "
             "TASK_trajectories.npz and TASK_library.npz into --out."
         ),
     )
@@ -29,6 +30,17 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", default="results/demos", help="output directory")
     parser.set_defaults(handler=run)
+    library = subparsers.add_parser(
+        "library",
+        help="show a primitive library file and its follow relation",
+        description=(
+            "Load a primitive library (TASK_library.npz of 'mpgrammar demos') and print its "
+            "primitives and follow relation; the output is a valid 'mpgrammar induce --follow' "
+            "file ('a b' lines: b may follow a)."
+        ),
+    )
+    library.add_argument("path", help="library file (.npz)")
+    library.set_defaults(handler=show_library)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -45,4 +57,12 @@ def run(args: argparse.Namespace) -> int:
     print(f"demonstrations: {output.demos_path}")
     print(f"trajectories:   {output.trajectories_path}")
     print(f"library:        {output.library_path} ({', '.join(output.library.names)})")
+    print(f"follow:         {output.follow_path}")
+    return 0
+
+
+def show_library(args: argparse.Namespace) -> int:
+    from primitives.library import PrimitiveLibrary
+
+    print(PrimitiveLibrary.load(args.path).follow_relation_text(), end="")
     return 0
