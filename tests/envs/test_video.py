@@ -56,3 +56,14 @@ def test_save_video_errors(tmp_path: Path) -> None:
         save_video([], tmp_path / "x.gif")
     with pytest.raises(EnvError, match="unknown video format"):
         save_video([np.zeros((4, 4, 3), np.uint8)], tmp_path / "x.avi")
+
+
+@pytest.mark.parametrize("env_id", ["MPGrammar/TicTacToeTurn-v0", "MPGrammar/ToolboxAssembly-v0"])
+def test_gymnasium_render_check(rendering_env: gym.Env, env_id: str) -> None:
+    from gymnasium.utils.env_checker import check_env
+
+    env = gym.make(env_id, render_mode="rgb_array", width=64, height=48)
+    try:
+        check_env(env.unwrapped)  # with its render check
+    finally:
+        env.close()
