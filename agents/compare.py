@@ -118,7 +118,7 @@ def run_job(job: Job) -> dict[str, Any]:
     steps_to_90: int | None = None
     if job.agent == "pcfg":
         policy = PCFGPolicy(
-            grammar, env.unwrapped.primitive_names, rng=np.random.default_rng(job.seed)
+            grammar, env.get_wrapper_attr("primitive_names"), rng=np.random.default_rng(job.seed)
         )
         policy.save(run_dir / "agent")
         agent: Any = policy
@@ -262,8 +262,8 @@ def run_jobs(
         with ProcessPoolExecutor(max_workers=workers) as pool:
             futures = {pool.submit(runner, job): job for job in jobs}
             for future in as_completed(futures):
-                error = future.exception()
-                report(futures[future], None if error else future.result(), error)
+                failure = future.exception()
+                report(futures[future], None if failure else future.result(), failure)
     return done
 
 

@@ -26,7 +26,8 @@ Z_95 = 1.959963984540054
 
 
 class Agent(Protocol):
-    uses_masks: bool
+    @property
+    def uses_masks(self) -> bool: ...
 
     def predict(
         self,

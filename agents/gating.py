@@ -23,6 +23,7 @@ import gymnasium as gym
 import torch
 from sb3_contrib import MaskablePPO
 from stable_baselines3 import PPO
+from stable_baselines3.common.vec_env import VecEnv
 
 from agents.errors import AgentError
 from agents.grammar_mask import GrammarMaskWrapper
@@ -96,11 +97,11 @@ class GatingAgent:
         deterministic: bool = False,
         action_masks: Any = None,
     ) -> tuple[Any, Any]:
-        if self.kind == "ppo":
-            return self.model.predict(observation, state, episode_start, deterministic)
-        return self.model.predict(
-            observation, state, episode_start, deterministic, action_masks=action_masks
-        )
+        if isinstance(self.model, MaskablePPO):
+            return self.model.predict(
+                observation, state, episode_start, deterministic, action_masks=action_masks
+            )
+        return self.model.predict(observation, state, episode_start, deterministic)
 
     def save(self, path: str | Path) -> None:
         """Write ``path/model.zip``, ``path/agent.json`` and the grammar if any."""
@@ -137,7 +138,7 @@ class GatingAgent:
 
 def make_gating_agent(
     kind: str,
-    env: gym.Env,
+    env: gym.Env | VecEnv,
     seed: int,
     grammar: Grammar | None = None,
     tensorboard_log: str | None = None,

@@ -13,7 +13,7 @@ from typing import Any
 AGENT_CHOICES = ("pcfg", "ppo", "maskable-ppo", "grammar-ppo")
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[type-arg,unused-ignore]
     train = subparsers.add_parser("train", help="train a PPO gating agent on a task")
     train.add_argument("--agent", required=True, choices=AGENT_CHOICES[1:])
     train.add_argument("--env", required=True, help="env ID, e.g. MPGrammar/TicTacToeTurn-v0")
@@ -150,7 +150,7 @@ def evaluate_command(args: argparse.Namespace) -> int:
     grammar = read_grammar(args.grammar) if args.grammar else None
     configure_torch()
     env = gym.make(args.env)
-    agent = _load_for_evaluation(args, env.unwrapped.primitive_names, grammar)
+    agent = _load_for_evaluation(args, env.get_wrapper_attr("primitive_names"), grammar)
     result = evaluate_agent(
         agent, env, args.episodes, args.seed, args.deterministic, _language(args.env)
     )
