@@ -277,7 +277,10 @@ def _run_on_ray(
             'Ray is not installed: pip install "mpgrammar[ray]" (or drop --ray)'
         ) from None
     if not ray.is_initialized():
-        ray.init(address=None if address == "local" else address)
+        try:
+            ray.init(address=None if address == "local" else address)
+        except ConnectionError as error:
+            raise AgentError(f"--ray {address}: no Ray cluster there ({error})") from None
     remote = ray.remote(num_cpus=1)(runner)
     pending = [remote.remote(job) for job in jobs]
     results: list[tuple[dict[str, Any] | None, BaseException | None]] = []
