@@ -106,12 +106,14 @@ def record_demonstrations(
     noise, as a teacher would redo it.
 
     Raises:
-        EnvError: unknown task, bad ``n_demos``, or a demonstration keeps failing.
+        EnvError: unknown task, bad ``n_demos`` or ``seed``, or a demonstration keeps failing.
     """
     if task not in TASKS:
         raise EnvError(f"unknown task {task!r} (choose from {', '.join(TASKS)})")
     if n_demos < 1:
         raise EnvError(f"--n must be at least 1, got {n_demos}")
+    if seed < 0:
+        raise EnvError(f"--seed must be a non-negative integer, got {seed}")
     rng = np.random.default_rng(seed)
     scene = make_scene(task)
     sequences = TASK_SEQUENCES[task]
@@ -229,9 +231,9 @@ def record_and_learn(
         EnvError: bad task or count, or a demonstration keeps failing in physics.
         OSError: ``out_dir`` cannot be written.
     """
-    demos = record_demonstrations(task, n_demos, seed, progress)
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    out.mkdir(parents=True, exist_ok=True)  # before recording: a bad --out fails at once
+    demos = record_demonstrations(task, n_demos, seed, progress)
     demos_path = out / f"{task}.demos"
     header = f"# {n_demos} scripted {task} demonstrations in MuJoCo (seed {seed})\n"
     demos_path.write_text(

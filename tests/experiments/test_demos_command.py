@@ -68,3 +68,15 @@ def test_bad_library_files_are_one_line_naming_the_file_and_status_2(tmp_path, c
         assert main(["library", str(path)]) == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and f"{path}: " in err[0] and message in err[0], err
+
+
+def test_negative_seed_and_unwritable_out_fail_before_recording(tmp_path, capsys):
+    assert main(["demos", "tictactoe", "--n", "1", "--seed", "-1", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["mpgrammar demos: error: --seed must be a non-negative integer, got -1"]
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    assert main(["demos", "toolbox", "--n", "1", "--out", str(blocker)]) == 2
+    captured = capsys.readouterr()
+    assert "[1/1]" not in captured.err  # nothing was recorded (a toolbox demo takes seconds)
+    assert captured.err.strip().splitlines()[-1].endswith(f"'{blocker}'")
