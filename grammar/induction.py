@@ -8,6 +8,8 @@ from one :class:`numpy.random.SeedSequence`) or the beam-search baseline.
 from __future__ import annotations
 
 import concurrent.futures
+import multiprocessing
+import os
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -122,6 +124,33 @@ def chain_paths(path: str | Path | None, chain: int, chains: int) -> Path | None
     return path.with_name(f"{path.stem}.chain{chain}{path.suffix}")
 
 
+class ChainStopped(Exception):
+    """A worker chain stops because the run was interrupted or its parent process is gone."""
+
+
+_STOP: Any = None  # in a worker process: the run's stop event (multiprocessing.Event)
+_PARENT_PID: int | None = None
+
+
+def _init_worker(stop: Any, parent_pid: int) -> None:
+    global _STOP, _PARENT_PID
+    _STOP, _PARENT_PID = stop, parent_pid
+
+
+def _check_parent() -> None:
+    """In a worker: stop when the parent asked to or was killed (so no chain runs on orphaned).
+
+    The trace is flushed line by line and the best grammar replaced atomically, so leaving at
+    once loses nothing; an orphan exits outright since nobody will collect its result.
+    """
+    if _STOP is None:
+        return
+    if os.getppid() != _PARENT_PID:
+        os._exit(1)
+    if _STOP.is_set():
+        raise ChainStopped("the run was interrupted")
+
+
 def run_chain(
     demos: Sequence[Sequence[str]],
     settings: InductionSettings,
@@ -142,13 +171,14 @@ def run_chain(
     sampler = MetropolisHastings(posterior, proposal, settings.schedule)
     initial = Structure.from_grammar(initial_grammar(demos))
     bar: Any = None
-    callback = None
     if progress:
         from tqdm import tqdm
 
         bar = tqdm(total=settings.iterations, position=chain, desc=f"chain {chain}", leave=True)
 
-        def callback(iteration: int, best: float) -> None:
+    def callback(iteration: int, best: float) -> None:
+        _check_parent()
+        if bar is not None:
             bar.update(1)
             if iteration % 10 == 0 or iteration == settings.iterations:
                 bar.set_postfix(best=f"{best:.3f}")
@@ -187,6 +217,9 @@ def induce(
 
     Raises:
         GrammarError: bad settings or demonstrations.
+        KeyboardInterrupt: the run was interrupted; with several chains the workers stop at
+            their next iteration (also when the parent process is killed), their traces and
+            best grammars so far stay on disk.
     """
     settings = settings or InductionSettings()
     demos = [tuple(d) for d in demos]
@@ -210,8 +243,17 @@ def induce(
     if settings.chains == 1:
         results = [run_chain(*arguments[0])]
     else:
-        with concurrent.futures.ProcessPoolExecutor(max_workers=settings.chains) as pool:
-            results = list(pool.map(run_chain, *zip(*arguments, strict=True)))
+        # Workers poll ``stop`` and their parent's pid every iteration: an interrupt of the
+        # parent alone (kill -INT, kill) must not leave chains running on.
+        stop = multiprocessing.Event()
+        with concurrent.futures.ProcessPoolExecutor(
+            max_workers=settings.chains, initializer=_init_worker, initargs=(stop, os.getpid())
+        ) as pool:
+            try:
+                results = list(pool.map(run_chain, *zip(*arguments, strict=True)))
+            except BaseException:
+                stop.set()
+                raise
     best = max(results, key=lambda r: r.best_log_posterior)
     if best_path is not None and settings.chains > 1:
         from grammar.mcmc import write_atomic

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import itertools
 import json
 import math
@@ -227,3 +228,62 @@ def test_bad_settings_raise(settings: dict[str, Any], message: str) -> None:
 def test_temperatures_must_be_positive_and_finite(initial: float, final: float) -> None:
     with pytest.raises(GrammarError, match="temperature .* must be positive and finite"):
         TemperatureSchedule(initial, final)
+
+
+def _live_members(group: int) -> list[int]:
+    """Pids of the processes of ``group`` that are not zombies (Linux /proc)."""
+    members = []
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                fields = (entry / "stat").read_text().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            if int(fields[2]) == group and fields[0] != "Z":
+                members.append(int(entry.name))
+    return members
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs Linux /proc")
+@pytest.mark.parametrize("signal_number", [signal.SIGINT, signal.SIGTERM])
+def test_interrupting_the_parent_alone_stops_every_chain(
+    tmp_path: Path, signal_number: int
+) -> None:
+    """kill -INT / kill of the parent process only (not its group, unlike Ctrl-C): the worker
+    chains must not run on. Waits at most 60 s for each state (a liveness bound, not a timing)."""
+    trace = tmp_path / "t.jsonl"
+    command = [
+        sys.executable, "-m", "experiments.cli", "induce",
+        str(ROOT / "experiments/data/toolbox.demos"), "--iterations", "1000000",
+        "--chains", "2", "--trace", str(trace), "--no-progress",
+    ]  # fmt: skip
+    process = subprocess.Popen(
+        command,
+        cwd=ROOT,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        start_new_session=True,
+    )
+    chain_traces = [tmp_path / "t.chain0.jsonl", tmp_path / "t.chain1.jsonl"]
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and not all(
+            t.exists() and t.read_text().count("\n") >= 5 for t in chain_traces
+        ):
+            time.sleep(0.2)
+        process.send_signal(signal_number)
+        status = process.wait(timeout=60)
+        assert status == (130 if signal_number == signal.SIGINT else -signal.SIGTERM)
+        deadline = time.monotonic() + 60
+        while _live_members(process.pid) and time.monotonic() < deadline:
+            time.sleep(0.2)
+        assert _live_members(process.pid) == []
+    finally:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(process.pid, signal.SIGKILL)
+        process.wait()
+    for path in chain_traces:
+        lines = path.read_text().splitlines()
+        assert len(lines) >= 5
+        for line in lines[:-1]:
+            json.loads(line)
