@@ -31,4 +31,12 @@ def as_cov(cov: ArrayLike, n_dofs: int, what: str) -> NDArray[np.float64]:
             f"{what}: covariance must be a scalar, ({n_dofs},) or ({n_dofs}, {n_dofs}), "
             f"got shape {matrix.shape}"
         )
+    if not np.all(np.isfinite(matrix)) or not np.allclose(matrix, matrix.T):
+        raise PrimitiveError(f"{what}: covariance must be finite and symmetric, got {matrix}")
+    eigenvalues = np.linalg.eigvalsh(matrix)
+    if eigenvalues[0] < -1e-12 * max(abs(eigenvalues[-1]), 1.0):
+        raise PrimitiveError(
+            f"{what}: covariance must be positive semi-definite (smallest eigenvalue "
+            f"{eigenvalues[0]:.3g})"
+        )
     return matrix

@@ -273,6 +273,8 @@ class ProMP:
         Returns:
             (n_phases, n_dofs) if ``n_samples`` is None, else (n_samples, n_phases, n_dofs).
         """
+        if n_samples is not None and n_samples < 0:
+            raise PrimitiveError(f"sample: n_samples must be >= 0 or None, got {n_samples}")
         phi = self.basis(phases)
         count = 1 if n_samples is None else n_samples
         weights = rng.multivariate_normal(
@@ -296,12 +298,18 @@ class ProMP:
 
         Returns:
             A new ProMP with the conditioned weight distribution (same duration and basis).
+
+        Raises:
+            PrimitiveError: a phase outside [0, 1], a position of the wrong size, a covariance
+                that is not symmetric positive semi-definite, or no variance left to condition.
         """
         target = np.asarray(position, dtype=float).reshape(-1)
         if target.shape != (self.n_dofs,):
             raise PrimitiveError(
                 f"condition: position must have {self.n_dofs} entries, got shape {target.shape}"
             )
+        if not 0.0 <= phase <= 1.0:  # also rejects NaN
+            raise PrimitiveError(f"condition: phase must be in [0, 1], got {phase}")
         observation_cov = as_cov(position_cov, self.n_dofs, "condition")
         phi = self.basis([phase])[0]
         size = self.weight_mean.size

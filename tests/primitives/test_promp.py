@@ -272,3 +272,17 @@ def test_condition_on_start_is_exact_where_the_demos_never_varied() -> None:
     np.testing.assert_allclose(promp.condition_on_start(start).trajectory(30)[0], start, atol=1e-8)
     loose = promp.condition_on_start(start, 1e-10).trajectory(30)[0]
     assert np.abs(loose - start).max() > 1e-5
+
+
+def test_bad_conditioning_and_sampling_input_is_named() -> None:
+    promp = random_promp(np.random.default_rng(3))
+    for phase in (float("nan"), -0.1, 1.5):
+        with pytest.raises(PrimitiveError, match="phase must be in"):
+            promp.condition(phase, [1.0, 2.0, 3.0], 0.01)
+    with pytest.raises(PrimitiveError, match="positive semi-definite"):
+        promp.condition(0.5, [1.0, 2.0, 3.0], -1.0)  # was reported as "no variance"
+    with pytest.raises(PrimitiveError, match="symmetric"):
+        promp.condition(0.5, [1.0, 2.0, 3.0], np.triu(np.ones((3, 3))))
+    with pytest.raises(PrimitiveError, match="n_samples"):
+        promp.sample(np.random.default_rng(0), [0.5], -1)
+    assert promp.sample(np.random.default_rng(0), [0.5], 0).shape == (0, 1, 3)
