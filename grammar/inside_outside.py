@@ -178,12 +178,12 @@ def inside_outside(
     Raises:
         GrammarError: a demonstration has a symbol that is not a terminal, or has probability 0
             (no parse, or only parses through probability-0 productions) under ``grammar``;
-            ``max_rounds < 0`` or ``tolerance`` negative or NaN.
+            ``max_rounds < 0`` or a NaN ``tolerance`` (``-inf`` runs all ``max_rounds``).
     """
     if max_rounds < 0:
         raise GrammarError(f"max_rounds must be >= 0, got {max_rounds}")
-    if not tolerance >= 0.0:
-        raise GrammarError(f"tolerance must be >= 0, got {tolerance}")
+    if math.isnan(tolerance):
+        raise GrammarError("tolerance must be a number, got nan")
     problem = EMProblem(grammar, demos, forests)
     probs = problem.initial_probs
     likelihood, counts = problem.e_step(probs)

@@ -128,8 +128,8 @@ def sample_command(args: argparse.Namespace) -> int:
 def fit_command(args: argparse.Namespace) -> int:
     if args.max_rounds < 0:
         raise GrammarError(f"--max-rounds must be >= 0, got {args.max_rounds}")
-    if not args.tolerance >= 0.0:
-        raise GrammarError(f"--tolerance must be >= 0, got {args.tolerance}")
+    if math.isnan(args.tolerance):
+        raise GrammarError("--tolerance must be a number, got nan")
     grammar = read_grammar(args.grammar)
     numbered = read_numbered_demos(args.demos)
     forests = parse_numbered_demos(grammar, numbered, args.demos, args.grammar)

@@ -133,8 +133,7 @@ def test_zero_rounds_only_evaluates(oracle):
     ("options", "message"),
     [
         ({"max_rounds": -1}, "max_rounds must be >= 0"),
-        ({"tolerance": -1e-3}, "tolerance must be >= 0"),
-        ({"tolerance": math.nan}, "tolerance must be >= 0"),
+        ({"tolerance": math.nan}, "tolerance must be a number"),
     ],
 )
 def test_bad_em_settings_raise(options, message):
@@ -152,3 +151,9 @@ def test_parse_numbered_demos_names_the_line():
     grammar = parse_grammar("S -> a b | b")
     with pytest.raises(GrammarError, match=r"^d\.txt:5: not in the language of g\.pcfg$"):
         parse_numbered_demos(grammar, [(2, ("b",)), (5, ("b", "a"))], "d.txt", "g.pcfg")
+
+
+def test_minus_infinite_tolerance_runs_every_round():
+    grammar = parse_grammar("S -> a S | a")
+    result = inside_outside(grammar, [("a",), ("a", "a")], max_rounds=7, tolerance=-math.inf)
+    assert result.rounds == 7
