@@ -16,6 +16,7 @@ from numpy.typing import NDArray
 
 from envs.errors import EnvError
 from envs.scenes import CONTROL_STEPS, Scene
+from primitives.hand import GRIPPER_CLOSED_M, GRIPPER_OPEN_M
 from primitives.library import Primitive, PrimitiveLibrary
 
 #: Columns of a control row: 7 arm joint targets (rad), then the two finger targets (m).
@@ -90,7 +91,9 @@ def gripper_controls(
     """(n, 9) control rows moving the gripper through ``gripper_targets_m`` (n,), arm held."""
     controls = np.empty((len(gripper_targets_m), N_CONTROLS))
     controls[:, :7] = arm_qpos
-    controls[:, 7] = controls[:, 8] = 0.5 * np.clip(gripper_targets_m, 0.0, 0.08)
+    controls[:, 7] = controls[:, 8] = 0.5 * np.clip(
+        gripper_targets_m, GRIPPER_CLOSED_M, GRIPPER_OPEN_M
+    )
     return controls
 
 
@@ -108,8 +111,9 @@ class ExecutionResult:
 def plan_primitive_exact(scene: Scene, primitive: Primitive) -> NDArray[np.float64]:
     """(n_updates, 9) control rows of ``primitive`` from the scene's current robot state.
 
-    The ProMP is conditioned on the current state at phase 0 and its mean is sampled at the
-    control rate over the ProMP's duration; the first sample (the current state) is dropped.
+    The ProMP is conditioned on the current state at phase 0 and on the primitive's demonstrated
+    end state distribution at phase 1, and its mean is sampled at the control rate over the
+    ProMP's duration; the first sample (the current state) is dropped.
     Arm primitives hold the gripper command; hand primitives hold the arm at its current target.
     This is the reference computation; :func:`plan_primitive` gives the same rows faster.
     """
@@ -117,12 +121,29 @@ def plan_primitive_exact(scene: Scene, primitive: Primitive) -> NDArray[np.float
     return _rows_from_start(scene, primitive, state[primitive.dofs], state)
 
 
+def _targets_from_start(
+    scene: Scene, primitive: Primitive, start: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """(n_updates, n_dofs) mean positions of the ProMP conditioned on ``start`` and its end.
+
+    Phase 0 is conditioned on ``start`` exactly, phase 1 on the primitive's demonstrated end
+    state distribution (its mean, with its covariance as the observation noise): from a start
+    the demonstrations never saw, conditioning on the start alone moves the end too (through
+    learned start-goal correlations), and repeated primitives drift away. The end covariance
+    (rather than an exact end) keeps the end's demonstrated correlation with the start.
+    """
+    dofs = primitive.dofs
+    promp = primitive.promp.condition_on_start(start).condition(
+        1.0, primitive.end_mean[dofs], primitive.end_cov[dofs, dofs]
+    )
+    n_steps = max(2, round(promp.duration_s / scene.control_dt) + 1)
+    return promp.trajectory(n_steps)[1:]
+
+
 def _rows_from_start(
     scene: Scene, primitive: Primitive, start: NDArray[np.float64], state: NDArray[np.float64]
 ) -> NDArray[np.float64]:
-    promp = primitive.promp.condition_on_start(start)
-    n_steps = max(2, round(promp.duration_s / scene.control_dt) + 1)
-    targets = promp.trajectory(n_steps)[1:]
+    targets = _targets_from_start(scene, primitive, start)
     if primitive.kind == "arm":
         return arm_controls(start, targets, state[7], scene.arm_lead_s, scene.control_dt)
     return gripper_controls(targets[:, 0], scene.data.ctrl[:7].copy())
@@ -159,9 +180,7 @@ def _affine_plan(scene: Scene, primitive: Primitive) -> _AffinePlan:
         if primitive.kind == "arm":
             return _rows_from_start(scene, primitive, start, state)[:, :7]
         # The raw (unclipped) gripper targets: the range clip is applied per execution.
-        promp = primitive.promp.condition_on_start(start)
-        n_steps = max(2, round(promp.duration_s / scene.control_dt) + 1)
-        return promp.trajectory(n_steps)[1:]
+        return _targets_from_start(scene, primitive, start)
 
     base = own_columns(origin)
     gains = np.stack(
@@ -189,7 +208,7 @@ def plan_primitive(scene: Scene, primitive: Primitive) -> NDArray[np.float64]:
         controls[:, 7:] = 0.5 * state[7]
     else:
         controls[:, :7] = scene.data.ctrl[:7]
-        controls[:, 7] = controls[:, 8] = 0.5 * np.clip(own[:, 0], 0.0, 0.08)
+        controls[:, 7] = controls[:, 8] = 0.5 * np.clip(own[:, 0], GRIPPER_CLOSED_M, GRIPPER_OPEN_M)
     return controls
 
 
@@ -206,9 +225,10 @@ def execute_primitive(scene: Scene, primitive: Primitive) -> ExecutionResult:
 class PrimitiveExecutor:
     """Runs the primitives of a library in a scene.
 
-    Each primitive's ProMP is conditioned on the current robot state at phase 0 and its mean is
-    tracked for the ProMP's duration: arm primitives move the seven arm joints with the gripper
-    command held, hand primitives move the gripper with the arm held at its current target.
+    Each primitive's ProMP is conditioned on the current robot state at phase 0 and on its
+    demonstrated end state distribution at phase 1, and its mean is tracked for the ProMP's
+    duration: arm primitives move the seven arm joints with the gripper command held, hand
+    primitives move the gripper with the arm held at its current target.
 
     Args:
         scene: the scene to act in (its model and data are used in place).

@@ -83,3 +83,24 @@ def test_affine_plan_equals_direct_conditioning_from_an_off_demonstration_state(
         fast = plan_primitive(scene, tictactoe_library[name])
         exact = plan_primitive_exact(scene, tictactoe_library[name])
         np.testing.assert_allclose(fast, exact, atol=1e-9, err_msg=name)
+
+
+def test_repeated_home_from_home_does_not_drift_away():
+    # Off the demonstrations (home starts after `open`, not at home). Shipped toolbox library,
+    # seed 0. Conditioning on the start alone: the planned end is 0.12 rad off home's learned end
+    # and the hand ends 0.11, 0.15, 0.17 m from where it started over three `home`s. Also
+    # conditioning on the demonstrated end distribution (measured): plan ends <= 0.053 rad off,
+    # hand 0.066, 0.083, 0.088 m (converging). Tolerances: 0.07 rad, 0.1 m.
+    from envs.scenes import ASSETS_DIR
+
+    library = PrimitiveLibrary.load(ASSETS_DIR.parent / "data" / "toolbox_library.npz")
+    scene = make_scene("toolbox")
+    scene.reset(np.random.default_rng(0))
+    start = scene.hand_position()
+    executor = PrimitiveExecutor(scene, library)
+    for _ in range(3):
+        final_target = executor.plan("home")[-1, :7]
+        assert np.abs(final_target - library["home"].end_mean[:7]).max() < 0.07
+        executor.execute("home")
+    assert sum(w.number for w in scene.data.warning) == 0
+    assert np.linalg.norm(scene.hand_position() - start) < 0.1
