@@ -22,8 +22,6 @@ from envs.executor import arm_controls, gripper_controls, track
 from envs.ik import HAND_DOWN, DampedLeastSquaresIK
 from envs.scenes import HAND_SITE, HOME_QPOS, Scene
 
-GRIPPER_OPEN_M = 0.08
-GRIPPER_CLOSED_M = 0.0
 #: Height of the point between the fingers above an object's base when grasping: the fingertips
 #: reach 5 cm below that point, so this puts them 5 mm above the object's base.
 GRASP_HEIGHT_M = {"stone": 0.055, "board": 0.055, "screw": 0.072}

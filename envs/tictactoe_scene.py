@@ -10,6 +10,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from envs.scenes import Scene
+from primitives.hand import GRIPPER_CLOSED_M, GRIPPER_OPEN_M
 
 if TYPE_CHECKING:
     from envs.demonstrator import ScriptedDemonstrator
@@ -69,7 +70,7 @@ class TicTacToeScene(Scene):
         self, demo: ScriptedDemonstrator
     ) -> dict[str, Callable[[], NDArray[np.float64]]]:
         """The scripted motion of each primitive of a turn (see ``envs.demonstrator``)."""
-        open_m, closed_m = 0.08, 0.0
+        open_m, closed_m = GRIPPER_OPEN_M, GRIPPER_CLOSED_M
 
         def place(cell: str) -> Callable[[], NDArray[np.float64]]:
             return lambda: demo.place(self.site_position(cell), "stone", BOARD_TOP_M)

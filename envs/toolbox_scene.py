@@ -25,6 +25,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from envs.scenes import Scene
+from primitives.hand import GRIPPER_CLOSED_M, GRIPPER_OPEN_M
 
 if TYPE_CHECKING:
     from envs.demonstrator import ScriptedDemonstrator
@@ -140,7 +141,7 @@ class ToolboxScene(Scene):
         self, demo: ScriptedDemonstrator
     ) -> dict[str, Callable[[], NDArray[np.float64]]]:
         """The scripted motion of each primitive of the assembly (see ``envs.demonstrator``)."""
-        open_m, closed_m = 0.08, 0.0
+        open_m, closed_m = GRIPPER_OPEN_M, GRIPPER_CLOSED_M
         handover = np.array([*HANDOVER_CENTER, 0.0])
 
         def take(kind: str) -> Callable[[], NDArray[np.float64]]:
