@@ -112,3 +112,11 @@ def test_demonstrations_of_the_same_turn_vary_naturally(tmp_path):
     for a, b in arm:
         gap = np.abs(a.end_state[:7] - b.end_state[:7]).max()
         assert 1e-4 < gap < 0.2
+
+
+@pytest.mark.parametrize("task", ["tictactoe", "toolbox"])
+def test_demonstrated_sequences_are_the_papers(task):
+    from grammar.demos import read_demos
+
+    paper = Path(__file__).parents[2] / "experiments" / "data" / f"{task}.demos"
+    assert {tuple(demo) for demo in read_demos(paper)} == set(TASK_SEQUENCES[task])
