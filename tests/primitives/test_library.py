@@ -184,6 +184,16 @@ def _rewrite_header(path: Path, **changes: object) -> None:
         np.savez(handle, **arrays)
 
 
+def _save_without(library: PrimitiveLibrary, path: Path, entry: str) -> None:
+    """Save ``library`` to ``path``, then rewrite the file without the array ``entry``."""
+    library.save(path)
+    with np.load(path) as data:
+        arrays = {key: data[key] for key in data.files if key != entry}
+    assert len(arrays) == len(data.files) - 1
+    with open(path, "wb") as handle:
+        np.savez(handle, **arrays)
+
+
 def test_missing_library_file_is_named(tmp_path: Path) -> None:
     with pytest.raises(PrimitiveError, match=r"absent\.npz: no such"):
         PrimitiveLibrary.load(tmp_path / "absent.npz")
@@ -231,11 +241,7 @@ def test_other_files_are_not_libraries(tmp_path: Path) -> None:
 
 def test_library_with_missing_entry_is_named(library: PrimitiveLibrary, tmp_path: Path) -> None:
     path = tmp_path / "partial.npz"
-    library.save(path)
-    with np.load(path) as data:
-        arrays = {key: data[key] for key in data.files if key != "2/end_cov"}
-    with open(path, "wb") as handle:
-        np.savez(handle, **arrays)
+    _save_without(library, path, "2/end_cov")
     with pytest.raises(PrimitiveError, match=r"partial\.npz.*end_cov"):
         PrimitiveLibrary.load(path)
 
@@ -287,11 +293,7 @@ def test_version_1_file_is_read_with_the_gaussian_measure(
 
 def test_version_2_file_without_samples_is_named(library: PrimitiveLibrary, tmp_path: Path) -> None:
     path = tmp_path / "nosamples.npz"
-    library.save(path)
-    with np.load(path) as data:
-        arrays = {key: data[key] for key in data.files if key != "1/start_samples"}
-    with open(path, "wb") as handle:
-        np.savez(handle, **arrays)
+    _save_without(library, path, "1/start_samples")
     with pytest.raises(PrimitiveError, match=r"nosamples\.npz: primitive 'close'.*demonstrated"):
         PrimitiveLibrary.load(path)
 
