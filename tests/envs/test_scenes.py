@@ -53,3 +53,9 @@ def test_load_model_returns_independent_copies():
 def test_unknown_task_is_a_clear_error():
     with pytest.raises(EnvError, match="unknown task 'chess'"):
         make_scene("chess")
+
+
+@pytest.mark.parametrize("task", TASKS)
+def test_grasping_has_no_weld_assist(task):
+    # Grasps hold by contact and friction only (envs/scenes.py): no equality constraints at all.
+    assert load_model(task).neq == 0
