@@ -1,8 +1,9 @@
 """Replaying each demonstrated task sequence with the shipped learned ProMPs succeeds in physics.
 
 Each primitive's ProMP is conditioned on the current state (and on its demonstrated end
-distribution) and tracked by the position actuators (``envs.executor``). Requirement: >= 95 % of 20 seeded trials (seeds 0..19, objects jittered by
-the scene's reset) per sequence, i.e. at most one failure in 20.
+distribution) and tracked by the position actuators (``envs.executor``). Requirement: >= 95 %
+of 20 seeded trials (seeds 0..19, objects jittered by the scene's reset) per sequence, i.e. at
+most one failure in 20.
 """
 
 from pathlib import Path
