@@ -13,6 +13,7 @@ from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 
 from grammar.errors import GrammarError
+from grammar.rule_graph import productive, reachable, unit_cycle
 
 PROBABILITY_TOLERANCE = 1e-6
 
@@ -217,35 +218,18 @@ def validate(grammar: Grammar) -> None:
         if abs(total - 1.0) > PROBABILITY_TOLERANCE:
             raise GrammarError(f"rule {lhs}: probabilities sum to {total:.9g}, not 1", rule=lhs)
 
-    reachable = {grammar.start}
-    frontier = [grammar.start]
-    while frontier:
-        for production in rules[frontier.pop()]:
-            for symbol in production.rhs:
-                if symbol in rules and symbol not in reachable:
-                    reachable.add(symbol)
-                    frontier.append(symbol)
+    graph = {lhs: [p.rhs for p in productions] for lhs, productions in rules.items()}
+    seen = set(reachable(grammar.start, graph))
     for lhs in rules:
-        if lhs not in reachable:
+        if lhs not in seen:
             raise GrammarError(
                 f"rule {lhs}: unreachable from the start symbol {grammar.start}", rule=lhs
             )
-
-    productive: set[str] = set()
-    changed = True
-    while changed:
-        changed = False
-        for lhs, productions in rules.items():
-            if lhs not in productive and any(
-                all(s not in rules or s in productive for s in p.rhs) for p in productions
-            ):
-                productive.add(lhs)
-                changed = True
+    derives = productive(graph)
     for lhs in rules:
-        if lhs not in productive:
+        if lhs not in derives:
             raise GrammarError(f"rule {lhs}: derives no terminal string", rule=lhs)
-
-    cycle = find_unit_cycle(grammar)
+    cycle = unit_cycle(graph)
     if cycle:
         raise GrammarError(
             "unit-production cycle " + " -> ".join(cycle) + " gives infinitely many parse trees",
@@ -255,31 +239,4 @@ def validate(grammar: Grammar) -> None:
 
 def find_unit_cycle(grammar: Grammar) -> list[str]:
     """A cycle of unit productions as a list of nonterminals (first repeated last), or []."""
-    rules = grammar.rules()
-    unit_edges = {
-        lhs: [p.rhs[0] for p in productions if len(p.rhs) == 1 and p.rhs[0] in rules]
-        for lhs, productions in rules.items()
-    }
-    state: dict[str, int] = {}  # 1 on the stack, 2 finished
-    stack: list[str] = []
-
-    def visit(node: str) -> list[str]:
-        state[node] = 1
-        stack.append(node)
-        for successor in unit_edges[node]:
-            if state.get(successor) == 1:
-                return stack[stack.index(successor) :] + [successor]
-            if successor not in state:
-                found = visit(successor)
-                if found:
-                    return found
-        stack.pop()
-        state[node] = 2
-        return []
-
-    for lhs in rules:
-        if lhs not in state:
-            found = visit(lhs)
-            if found:
-                return found
-    return []
+    return unit_cycle({lhs: [p.rhs for p in prods] for lhs, prods in grammar.rules().items()})

@@ -18,10 +18,10 @@ breadth-first order from START (productions in listed order).
 from __future__ import annotations
 
 import re
-from collections import deque
 
 from grammar.errors import GrammarError
 from grammar.model import Grammar, Production
+from grammar.rule_graph import reachable
 from grammar.structure import Structure
 
 _WORD = re.compile(r"[A-Za-z0-9]+")
@@ -106,7 +106,8 @@ def name_nonterminals(grammar: Grammar, style: str = "readable", max_words: int 
     others = [lhs for lhs in grammar.nonterminals if lhs != grammar.start]
     mapping = {grammar.start: grammar.start}
     if style == "index":
-        order = _breadth_first(grammar)
+        rhss = {lhs: [p.rhs for p in prods] for lhs, prods in grammar.rules().items()}
+        order = reachable(grammar.start, rhss)[1:]
         mapping.update({name: f"N{i}" for i, name in enumerate(order, start=1)})
     else:
         colors = Structure.from_grammar(grammar).colors
@@ -125,18 +126,3 @@ def name_nonterminals(grammar: Grammar, style: str = "readable", max_words: int 
         ),
         grammar.start,
     )
-
-
-def _breadth_first(grammar: Grammar) -> list[str]:
-    rules = grammar.rules()
-    seen = {grammar.start}
-    order: list[str] = []
-    queue = deque([grammar.start])
-    while queue:
-        for production in rules[queue.popleft()]:
-            for symbol in production.rhs:
-                if symbol in rules and symbol not in seen:
-                    seen.add(symbol)
-                    order.append(symbol)
-                    queue.append(symbol)
-    return order

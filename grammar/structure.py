@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from grammar.model import Grammar
+from grammar.rule_graph import productive, reachable, unit_cycle
 
 Rhs = tuple[str, ...]
 
@@ -212,62 +213,17 @@ def _problem(structure: Structure) -> str | None:
             return f"rule {lhs} has no production"
         if any(not rhs for rhs in rhss):
             return f"rule {lhs} has an empty production"
-    reachable = {structure.start}
-    frontier = [structure.start]
-    while frontier:
-        for rhs in rules[frontier.pop()]:
-            for symbol in rhs:
-                if symbol in rules and symbol not in reachable:
-                    reachable.add(symbol)
-                    frontier.append(symbol)
-    if len(reachable) != len(rules):
-        missing = next(lhs for lhs in rules if lhs not in reachable)
+    found = set(reachable(structure.start, rules))
+    if len(found) != len(rules):
+        missing = next(lhs for lhs in rules if lhs not in found)
         return f"rule {missing} is unreachable from {structure.start}"
-    productive: set[str] = set()
-    changed = True
-    while changed:
-        changed = False
-        for lhs, rhss in rules.items():
-            if lhs not in productive and any(
-                all(s not in rules or s in productive for s in rhs) for rhs in rhss
-            ):
-                productive.add(lhs)
-                changed = True
-    if len(productive) != len(rules):
-        barren = next(lhs for lhs in rules if lhs not in productive)
+    derives = productive(rules)
+    if len(derives) != len(rules):
+        barren = next(lhs for lhs in rules if lhs not in derives)
         return f"rule {barren} derives no terminal string"
-    cycle = _unit_cycle(rules)
+    cycle = unit_cycle(rules)
     if cycle:
         return "unit-production cycle " + " -> ".join(cycle)
     if not structure.is_discrete:
         return "two nonterminals derive exactly alike"
     return None
-
-
-def _unit_cycle(rules: Mapping[str, tuple[Rhs, ...]]) -> list[str]:
-    edges = {
-        lhs: [rhs[0] for rhs in rhss if len(rhs) == 1 and rhs[0] in rules]
-        for lhs, rhss in rules.items()
-    }
-    state: dict[str, int] = {}
-    for root in rules:
-        if root in state:
-            continue
-        stack: list[tuple[str, int]] = [(root, 0)]
-        path: list[str] = []
-        while stack:
-            node, index = stack.pop()
-            if index == 0:
-                state[node] = 1
-                path.append(node)
-            if index < len(edges[node]):
-                stack.append((node, index + 1))
-                successor = edges[node][index]
-                if state.get(successor) == 1:
-                    return path[path.index(successor) :] + [successor]
-                if successor not in state:
-                    stack.append((successor, 0))
-            else:
-                state[node] = 2
-                path.pop()
-    return []
