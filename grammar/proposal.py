@@ -15,8 +15,10 @@ One proposal: pick an operator with the mixture of eq. (10), ``p(op|G) = eta_op 
   production it is the paper's split (productions and occurrences assigned to ``A_j``/``A_k``
   independently and uniformly), and two variants undo a merge under which two productions
   collapsed (``START -> D1 | D2`` merged to ``START -> M``), which the paper's split cannot undo.
-  Choices that leave ``A_j`` or ``A_k`` without a production or unused are not conditioned away:
-  they give an invalid grammar and the move is rejected (the chain stays).
+  The draw is conditioned, by rejection, on both ``A_j`` and ``A_k`` getting a production and
+  an occurrence; the reported probability divides by that condition's probability (computed by
+  inclusion-exclusion). A split where the condition is impossible is a rejection (the chain
+  stays); so is any other choice that gives an invalid grammar.
 
 The probability reported for a proposed grammar ``G'`` is the *total* probability with which this
 sampler produces any grammar equal to ``G'`` up to renaming (``Structure.key``), summed over all
