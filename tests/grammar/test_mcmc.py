@@ -17,6 +17,8 @@ from typing import Any
 import numpy as np
 import pytest
 
+from grammar.demos import read_demos
+from grammar.earley import EarleyParser
 from grammar.errors import GrammarError
 from grammar.induction import InductionSettings, induce, make_posterior
 from grammar.initial import initial_grammar
@@ -180,7 +182,12 @@ def test_an_interrupted_run_leaves_a_valid_trace_and_best_grammar(tmp_path: Path
     for line in lines[:-1]:
         json.loads(line)
     grammar = parse_grammar(best.read_text())
-    assert Structure.from_grammar(grammar) is not None and grammar.start == "START"
+    assert grammar.start == "START"
+    assert structure_problem(Structure.from_grammar(grammar)) is None
+    # The best grammar so far still derives every demonstration.
+    parser = EarleyParser(grammar)
+    demos = read_demos(ROOT / "experiments/data/toolbox.demos")
+    assert all(parser.parse(demo).parse_count > 0 for demo in demos)
 
 
 def test_traces_do_not_depend_on_the_string_hash_seed(tmp_path: Path) -> None:
