@@ -129,8 +129,9 @@ def _targets_from_start(
     Phase 0 is conditioned on ``start`` exactly, phase 1 on the primitive's demonstrated end
     state distribution (its mean, with its covariance as the observation noise): from a start
     the demonstrations never saw, conditioning on the start alone moves the end too (through
-    learned start-goal correlations), and repeated primitives drift away. The end covariance
-    (rather than an exact end) keeps the end's demonstrated correlation with the start.
+    learned start-goal correlations), and repeated primitives drift away. The end is observed
+    with its demonstrated covariance rather than exactly: an exact end lost 1 of 20 replays in
+    two of the three toolbox orders (measured with the shipped library, seeds 0-19).
     """
     dofs = primitive.dofs
     promp = primitive.promp.condition_on_start(start).condition(
@@ -153,10 +154,11 @@ def _rows_from_start(
 class _AffinePlan:
     """Control rows as an affine function of the start state: ``base + gains @ (start - origin)``.
 
-    Gaussian conditioning of a ProMP's mean on its phase-0 position is linear in that position,
-    and so are sampling the mean, differencing it and adding the servo lead; only the columns
-    that a primitive holds (the gripper for arm primitives, the arm for hand primitives) and the
-    gripper's range clip are applied per execution.
+    Gaussian conditioning of a ProMP's mean on its phase-0 position is linear in that position
+    (the phase-1 observation of the end is the same for every start), and so are sampling the
+    mean, differencing it and adding the servo lead; only the columns that a primitive holds
+    (the gripper for arm primitives, the arm for hand primitives) and the gripper's range clip
+    are applied per execution.
     """
 
     primitive: Primitive
