@@ -1,11 +1,12 @@
-"""``mpgrammar demos``: writes the DEMOS file, trajectories and library; user errors exit 2."""
+"""``mpgrammar demos`` writes the DEMOS, follow, trajectory and library files; ``mpgrammar library``
+prints a library; user errors exit 2."""
 
 import json
 
 import numpy as np
 
 from experiments.cli import main
-from primitives.library import PrimitiveLibrary
+from primitives.library import PrimitiveLibrary, Segment
 
 
 def test_demos_command_writes_its_files(tmp_path, capsys):
@@ -20,6 +21,14 @@ def test_demos_command_writes_its_files(tmp_path, capsys):
     assert set(library.names) == {"pick_far", "pick_near", "close", "place_right", "open", "home"}
     captured = capsys.readouterr()
     assert "[2/2]" in captured.err and "tictactoe_library.npz" in captured.out
+    # The follow file is what `induce --follow` reads; `mpgrammar library` prints the same.
+    from experiments.commands.induce_commands import _read_follow
+
+    follow = tmp_path / "tictactoe.follow"
+    assert _read_follow(str(follow)) == library.follow_relation()
+    assert ("home", "place_right") not in library.follow_relation()
+    assert main(["library", str(tmp_path / "tictactoe_library.npz")]) == 0
+    assert capsys.readouterr().out == follow.read_text()
 
 
 def test_bad_count_is_one_line_on_stderr_and_status_2(tmp_path, capsys):
@@ -28,23 +37,15 @@ def test_bad_count_is_one_line_on_stderr_and_status_2(tmp_path, capsys):
     assert err == ["mpgrammar demos: error: --n must be at least 1, got 0"]
 
 
-def test_demos_follow_file_is_what_induce_reads_and_library_command_prints_it(tmp_path, capsys):
-    from experiments.commands.induce_commands import _read_follow
-
-    assert main(["demos", "tictactoe", "--n", "4", "--seed", "3", "--out", str(tmp_path)]) == 0
-    library = PrimitiveLibrary.load(tmp_path / "tictactoe_library.npz")
-    follow = tmp_path / "tictactoe.follow"
-    assert _read_follow(str(follow)) == library.follow_relation()
-    assert ("home", "place_left") not in library.follow_relation()
-    capsys.readouterr()
-    assert main(["library", str(tmp_path / "tictactoe_library.npz")]) == 0
-    assert capsys.readouterr().out == follow.read_text()
-
-
 def test_bad_library_files_are_one_line_naming_the_file_and_status_2(tmp_path, capsys):
+    from primitives.promp import ProMP
+
     good = tmp_path / "good.npz"
-    assert main(["demos", "tictactoe", "--n", "1", "--seed", "3", "--out", str(tmp_path)]) == 0
-    (tmp_path / "tictactoe_library.npz").rename(good)
+    segment = Segment(np.zeros((5, 7)), np.full(5, 0.08), 0.1)
+    PrimitiveLibrary.fit({"home": [segment]}, n_basis=3).save(good)
+    assert PrimitiveLibrary.load(good).names == ("home",)
+    single = tmp_path / "single.npz"
+    ProMP.fit([np.zeros((5, 7))], [1.0], n_basis=3).save(single)
     truncated = tmp_path / "truncated.npz"
     truncated.write_bytes(good.read_bytes()[:5000])
     text = tmp_path / "text.npz"
@@ -62,6 +63,7 @@ def test_bad_library_files_are_one_line_naming_the_file_and_status_2(tmp_path, c
         text: "truncated, or not an npz archive",  # numpy would complain about pickled data
         future: "version 99 is not supported",
         tmp_path: "not a regular file",
+        single: "not a mpgrammar.primitive_library file (format 'mpgrammar.promp')",
     }
     capsys.readouterr()
     for path, message in expected.items():
