@@ -7,9 +7,9 @@ from one :class:`numpy.random.SeedSequence`) or the beam-search baseline.
 
 from __future__ import annotations
 
-import concurrent.futures
 import multiprocessing
 import os
+import signal
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -124,31 +124,25 @@ def chain_paths(path: str | Path | None, chain: int, chains: int) -> Path | None
     return path.with_name(f"{path.stem}.chain{chain}{path.suffix}")
 
 
-class ChainStopped(Exception):
-    """A worker chain stops because the run was interrupted or its parent process is gone."""
+_PARENT_PID: int | None = None  # in a worker process: the pid of the run's process
 
 
-_STOP: Any = None  # in a worker process: the run's stop event (multiprocessing.Event)
-_PARENT_PID: int | None = None
-
-
-def _init_worker(stop: Any, parent_pid: int) -> None:
-    global _STOP, _PARENT_PID
-    _STOP, _PARENT_PID = stop, parent_pid
+def _init_worker(parent_pid: int) -> None:
+    global _PARENT_PID
+    _PARENT_PID = parent_pid
+    # Ctrl-C reaches the whole process group: the parent terminates the workers, which would
+    # otherwise each print a KeyboardInterrupt traceback.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def _check_parent() -> None:
-    """In a worker: stop when the parent asked to or was killed (so no chain runs on orphaned).
+    """In a worker: exit at once when the parent is gone (so no chain runs on orphaned).
 
     The trace is flushed line by line and the best grammar replaced atomically, so leaving at
-    once loses nothing; an orphan exits outright since nobody will collect its result.
+    once loses nothing; nobody would collect the result.
     """
-    if _STOP is None:
-        return
-    if os.getppid() != _PARENT_PID:
+    if _PARENT_PID is not None and os.getppid() != _PARENT_PID:
         os._exit(1)
-    if _STOP.is_set():
-        raise ChainStopped("the run was interrupted")
 
 
 def run_chain(
@@ -217,9 +211,9 @@ def induce(
 
     Raises:
         GrammarError: bad settings or demonstrations.
-        KeyboardInterrupt: the run was interrupted; with several chains the workers stop at
-            their next iteration (also when the parent process is killed), their traces and
-            best grammars so far stay on disk.
+        KeyboardInterrupt: the run was interrupted; with several chains the workers are
+            terminated (and stop by themselves when the parent process is killed); their traces
+            and best grammars so far stay on disk.
     """
     settings = settings or InductionSettings()
     demos = [tuple(d) for d in demos]
@@ -243,17 +237,18 @@ def induce(
     if settings.chains == 1:
         results = [run_chain(*arguments[0])]
     else:
-        # Workers poll ``stop`` and their parent's pid every iteration: an interrupt of the
-        # parent alone (kill -INT, kill) must not leave chains running on.
-        stop = multiprocessing.Event()
-        with concurrent.futures.ProcessPoolExecutor(
-            max_workers=settings.chains, initializer=_init_worker, initargs=(stop, os.getpid())
-        ) as pool:
-            try:
-                results = list(pool.map(run_chain, *zip(*arguments, strict=True)))
-            except BaseException:
-                stop.set()
-                raise
+        # An interrupt of the parent alone (kill -INT) terminates the workers; a killed parent
+        # leaves none running on either: every worker polls its parent's pid each iteration.
+        # (concurrent.futures could hang in shutdown after a KeyboardInterrupt.)
+        pool = multiprocessing.Pool(settings.chains, _init_worker, (os.getpid(),))
+        try:
+            results = pool.starmap_async(run_chain, arguments).get()
+            pool.close()
+        except BaseException:
+            pool.terminate()
+            raise
+        finally:
+            pool.join()
     best = max(results, key=lambda r: r.best_log_posterior)
     if best_path is not None and settings.chains > 1:
         from grammar.mcmc import write_atomic

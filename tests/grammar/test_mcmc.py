@@ -252,24 +252,25 @@ def _live_members(group: int) -> list[int]:
 
 
 @pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs Linux /proc")
-@pytest.mark.parametrize("signal_number", [signal.SIGINT, signal.SIGTERM])
+@pytest.mark.parametrize(
+    ("target", "signal_number"),
+    [("parent", signal.SIGINT), ("parent", signal.SIGTERM), ("group", signal.SIGINT)],
+)
 def test_interrupting_the_parent_alone_stops_every_chain(
-    tmp_path: Path, signal_number: int
+    tmp_path: Path, target: str, signal_number: int
 ) -> None:
-    """kill -INT / kill of the parent process only (not its group, unlike Ctrl-C): the worker
-    chains must not run on. Waits at most 60 s for each state (a liveness bound, not a timing)."""
+    """kill -INT / kill of the parent process only, and Ctrl-C (SIGINT to the whole group): no
+    worker chain runs on, and no traceback. Waits at most 60 s for each state (a liveness bound,
+    not a timing)."""
     trace = tmp_path / "t.jsonl"
     command = [
         sys.executable, "-m", "experiments.cli", "induce",
         str(ROOT / "experiments/data/toolbox.demos"), "--iterations", "1000000",
         "--chains", "2", "--trace", str(trace), "--no-progress",
     ]  # fmt: skip
+    errors = (tmp_path / "stderr.txt").open("w")
     process = subprocess.Popen(
-        command,
-        cwd=ROOT,
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
-        start_new_session=True,
+        command, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=errors, start_new_session=True
     )
     chain_traces = [tmp_path / "t.chain0.jsonl", tmp_path / "t.chain1.jsonl"]
     try:
@@ -278,7 +279,10 @@ def test_interrupting_the_parent_alone_stops_every_chain(
             t.exists() and t.read_text().count("\n") >= 5 for t in chain_traces
         ):
             time.sleep(0.2)
-        process.send_signal(signal_number)
+        if target == "group":
+            os.killpg(process.pid, signal_number)
+        else:
+            process.send_signal(signal_number)
         status = process.wait(timeout=60)
         assert status == (130 if signal_number == signal.SIGINT else -signal.SIGTERM)
         deadline = time.monotonic() + 60
@@ -289,6 +293,9 @@ def test_interrupting_the_parent_alone_stops_every_chain(
         with contextlib.suppress(ProcessLookupError):
             os.killpg(process.pid, signal.SIGKILL)
         process.wait()
+        errors.close()
+    if signal_number == signal.SIGINT:
+        assert (tmp_path / "stderr.txt").read_text() == "mpgrammar induce: interrupted\n"
     for path in chain_traces:
         lines = path.read_text().splitlines()
         assert len(lines) >= 5
