@@ -240,7 +240,8 @@ def induce(
         # An interrupt of the parent alone (kill -INT) terminates the workers; a killed parent
         # leaves none running on either: every worker polls its parent's pid each iteration.
         # (concurrent.futures could hang in shutdown after a KeyboardInterrupt.)
-        pool = multiprocessing.Pool(settings.chains, _init_worker, (os.getpid(),))
+        processes = min(settings.chains, os.cpu_count() or 1)
+        pool = multiprocessing.Pool(processes, _init_worker, (os.getpid(),))
         try:
             results = pool.starmap_async(run_chain, arguments).get()
             pool.close()
