@@ -77,8 +77,8 @@ class TicTacToeTurnEnv(PrimitiveEnv):
     | 16-22 | `stone_near_pose`    | near stone: position (m, world) and quaternion (w x y z)  |
     | 23-29 | `stone_far_pose`     | far stone: likewise                                       |
     | 30-31 | `held`               | 1 if the gripper holds the near / far stone               |
-    | 32-40 | `occupied_cells`     | 1 if a stone rests in board cell i (row-major over board  |
-    |       |                      | x then y; 5 is `left`, 3 is `right`)                      |
+    | 32-40 | `occupied_cells`     | 1 if a stone lies flat in board cell i (row-major over    |
+    |       |                      | board x then y; 5 is `left`, 3 is `right`)                |
     | 41-47 | `previous_primitive` | one-hot of the previous action (all 0 after reset)        |
     | 48    | `progress`           | primitives executed / `max_primitives`                    |
 
