@@ -7,6 +7,8 @@ so importing this package loads neither MuJoCo nor a primitive library; ``gym.ma
 
 from gymnasium.envs.registration import register
 
+# Truncation (10 / 60 primitives) is the envs' own (``max_primitives``), not a TimeLimit wrapper.
+
 register(
     id="MPGrammar/TicTacToeTurn-v0",
     entry_point="envs.tictactoe_turn:TicTacToeTurnEnv",
