@@ -17,10 +17,9 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from grammar.initial import initial_grammar
-from grammar.mcmc import write_atomic
+from grammar.mcmc import write_best
 from grammar.operators import chunk, chunk_domain, merge, merge_domain, sequence_occurrences
 from grammar.structure import Structure, structure_problem
-from grammar.text import format_grammar
 
 if TYPE_CHECKING:
     from grammar.induction import InductionResult, InductionSettings
@@ -86,7 +85,7 @@ def beam_search(
                 best = beam[0][1]
                 best_score = posterior.score(best)
                 if best_path is not None and best_score.grammar is not None:
-                    write_atomic(best_path, format_grammar(best_score.grammar))
+                    write_best(best_path, best_score.grammar)
             if trace is not None:
                 trace.write(
                     json.dumps(

@@ -19,7 +19,7 @@ import numpy as np
 
 from grammar.errors import GrammarError
 from grammar.initial import initial_grammar
-from grammar.mcmc import ChainResult, MetropolisHastings, TemperatureSchedule
+from grammar.mcmc import ChainResult, MetropolisHastings, TemperatureSchedule, write_best
 from grammar.model import Grammar
 from grammar.operators import CanFollow
 from grammar.posterior import Posterior
@@ -252,10 +252,7 @@ def induce(
             pool.join()
     best = max(results, key=lambda r: r.best_log_posterior)
     if best_path is not None and settings.chains > 1:
-        from grammar.mcmc import write_atomic
-        from grammar.text import format_grammar
-
-        write_atomic(best_path, format_grammar(best.best))
+        write_best(best_path, best.best)
     return InductionResult(
         best.best,
         best.best_log_posterior,

@@ -27,7 +27,7 @@ from grammar.model import Grammar
 from grammar.posterior import Posterior, Score
 from grammar.proposal import Proposal, ProposalDistribution
 from grammar.structure import Structure
-from grammar.text import format_grammar
+from grammar.text import format_grammar, grammar_file_text
 
 
 @dataclass(frozen=True, slots=True)
@@ -95,6 +95,11 @@ def write_atomic(path: str | Path, text: str) -> None:
     os.replace(temporary, path)
 
 
+def write_best(path: str | Path, grammar: Grammar) -> None:
+    """Replace the best-grammar file atomically (JSON if it ends in ``.json``, else text)."""
+    write_atomic(path, grammar_file_text(grammar, path))
+
+
 class MetropolisHastings:
     """The sampler.
 
@@ -154,7 +159,7 @@ class MetropolisHastings:
         try:
             self._log(trace, 0, chain, None, True, current_score, 1.0, best_score)
             if best_path is not None:
-                write_atomic(best_path, format_grammar(current_score.grammar))
+                write_best(best_path, current_score.grammar)
             for iteration in range(1, iterations + 1):
                 temperature = self.schedule(iteration - 1, iterations)
                 clock = time.perf_counter()
@@ -185,7 +190,7 @@ class MetropolisHastings:
                     if score.log_posterior > best_score.log_posterior:
                         best, best_score, best_iteration = current, score, iteration
                         if best_path is not None and score.grammar is not None:
-                            write_atomic(best_path, format_grammar(score.grammar))
+                            write_best(best_path, score.grammar)
                 self._log(trace, iteration, chain, proposal, accept, score, temperature, best_score)
                 if record_visits:
                     visits[current.key] = visits.get(current.key, 0) + 1

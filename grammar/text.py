@@ -195,10 +195,14 @@ def read_grammar(path: str | Path) -> Grammar:
     return parse_grammar(text, str(path))
 
 
+def grammar_file_text(grammar: Grammar, path: str | Path) -> str:
+    """The contents of a grammar file at ``path``: JSON when it ends in ``.json``, else the text
+    format (what :func:`read_grammar` reads back)."""
+    if Path(path).suffix == ".json":
+        return json.dumps(grammar_to_json(grammar), indent=2) + "\n"
+    return format_grammar(grammar)
+
+
 def write_grammar(grammar: Grammar, path: str | Path) -> None:
     """Write a grammar file: JSON when the path ends in ``.json``, else the text format."""
-    path = Path(path)
-    if path.suffix == ".json":
-        path.write_text(json.dumps(grammar_to_json(grammar), indent=2) + "\n", encoding="utf-8")
-    else:
-        path.write_text(format_grammar(grammar), encoding="utf-8")
+    Path(path).write_text(grammar_file_text(grammar, path), encoding="utf-8")

@@ -33,7 +33,7 @@ from grammar.operators import (
 )
 from grammar.proposal import REVERSE, ProposalDistribution
 from grammar.structure import Structure, structure_problem
-from grammar.text import parse_grammar
+from grammar.text import parse_grammar, read_grammar
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -301,3 +301,14 @@ def test_interrupting_the_parent_alone_stops_every_chain(
         assert len(lines) >= 5
         for line in lines[:-1]:
             json.loads(line)
+
+
+@pytest.mark.parametrize("chains", [1, 2])
+def test_best_grammar_files_ending_in_json_are_json(tmp_path: Path, chains: int) -> None:
+    demos = [tuple(d.split()) for d in ["a b c a b", "a b c", "c a b"]]
+    best = tmp_path / "best.json"
+    result = induce(demos, InductionSettings(iterations=20, chains=chains), best_path=best)
+    assert read_grammar(best) == result.grammar
+    if chains == 2:  # the per-chain files written while running, too
+        for k in range(2):
+            assert read_grammar(tmp_path / f"best.chain{k}.json") == result.chains[k].best
