@@ -7,6 +7,7 @@ import pickle
 import re
 import subprocess
 import sys
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -191,3 +192,15 @@ def test_maskable_ppo_reads_the_masks_through_wrappers() -> None:
     np.testing.assert_array_equal(
         get_action_masks(vec), [[True, True, False, False, True, True, False]]
     )
+
+
+def test_library_file_errors_name_the_file(tmp_path: Path) -> None:
+    from envs.errors import EnvError
+
+    missing = tmp_path / "missing.npz"
+    with pytest.raises(EnvError, match="missing.npz: primitive library file not found"):
+        gym.make("MPGrammar/TicTacToeTurn-v0", library_path=str(missing))
+    # The toolbox library lacks the tic-tac-toe primitives.
+    toolbox = Path(envs.__file__).parent / "data" / "toolbox_library.npz"
+    with pytest.raises(EnvError, match="toolbox_library.npz: library lacks the tictactoe"):
+        gym.make("MPGrammar/TicTacToeTurn-v0", library_path=str(toolbox))
