@@ -270,7 +270,13 @@ def test_interrupting_the_parent_alone_stops_every_chain(
     ]  # fmt: skip
     errors = (tmp_path / "stderr.txt").open("w")
     process = subprocess.Popen(
-        command, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=errors, start_new_session=True
+        command,
+        cwd=ROOT,
+        stdout=subprocess.DEVNULL,
+        stderr=errors,
+        start_new_session=True,
+        # A runner started in the background of a shell ignores SIGINT, and so would the child.
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),  # noqa: PLW1509
     )
     chain_traces = [tmp_path / "t.chain0.jsonl", tmp_path / "t.chain1.jsonl"]
     try:
