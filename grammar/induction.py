@@ -51,8 +51,8 @@ class InductionSettings:
         duplicate_probability: the probability that a split keeps two variants of a production.
 
     Raises:
-        GrammarError: an unknown search, or fewer than 0 iterations, 1 chain, 1 beam state or
-            1 occurrence.
+        GrammarError: an unknown search, fewer than 0 iterations, 1 chain, 1 beam state or
+            1 occurrence, or bad operator weights (see :class:`ProposalDistribution`).
     """
 
     prior: str = "grammar-poisson"
@@ -84,6 +84,8 @@ class InductionSettings:
         ):
             if value < least:
                 raise GrammarError(f"{label} must be >= {least}, got {value}")
+        # Checks the operator weights and the duplicate probability (before any worker starts).
+        ProposalDistribution(self.operator_weights, None, self.duplicate_probability)
 
 
 @dataclass(frozen=True, slots=True)

@@ -128,6 +128,10 @@ class ProposalDistribution:
         duplicate_probability: the probability that a split keeps two variants of a production.
         min_occurrences: chunk only sequences, and insert only nonterminals, that occur at least
             this often (1: the paper's domains).
+
+    Raises:
+        GrammarError: an unknown operator, a negative or infinite weight, all weights 0, or a
+            duplicate probability outside [0, 1).
     """
 
     def __init__(
@@ -142,6 +146,10 @@ class ProposalDistribution:
             if name not in weights:
                 raise GrammarError(f"unknown operator {name!r} (one of {OPERATORS})")
             weights[name] = float(weight)
+            if not 0.0 <= weights[name] < math.inf:
+                raise GrammarError(f"operator weight of {name} must be >= 0, got {weight}")
+        if not any(weights.values()):
+            raise GrammarError("every operator weight is 0: nothing could ever be proposed")
         if not 0.0 <= duplicate_probability < 1.0:
             raise GrammarError("duplicate_probability must be in [0, 1)")
         self.operator_weights = weights
@@ -187,13 +195,16 @@ class ProposalDistribution:
     def sample(self, structure: Structure, rng: np.random.Generator) -> Proposal:
         """Draw one proposal from ``structure``.
 
-        Raises:
-            GrammarError: no operator has a non-empty domain with positive weight.
+        When no operator with a positive weight has a non-empty domain (e.g. the initial grammar
+        of the single demonstration ``a b``), the proposal is operator ``"none"``, invalid: a
+        rejection, and the chain stays where it is.
         """
         probabilities = self.operator_probabilities(structure)
         weights = np.array([probabilities[op] for op in OPERATORS])
         if weights.sum() <= 0:
-            raise GrammarError("no operator can be applied to this grammar")
+            return Proposal(
+                "none", structure, "no operator can be applied", -math.inf, -math.inf, "none"
+            )
         operator = OPERATORS[int(rng.choice(len(OPERATORS), p=weights / weights.sum()))]
         domains = self.domains(structure)
         if operator == "merge":

@@ -144,3 +144,16 @@ def test_bad_induce_options_exit_2(
     out, err = capsys.readouterr()
     assert status == 2 and out == ""
     assert err.count("\n") == 1 and message in err
+
+
+def test_induce_on_a_demonstration_nothing_can_change(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    demos = tmp_path / "d.demos"
+    demos.write_text("a b\n")
+    assert main(["induce", str(demos), "--iterations", "5", "--no-progress"]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("START -> A_B [1.0]\nA_B -> a b [1.0]\n")
+    assert "iterations=5 accepted=0" in out
+    status = main(["induce", str(demos), "--op-weights", "merge=0,split=0,chunk=0,insert=0"])
+    assert status == 2 and "every operator weight is 0" in capsys.readouterr().err

@@ -8,6 +8,7 @@ from collections import Counter
 import numpy as np
 import pytest
 
+from grammar.errors import GrammarError
 from grammar.proposal import OPERATORS, REVERSE, ProposalDistribution, parse_operator_weights
 from grammar.structure import Structure, structure_problem
 from grammar.text import parse_grammar
@@ -99,3 +100,27 @@ def test_parse_operator_weights() -> None:
         "insert": 2.0,
     }
     assert set(OPERATORS) == set(parse_operator_weights(""))
+
+
+def test_without_any_applicable_operator_the_proposal_is_a_rejection() -> None:
+    # Nothing to merge or split, to chunk (the whole production of a single-production rule) or
+    # to insert (START); also the initial grammar of "a b" once D1 may not be inserted (used once).
+    for text, min_occurrences in [("START -> a b", 1), ("START -> D1\nD1 -> a b", 2)]:
+        source = structure(text)
+        proposal = ProposalDistribution(min_occurrences=min_occurrences)
+        move = proposal.sample(source, np.random.default_rng(0))
+        assert move.operator == "none" and move.problem is not None
+        assert move.structure == source and move.log_forward == -math.inf
+
+
+@pytest.mark.parametrize(
+    ("weights", "message"),
+    [
+        ({"merge": 0, "split": 0, "chunk": 0, "insert": 0}, "every operator weight is 0"),
+        ({"merge": -1}, "weight of merge must be >= 0"),
+        ({"chunk": math.inf}, "weight of chunk must be >= 0"),
+    ],
+)
+def test_bad_operator_weights_raise(weights: dict[str, float], message: str) -> None:
+    with pytest.raises(GrammarError, match=message):
+        ProposalDistribution(weights)
