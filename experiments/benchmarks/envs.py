@@ -11,10 +11,10 @@ In one run, for each registered ``MPGrammar/`` task:
 * **2-process speed-up**: physics steps per second of ``gymnasium.vector.AsyncVectorEnv`` with
   2 workers against one env in this process, both under the same feasible-random policy
   (actions drawn uniformly from ``action_masks()``, seed 0), best of 3 alternating runs each
-  (target >= 1.7 on 2 free cores). Beside it, the **CPU efficiency**: physics steps per CPU
-  second of the 2-process run (parent + workers) over that of one process; 2 x the efficiency is
-  the speed-up the vector env reaches when each worker has a core of its own, which a loaded
-  machine cannot show in wall-clock time.
+  (target >= 1.7 on 2 free cores). Primitives last 160-570 physics steps, so in a synchronous
+  vector env the worker with the shorter primitive waits for the other; beside it, the same
+  measure with both workers executing the demonstrated sequences in lock step (seeds differ),
+  which shows the parallel capacity without that imbalance.
 
 Wall clock with ``time.perf_counter``; the load average is printed beside the table, since other
 processes on the machine share the cores. Run: ``python -m experiments.benchmarks.envs`` or
@@ -50,7 +50,7 @@ class Row:
     physics_steps_per_primitive: float
     step_over_raw: float
     vector_speedup: float
-    cpu_efficiency: float
+    lockstep_speedup: float
 
 
 def _demonstrated_actions(env_id: str, n_primitives: int) -> list[tuple[int | None, int]]:
@@ -105,59 +105,80 @@ def _masked_random(mask: np.ndarray, rng: np.random.Generator) -> int:
     return int(rng.choice(np.flatnonzero(mask)))
 
 
-@dataclass(frozen=True)
-class Rate:
-    """Physics steps per wall-clock second and per CPU second (all processes involved)."""
-
-    per_s: float
-    per_cpu_s: float
-
-
-def _cpu_s(pid: int) -> float:
-    """User + system CPU seconds of process ``pid`` so far (Linux /proc)."""
-    with open(f"/proc/{pid}/stat") as stat:
-        fields = stat.read().rsplit(")", 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
-
-
-def single_physics_rate(env_id: str, n_primitives: int) -> Rate:
+def single_physics_rate(env_id: str, n_primitives: int) -> float:
     """Physics steps per second of one env in this process, feasible-random policy."""
     env = gym.make(env_id).unwrapped
     rng = np.random.default_rng(0)
     env.reset(seed=0)
     physics = 0
-    start, start_cpu = time.perf_counter(), time.process_time()
+    start = time.perf_counter()
     for _ in range(n_primitives):
         _, _, terminated, truncated, info = env.step(_masked_random(env.action_masks(), rng))
         physics += info["physics_steps"]
         if terminated or truncated:
             env.reset()
-    wall, cpu = time.perf_counter() - start, time.process_time() - start_cpu
-    return Rate(physics / wall, physics / cpu)
+    return physics / (time.perf_counter() - start)
 
 
-def vector_physics_rate(env_id: str, n_primitives: int, n_envs: int = 2) -> Rate:
-    """Physics steps per second of an ``AsyncVectorEnv`` of ``n_envs`` workers (same policy).
-
-    The CPU seconds are this process's plus the workers' during the stepping (not their start).
-    """
+def vector_physics_rate(env_id: str, n_primitives: int, n_envs: int = 2) -> float:
+    """Physics steps per second of an ``AsyncVectorEnv`` of ``n_envs`` workers (same policy)."""
     vec = gym.vector.AsyncVectorEnv([lambda: gym.make(env_id)] * n_envs)
     try:
         rng = np.random.default_rng(0)
         _, info = vec.reset(seed=0)
         masks = info["action_mask"]
         physics = 0
-        pids = [process.pid for process in vec.processes]
-        start, start_cpu = time.perf_counter(), time.process_time()
-        workers_cpu = sum(_cpu_s(pid) for pid in pids)
+        start = time.perf_counter()
         for _ in range(n_primitives // n_envs):
             actions = np.array([_masked_random(mask, rng) for mask in masks])
             _, _, _, _, info = vec.step(actions)
             masks = info["action_mask"]
             physics += int(np.sum(info.get("physics_steps", 0)))
-        wall = time.perf_counter() - start
-        cpu = time.process_time() - start_cpu + sum(_cpu_s(pid) for pid in pids) - workers_cpu
-        return Rate(physics / wall, physics / cpu)
+        return physics / (time.perf_counter() - start)
+    finally:
+        vec.close()
+
+
+def _episodes(env_id: str, n_primitives: int) -> list[tuple[int, list[int]]]:
+    """The demonstrated sequences as ``(seed, actions)`` episodes, about ``n_primitives`` long."""
+    episodes: list[tuple[int, list[int]]] = []
+    for seed, action in _demonstrated_actions(env_id, n_primitives):
+        if seed is not None:
+            episodes.append((seed, []))
+        episodes[-1][1].append(action)
+    return episodes
+
+
+def single_demonstrated_rate(env_id: str, n_primitives: int) -> float:
+    """Physics steps per second of one env executing the demonstrated sequences."""
+    env = gym.make(env_id).unwrapped
+    physics = 0
+    start = time.perf_counter()
+    for seed, actions in _episodes(env_id, n_primitives):
+        env.reset(seed=seed)
+        for action in actions:
+            _, _, terminated, truncated, info = env.step(action)
+            physics += info["physics_steps"]
+            if terminated or truncated:
+                break
+    return physics / (time.perf_counter() - start)
+
+
+def vector_demonstrated_rate(env_id: str, n_primitives: int, n_envs: int = 2) -> float:
+    """Physics steps per second of an ``AsyncVectorEnv`` whose workers execute the same
+    demonstrated sequences in lock step (seeds differ), so neither waits for the other."""
+    vec = gym.vector.AsyncVectorEnv([lambda: gym.make(env_id)] * n_envs)
+    try:
+        physics = 0
+        start = time.perf_counter()
+        for seed, actions in _episodes(env_id, n_primitives):
+            vec.reset(seed=[seed * n_envs + i for i in range(n_envs)])
+            for action in actions:
+                _, _, terminated, truncated, info = vec.step(np.full(n_envs, action))
+                physics += int(np.sum(info.get("physics_steps", 0)))
+                if np.any(terminated | truncated):
+                    break
+        return physics / (time.perf_counter() - start)
     finally:
         vec.close()
 
@@ -170,10 +191,19 @@ def run(n_primitives: int = 200, repeats: int = 3) -> list[Row]:
         steps_per_s, per_primitive, ratio = step_over_raw(env_id, n_primitives)
         singles = [single_physics_rate(env_id, n_primitives) for _ in range(repeats)]
         vectors = [vector_physics_rate(env_id, 2 * n_primitives) for _ in range(repeats)]
-        speedup = max(r.per_s for r in vectors) / max(r.per_s for r in singles)
-        efficiency = max(r.per_cpu_s for r in vectors) / max(r.per_cpu_s for r in singles)
+        speedup = max(vectors) / max(singles)
+        lock_single = max(single_demonstrated_rate(env_id, n_primitives) for _ in range(repeats))
+        lock_vector = max(vector_demonstrated_rate(env_id, n_primitives) for _ in range(repeats))
         rows.append(
-            Row(env_id, n_primitives, steps_per_s, per_primitive, ratio, speedup, efficiency)
+            Row(
+                env_id,
+                n_primitives,
+                steps_per_s,
+                per_primitive,
+                ratio,
+                speedup,
+                lock_vector / lock_single,
+            )
         )
     return rows
 
@@ -181,14 +211,14 @@ def run(n_primitives: int = 200, repeats: int = 3) -> list[Row]:
 def format_table(rows: list[Row]) -> str:
     lines = [
         "| env | primitives | env steps/s | physics steps/primitive | env.step / raw mj_step "
-        "| 2-process / 1-process (wall) | CPU efficiency of 2 processes |",
+        "| 2-process / 1-process, random policy | 2-process / 1-process, lock-step demos |",
         "|---|---|---|---|---|---|---|",
     ]
     for row in rows:
         lines.append(
             f"| {row.env_id} | {row.primitives} | {row.steps_per_s:.1f} | "
             f"{row.physics_steps_per_primitive:.0f} | {row.step_over_raw:.3f} | "
-            f"{row.vector_speedup:.2f}x | {row.cpu_efficiency:.2f} |"
+            f"{row.vector_speedup:.2f}x | {row.lockstep_speedup:.2f}x |"
         )
     return "\n".join(lines)
 
