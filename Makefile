@@ -4,6 +4,10 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 TASK   ?= tictactoe
+# Headless rendering through OSMesa where Debian's libosmesa6 is installed; elsewhere MuJoCo's
+# default (rendering then reports that it is unavailable, and nothing else is affected).
+GL     := $(if $(MUJOCO_GL),$(MUJOCO_GL),$(if $(shell ldconfig -p 2>/dev/null | grep libOSMesa),osmesa,))
+RUN    := $(if $(GL),MUJOCO_GL=$(GL) ,)
 
 .PHONY: demo test test-fast lint format bench clean
 
@@ -16,13 +20,13 @@ $(STAMP): pyproject.toml constraints.txt
 	touch $(STAMP)
 
 demo: $(STAMP)
-	MUJOCO_GL=$${MUJOCO_GL:-osmesa} $(BIN)/mpgrammar demo $(TASK)
+	$(RUN)$(BIN)/mpgrammar demo $(TASK)
 
 test: $(STAMP)
-	MUJOCO_GL=$${MUJOCO_GL:-osmesa} $(BIN)/python -m pytest -q
+	$(RUN)$(BIN)/python -m pytest -q
 
 test-fast: $(STAMP)
-	MUJOCO_GL=$${MUJOCO_GL:-osmesa} $(BIN)/python -m pytest -q -m "not slow"
+	$(RUN)$(BIN)/python -m pytest -q -m "not slow"
 
 lint: $(STAMP)
 	$(BIN)/ruff check .
