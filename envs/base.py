@@ -3,7 +3,8 @@
 Like Gymnasium's ``MujocoEnv``, :class:`PrimitiveEnv` owns the physics (a scene of
 ``envs/scenes.py``) and the step/reset/render machinery; a task subclass fills in the hooks
 ``_get_obs``, ``_reward`` (named reward terms, summed into the step's reward and reported in
-``info["reward_terms"]``), ``_is_success``, ``_is_terminated`` and ``_feasible``.
+``info["reward_terms"]``; it also sets the step's ``envs.tasks.Outcome``, from which the base
+answers ``_is_success``, ``_is_terminated`` and ``_reason``) and ``_feasible``.
 
 The primitive library comes from a file shipped as package data (``envs/data/*_library.npz``,
 learned from the scripted demonstrations of issue 4); it is loaded once per process
@@ -25,6 +26,7 @@ from numpy.typing import NDArray
 
 from envs.errors import EnvError
 from envs.scenes import make_scene
+from envs.tasks import Outcome
 from primitives.hand import GRIPPER_OPEN_M
 from primitives.library import PrimitiveLibrary
 
@@ -174,18 +176,21 @@ class PrimitiveEnv(gym.Env[NDArray[np.float64], np.int64]):
         raise NotImplementedError
 
     def _reward(self) -> Mapping[str, float]:
-        """Named reward terms of the primitive just executed (also sets the step's outcome)."""
+        """Named reward terms of the primitive just executed; sets ``self._outcome``."""
         raise NotImplementedError
+
+    # The task's verdict on the step, from the outcome ``_reward`` set (``envs.tasks``).
+    _outcome: Outcome
 
     def _is_success(self) -> bool:
-        raise NotImplementedError
+        return self._outcome.success
 
     def _is_terminated(self) -> bool:
-        raise NotImplementedError
+        return self._outcome.terminated
 
     def _reason(self) -> str:
         """Why the episode terminated ("" while it goes on)."""
-        return ""
+        return self._outcome.reason
 
     def _step_info(self) -> dict[str, Any]:
         """Task-specific entries of ``step``'s ``info``."""

@@ -186,15 +186,6 @@ class TicTacToeTurnEnv(PrimitiveEnv):
         self._outcome = tictactoe_outcome(stones, self._free_targets, hand_open, self._at_home())
         return dict(self._outcome.reward_terms)
 
-    def _is_success(self) -> bool:
-        return self._outcome.success
-
-    def _is_terminated(self) -> bool:
-        return self._outcome.terminated
-
-    def _reason(self) -> str:
-        return self._outcome.reason
-
     def _feasible(self) -> NDArray[np.bool_]:
         stones = self._stone_states()
         hand = HandState(self._gripper_closed(), any(s.held for s in stones))

@@ -167,15 +167,6 @@ class ToolboxAssemblyEnv(PrimitiveEnv):
         self._handed_before = handed
         return dict(self._outcome.reward_terms)
 
-    def _is_success(self) -> bool:
-        return self._outcome.success
-
-    def _is_terminated(self) -> bool:
-        return self._outcome.terminated
-
-    def _reason(self) -> str:
-        return self._outcome.reason
-
     def _step_info(self) -> dict[str, object]:
         return {"handed": tuple(self.scene.handed)}
 
