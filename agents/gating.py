@@ -25,7 +25,7 @@ from sb3_contrib import MaskablePPO
 from stable_baselines3 import PPO
 from stable_baselines3.common.vec_env import VecEnv
 
-from agents.errors import AgentError
+from agents.errors import AgentError, read_saved_metadata
 from agents.grammar_mask import GrammarMaskWrapper
 from grammar.model import Grammar
 from grammar.text import read_grammar, write_grammar
@@ -123,12 +123,7 @@ class GatingAgent:
         """
         directory = Path(path)
         meta_path = directory / "agent.json"
-        try:
-            meta = json.loads(meta_path.read_text(encoding="utf-8"))
-        except (OSError, json.JSONDecodeError) as error:
-            raise AgentError(f"{meta_path}: cannot read gating agent ({error})") from None
-        if meta.get("format") != FORMAT or meta.get("version") != FORMAT_VERSION:
-            raise AgentError(f"{meta_path}: not a {FORMAT} v{FORMAT_VERSION} file")
+        meta = read_saved_metadata(meta_path, "gating agent", FORMAT, FORMAT_VERSION)
         kind = check_kind(str(meta["agent"]))
         algorithm = PPO if kind == "ppo" else MaskablePPO
         model = algorithm.load(directory / "model.zip", device=device)

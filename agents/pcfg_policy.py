@@ -41,7 +41,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from agents.errors import AgentError
+from agents.errors import AgentError, read_saved_metadata
 from agents.next_primitive import NextPrimitiveModel
 from grammar.model import Grammar
 from grammar.sampling import sample
@@ -249,12 +249,7 @@ class PCFGPolicy:
         """
         directory = Path(path)
         meta_path = directory / "policy.json"
-        try:
-            meta = json.loads(meta_path.read_text(encoding="utf-8"))
-        except (OSError, json.JSONDecodeError) as error:
-            raise AgentError(f"{meta_path}: cannot read PCFG policy ({error})") from None
-        if meta.get("format") != FORMAT or meta.get("version") != FORMAT_VERSION:
-            raise AgentError(f"{meta_path}: not a {FORMAT} v{FORMAT_VERSION} file")
+        meta = read_saved_metadata(meta_path, "PCFG policy", FORMAT, FORMAT_VERSION)
         return cls(
             read_grammar(directory / meta["grammar"]),
             meta["primitive_names"],
