@@ -17,24 +17,16 @@ import numpy as np
 import pytest
 from gymnasium import spaces
 
+from envs.tasks import TICTACTOE_PRIMITIVES, TOOLBOX_PRIMITIVES
 from grammar.model import Grammar
 from grammar.text import read_grammar
 
 DATA = Path(__file__).resolve().parents[2] / "experiments" / "data"
 PHYSICS_STEPS_PER_PRIMITIVE = 100  # a made-up constant so that the step counting is testable
 
-TICTACTOE_NAMES = ("pick_near", "pick_far", "place_left", "place_right", "home", "close", "open")
-TOOLBOX_NAMES = (
-    "take_board",
-    "take_screw",
-    "give_board",
-    "give_screw",
-    "home",
-    "close_board",
-    "open_board",
-    "close_screw",
-    "open_screw",
-)
+# The registered tasks' action orders (envs.tasks is pure Python: no physics is loaded).
+TICTACTOE_NAMES = TICTACTOE_PRIMITIVES
+TOOLBOX_NAMES = TOOLBOX_PRIMITIVES
 TOOLBOX_ORDERS = ("BSBSBSBS", "SBSBSBSB", "BBSBSBSS")
 
 
