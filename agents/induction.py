@@ -1,33 +1,46 @@
 """The PCFG agent's training: grammar induction from a task's demonstrations.
 
-The paper's hyper-parameters per task (Section V; issue 3): tic-tac-toe eta_calR = 5,
-eta_R = 2, eta_r = 3, every eta_op = 1; toolbox eta_calR = 9, eta_R = 2, eta_r = 2,
-eta_op = 1 for split and merge and 2 for chunk and insert; 400 MCMC iterations, the
-``grammar-poisson`` prior. The merge continuity relation is not used (every merge allowed).
+The paper's hyper-parameters per task (Section V; issue 3) are those of the reproductions,
+``grammar.reproduce.EXPERIMENTS``: tic-tac-toe eta_calR = 5, eta_R = 2, eta_r = 3, every
+eta_op = 1; toolbox eta_calR = 9, eta_R = 2, eta_r = 2, eta_op = 1 for split and merge and 2 for
+chunk and insert; the ``grammar-poisson`` prior. The agent runs one chain.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import replace
 
 from agents.errors import AgentError
 from grammar.induction import InductionSettings, induce
 from grammar.model import Grammar
+from grammar.operators import CanFollow
+from grammar.reproduce import EXPERIMENTS
 
-PAPER_SETTINGS: dict[str, dict[str, object]] = {
-    "tictactoe": {
-        "eta_rules": 5.0,
-        "eta_productions": 2.0,
-        "eta_length": 3.0,
-        "operator_weights": {"merge": 1.0, "split": 1.0, "chunk": 1.0, "insert": 1.0},
-    },
-    "toolbox": {
-        "eta_rules": 9.0,
-        "eta_productions": 2.0,
-        "eta_length": 2.0,
-        "operator_weights": {"merge": 1.0, "split": 1.0, "chunk": 2.0, "insert": 2.0},
-    },
-}
+
+def paper_settings(
+    task: str, seed: int, iterations: int = 400, can_follow: CanFollow | None = None
+) -> InductionSettings:
+    """The paper's settings for ``task`` as one chain of ``iterations`` MCMC iterations.
+
+    Args:
+        task: ``"tictactoe"`` or ``"toolbox"``.
+        seed: the chain's seed.
+        iterations: MCMC iterations.
+        can_follow: the merge continuity relation (None: every merge allowed).
+
+    Raises:
+        AgentError: no paper settings for ``task``.
+    """
+    if task not in EXPERIMENTS:
+        raise AgentError(f"no induction settings for task {task!r}")
+    return replace(
+        EXPERIMENTS[task].settings,
+        seed=seed,
+        iterations=iterations,
+        chains=1,
+        can_follow=can_follow,
+    )
 
 
 def induce_from_demonstrations(
@@ -38,13 +51,5 @@ def induce_from_demonstrations(
     Raises:
         AgentError: no paper settings for ``task``.
     """
-    if task not in PAPER_SETTINGS:
-        raise AgentError(f"no induction settings for task {task!r}")
-    settings = InductionSettings(
-        prior="grammar-poisson",
-        iterations=iterations,
-        seed=seed,
-        chains=1,
-        **PAPER_SETTINGS[task],  # type: ignore[arg-type]
-    )
+    settings = paper_settings(task, seed, iterations)
     return induce([tuple(d) for d in demos], settings).grammar

@@ -21,15 +21,14 @@ import numpy as np
 
 import envs  # noqa: F401 - registers the MPGrammar/ tasks
 from agents.evaluation import EvaluationResult, evaluate_agent
-from agents.induction import PAPER_SETTINGS
+from agents.induction import paper_settings
 from agents.pcfg_policy import PCFGPolicy
 from agents.tasks import get_task
 from envs.recording import record_and_learn
 from envs.video import record_episode, save_video
-from grammar.induction import InductionSettings, induce
+from grammar.induction import induce
 from grammar.model import Grammar
 from grammar.naming import name_nonterminals
-from grammar.reproduce import SCHEDULE
 from grammar.sampling import sample
 from grammar.text import write_grammar
 
@@ -112,14 +111,7 @@ def run_main_job(
         for line in recorded.demos_path.read_text(encoding="utf-8").splitlines()
         if line.strip() and not line.startswith("#")
     ]
-    settings = InductionSettings(
-        prior="grammar-poisson",
-        iterations=iterations,
-        seed=seed,
-        schedule=SCHEDULE,
-        can_follow=relation,
-        **PAPER_SETTINGS[task],  # type: ignore[arg-type]
-    )
+    settings = paper_settings(task, seed, iterations, can_follow=relation)
     trace_path = out / f"{task}_induction.jsonl"
     grammar_path = out / f"{task}_grammar.pcfg"
     induced = induce(demos, settings, trace_path=trace_path, best_path=grammar_path)
