@@ -26,6 +26,7 @@ from agents.pcfg_policy import PCFGPolicy
 from agents.tasks import get_task
 from envs.recording import record_and_learn
 from envs.video import record_episode, save_video
+from grammar.demos import read_demos
 from grammar.induction import induce
 from grammar.model import Grammar
 from grammar.naming import name_nonterminals
@@ -106,11 +107,7 @@ def run_main_job(
     )
 
     log(f"[2/4] inducing a grammar by MCMC ({iterations} iterations, grammar-poisson prior)")
-    demos = [
-        tuple(line.split())
-        for line in recorded.demos_path.read_text(encoding="utf-8").splitlines()
-        if line.strip() and not line.startswith("#")
-    ]
+    demos = read_demos(recorded.demos_path)
     settings = paper_settings(task, seed, iterations, can_follow=relation)
     trace_path = out / f"{task}_induction.jsonl"
     grammar_path = out / f"{task}_grammar.pcfg"

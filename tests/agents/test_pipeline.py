@@ -3,6 +3,7 @@
 import pytest
 
 from agents.pipeline import run_main_job
+from grammar.demos import read_demos
 from grammar.earley import EarleyParser
 from grammar.text import read_grammar
 
@@ -18,11 +19,7 @@ def test_main_job_on_tictactoe_writes_its_files_and_the_policy_succeeds(tmp_path
     # The written grammar is the returned one, and it derives every recorded turn.
     assert read_grammar(result.grammar_path) == result.grammar
     parser = EarleyParser(result.grammar)
-    demos = [
-        line.split()
-        for line in result.demos_path.read_text().splitlines()
-        if line.strip() and not line.startswith("#")
-    ]
+    demos = read_demos(result.demos_path)
     assert len(demos) == 16
     assert all(parser.parse(demo).parse_count > 0 for demo in demos)
     # Five seeded episodes in physics; the policy only chooses demonstrated turns.
