@@ -8,13 +8,14 @@ In one run, for each registered ``MPGrammar/`` task:
   before every step the physics state is copied, and after it the exact control rows the
   executor used are replayed from that copy on a scratch ``MjData``, timing only the
   ``mujoco.mj_step(model, data, nstep=5)`` calls (target <= 1.15);
-* **2-process speed-up**: physics steps per second of ``gymnasium.vector.AsyncVectorEnv`` with
-  2 workers against one env in this process, both under the same feasible-random policy
-  (actions drawn uniformly from ``action_masks()``, seed 0), best of 3 alternating runs each
-  (target >= 1.7 on 2 free cores). Primitives last 160-570 physics steps, so in a synchronous
-  vector env the worker with the shorter primitive waits for the other; beside it, the same
-  measure with both workers executing the demonstrated sequences in lock step (seeds differ),
-  which shows the parallel capacity without that imbalance.
+* **2-process speed-up**: physics steps per second of a 2-process vector env over the same
+  envs stepped in this process (``SyncVectorEnv``), both under the same feasible-random policy
+  (actions drawn uniformly from ``action_masks()``, seed 0: both do exactly the same physics,
+  which the benchmark checks), best of 3 alternating runs each (target >= 1.7 on 2 free
+  cores). With 2 envs the 2-process env is Gymnasium's ``AsyncVectorEnv`` (one env per
+  worker): primitives last 160-570 physics steps, so the worker with the shorter primitive
+  waits for the other at every step. With 4 and 8 envs it is ``envs.vector.GroupedVectorEnv``
+  (2 and 4 envs per worker), whose workers' loads even out.
 
 Wall clock with ``time.perf_counter``; the load average is printed beside the table, since other
 processes on the machine share the cores. Run: ``python -m experiments.benchmarks.envs`` or
@@ -25,6 +26,7 @@ from __future__ import annotations
 
 import os
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -33,6 +35,7 @@ import mujoco
 import numpy as np
 
 import envs  # noqa: F401 - registers the MPGrammar IDs
+from envs.vector import GroupedVectorEnv
 from grammar.demos import read_demos
 
 DATA = Path(__file__).resolve().parents[1] / "data"
@@ -49,8 +52,12 @@ class Row:
     steps_per_s: float
     physics_steps_per_primitive: float
     step_over_raw: float
-    vector_speedup: float
-    lockstep_speedup: float
+    #: num_envs -> 2-process rate / 1-process rate for that many envs
+    speedups: dict[int, float]
+
+
+#: envs per vector env: 2 (one per worker, AsyncVectorEnv), then groups of 2 and 4 per worker
+GROUP_SIZES = (2, 4, 8)
 
 
 def _demonstrated_actions(env_id: str, n_primitives: int) -> list[tuple[int | None, int]]:
@@ -105,95 +112,60 @@ def _masked_random(mask: np.ndarray, rng: np.random.Generator) -> int:
     return int(rng.choice(np.flatnonzero(mask)))
 
 
-def single_physics_rate(env_id: str, n_primitives: int) -> float:
-    """Physics steps per second of one env in this process, feasible-random policy."""
-    env = gym.make(env_id).unwrapped
+def vector_rate(vec: gym.vector.VectorEnv, n_steps: int) -> tuple[float, int]:
+    """(physics steps per second, physics steps) of ``n_steps`` vector steps from
+    ``reset(seed=0)``, every env choosing uniformly among its feasible primitives (seed 0).
+
+    Every vector env built from the same env functions does exactly the same work here: same
+    seeds, same masks, hence the same actions and the same physics."""
     rng = np.random.default_rng(0)
-    env.reset(seed=0)
+    _, info = vec.reset(seed=0)
+    masks = info["action_mask"]
     physics = 0
     start = time.perf_counter()
-    for _ in range(n_primitives):
-        _, _, terminated, truncated, info = env.step(_masked_random(env.action_masks(), rng))
-        physics += info["physics_steps"]
-        if terminated or truncated:
-            env.reset()
-    return physics / (time.perf_counter() - start)
-
-
-def vector_physics_rate(env_id: str, n_primitives: int, n_envs: int = 2) -> float:
-    """Physics steps per second of an ``AsyncVectorEnv`` of ``n_envs`` workers (same policy)."""
-    vec = gym.vector.AsyncVectorEnv([lambda: gym.make(env_id)] * n_envs)
-    try:
-        rng = np.random.default_rng(0)
-        _, info = vec.reset(seed=0)
+    for _ in range(n_steps):
+        actions = np.array([_masked_random(mask, rng) for mask in masks])
+        _, _, _, _, info = vec.step(actions)
         masks = info["action_mask"]
-        physics = 0
-        start = time.perf_counter()
-        for _ in range(n_primitives // n_envs):
-            actions = np.array([_masked_random(mask, rng) for mask in masks])
-            _, _, _, _, info = vec.step(actions)
-            masks = info["action_mask"]
-            physics += int(np.sum(info.get("physics_steps", 0)))
-        return physics / (time.perf_counter() - start)
-    finally:
-        vec.close()
+        physics += int(np.sum(info.get("physics_steps", 0)))
+    return physics / (time.perf_counter() - start), physics
 
 
-def _episodes(env_id: str, n_primitives: int) -> list[tuple[int, list[int]]]:
-    """The demonstrated sequences as ``(seed, actions)`` episodes, about ``n_primitives`` long."""
-    episodes: list[tuple[int, list[int]]] = []
-    for seed, action in _demonstrated_actions(env_id, n_primitives):
-        if seed is not None:
-            episodes.append((seed, []))
-        episodes[-1][1].append(action)
-    return episodes
+def _factories(env_id: str, num_envs: int) -> dict[str, Callable[[], gym.vector.VectorEnv]]:
+    fns = [lambda: gym.make(env_id)] * num_envs
+    parallel: Callable[[], gym.vector.VectorEnv]
+    if num_envs == 2:  # one env per worker: Gymnasium's own AsyncVectorEnv
+        parallel = lambda: gym.vector.AsyncVectorEnv(fns)  # noqa: E731
+    else:
+        parallel = lambda: GroupedVectorEnv(fns, num_workers=2)  # noqa: E731
+    return {"one": lambda: gym.vector.SyncVectorEnv(fns), "two": parallel}
 
 
-def single_demonstrated_rate(env_id: str, n_primitives: int) -> float:
-    """Physics steps per second of one env executing the demonstrated sequences."""
-    env = gym.make(env_id).unwrapped
-    physics = 0
-    start = time.perf_counter()
-    for seed, actions in _episodes(env_id, n_primitives):
-        env.reset(seed=seed)
-        for action in actions:
-            _, _, terminated, truncated, info = env.step(action)
-            physics += info["physics_steps"]
-            if terminated or truncated:
-                break
-    return physics / (time.perf_counter() - start)
-
-
-def vector_demonstrated_rate(env_id: str, n_primitives: int, n_envs: int = 2) -> float:
-    """Physics steps per second of an ``AsyncVectorEnv`` whose workers execute the same
-    demonstrated sequences in lock step (seeds differ), so neither waits for the other."""
-    vec = gym.vector.AsyncVectorEnv([lambda: gym.make(env_id)] * n_envs)
-    try:
-        physics = 0
-        start = time.perf_counter()
-        for seed, actions in _episodes(env_id, n_primitives):
-            vec.reset(seed=[seed * n_envs + i for i in range(n_envs)])
-            for action in actions:
-                _, _, terminated, truncated, info = vec.step(np.full(n_envs, action))
-                physics += int(np.sum(info.get("physics_steps", 0)))
-                if np.any(terminated | truncated):
-                    break
-        return physics / (time.perf_counter() - start)
-    finally:
-        vec.close()
+def speedup(env_id: str, num_envs: int, n_primitives: int, repeats: int) -> float:
+    """Best 2-process rate over best 1-process rate of ``repeats`` alternating runs, both
+    stepping ``num_envs`` envs for ``n_primitives`` primitives in all."""
+    rates: dict[str, list[float]] = {"one": [], "two": []}
+    work: set[int] = set()
+    for _ in range(repeats):
+        for kind, make in _factories(env_id, num_envs).items():
+            vec = make()
+            try:
+                rate, physics = vector_rate(vec, n_primitives // num_envs)
+            finally:
+                vec.close()
+            rates[kind].append(rate)
+            work.add(physics)
+    if len(work) != 1:  # the comparison is only fair if both did the same physics
+        raise RuntimeError(f"{env_id}: runs did different work: {sorted(work)} physics steps")
+    return max(rates["two"]) / max(rates["one"])
 
 
 def run(n_primitives: int = 200, repeats: int = 3) -> list[Row]:
-    """One row per task; the speed-up is the best vector rate over the best single rate of
-    ``repeats`` alternating runs, which is the most stable figure on a shared machine."""
+    """One row per task; each speed-up is the best 2-process rate over the best 1-process rate
+    of ``repeats`` alternating runs, the most stable figure on a shared machine."""
     rows = []
     for env_id in DEMOS:
         steps_per_s, per_primitive, ratio = step_over_raw(env_id, n_primitives)
-        singles = [single_physics_rate(env_id, n_primitives) for _ in range(repeats)]
-        vectors = [vector_physics_rate(env_id, 2 * n_primitives) for _ in range(repeats)]
-        speedup = max(vectors) / max(singles)
-        lock_single = max(single_demonstrated_rate(env_id, n_primitives) for _ in range(repeats))
-        lock_vector = max(vector_demonstrated_rate(env_id, n_primitives) for _ in range(repeats))
         rows.append(
             Row(
                 env_id,
@@ -201,24 +173,24 @@ def run(n_primitives: int = 200, repeats: int = 3) -> list[Row]:
                 steps_per_s,
                 per_primitive,
                 ratio,
-                speedup,
-                lock_vector / lock_single,
+                {n: speedup(env_id, n, 2 * n_primitives, repeats) for n in GROUP_SIZES},
             )
         )
     return rows
 
 
 def format_table(rows: list[Row]) -> str:
+    head = " | ".join(f"2 processes / 1, {n} envs" for n in GROUP_SIZES)
     lines = [
-        "| env | primitives | env steps/s | physics steps/primitive | env.step / raw mj_step "
-        "| 2-process / 1-process, random policy | 2-process / 1-process, lock-step demos |",
-        "|---|---|---|---|---|---|---|",
+        f"| env | primitives | env steps/s | physics steps/primitive | env.step / raw mj_step "
+        f"| {head} |",
+        "|---|---|---|---|---|" + "---|" * len(GROUP_SIZES),
     ]
     for row in rows:
+        ratios = " | ".join(f"{row.speedups[n]:.2f}x" for n in GROUP_SIZES)
         lines.append(
             f"| {row.env_id} | {row.primitives} | {row.steps_per_s:.1f} | "
-            f"{row.physics_steps_per_primitive:.0f} | {row.step_over_raw:.3f} | "
-            f"{row.vector_speedup:.2f}x | {row.lockstep_speedup:.2f}x |"
+            f"{row.physics_steps_per_primitive:.0f} | {row.step_over_raw:.3f} | {ratios} |"
         )
     return "\n".join(lines)
 

@@ -33,3 +33,25 @@ def test_induction_benchmark_tables() -> None:
     rows = [line.split(" | ") for line in table.splitlines()[2:]]
     assert [row[1] for row in rows] == ["10", "100", "1000"] * 2
     assert all(int(row[2]) <= 4 for row in rows)  # the paper's grammars: 4 and 3 sentences
+
+
+def test_env_benchmark_vector_envs_do_the_same_physics() -> None:
+    """The speed-up compares equal work: one process and two, same seeds, same actions."""
+    import gymnasium as gym
+
+    from envs.vector import GroupedVectorEnv
+    from experiments.benchmarks import envs as env_bench
+
+    fns = [lambda: gym.make("MPGrammar/TicTacToeTurn-v0")] * 4
+    work = []
+    for make in (lambda: gym.vector.SyncVectorEnv(fns), lambda: GroupedVectorEnv(fns, 2)):
+        vec = make()
+        try:
+            rate, physics = env_bench.vector_rate(vec, 2)
+        finally:
+            vec.close()
+        assert rate > 0
+        work.append(physics)
+    assert work[0] == work[1] > 4 * 100  # 8 primitives of 160-570 physics steps
+    row = env_bench.Row("X-v0", 8, 50.0, 350.0, 1.07, {2: 1.1, 4: 1.8, 8: 1.9})
+    assert "| 1.10x | 1.80x | 1.90x |" in env_bench.format_table([row])

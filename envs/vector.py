@@ -1,0 +1,271 @@
+"""A vector env whose worker processes each step a group of envs: work balanced across cores.
+
+Gymnasium's ``AsyncVectorEnv`` runs one env per process and waits at every ``step`` for the
+slowest one. A primitive lasts 160-570 physics steps, so with one env per worker the worker with
+the shorter primitive idles for a large part of every step (measured: 1.1-1.3x for 2 workers
+on 2 cores with a feasible-random policy). :class:`GroupedVectorEnv` puts ``num_envs /
+num_workers`` envs in each of ``num_workers`` processes; a worker steps its group one env after
+the other, so what each worker does per vector step is a sum of several primitive durations,
+whose spread relative to its mean shrinks like ``1 / sqrt(group size)``, and the workers finish
+close together. ``mpgrammar bench envs`` measures the effect.
+
+The semantics are those of ``gymnasium.vector.SyncVectorEnv`` with the same envs (the tests
+compare the two step by step): batched observations, rewards, terminations, truncations; infos
+batched with ``_key`` masks by ``VectorEnv._add_info``; autoreset ``NEXT_STEP`` (the default),
+``SAME_STEP`` or ``DISABLED``; ``reset(seed=s)`` seeds env ``i`` with ``s + i``.
+
+Example::
+
+    from envs.vector import make_grouped_vec
+    vec = make_grouped_vec("MPGrammar/ToolboxAssembly-v0", num_envs=8, num_workers=2)
+    obs, info = vec.reset(seed=0)
+    obs, reward, terminated, truncated, info = vec.step(vec.action_space.sample())
+    masks = info["action_mask"]                    # (8, n_primitives)
+    vec.close()
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import traceback
+from collections.abc import Callable, Sequence
+from multiprocessing.connection import Connection
+from typing import Any
+
+import cloudpickle
+import gymnasium as gym
+import numpy as np
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space, concatenate, create_empty_array, iterate
+
+from envs.errors import EnvError
+
+EnvFn = Callable[[], gym.Env]
+
+
+def _worker(conn: Connection, payload: bytes, autoreset: str) -> None:
+    """Own a group of envs; answer commands from the parent until ``close``.
+
+    Every answer is ``(True, result)`` or ``(False, formatted traceback)``.
+    """
+    envs: list[gym.Env] = []
+    try:
+        envs = [fn() for fn in cloudpickle.loads(payload)]
+        pending_reset = [False] * len(envs)
+        conn.send((True, None))
+        while True:
+            command, data = conn.recv()
+            try:
+                if command == "reset":
+                    seeds, options = data
+                    results = [
+                        e.reset(seed=s, options=options) for e, s in zip(envs, seeds, strict=True)
+                    ]
+                    pending_reset = [False] * len(envs)
+                    conn.send((True, results))
+                elif command == "step":
+                    results = []
+                    for i, (env, action) in enumerate(zip(envs, data, strict=True)):
+                        result, pending_reset[i] = _step_one(
+                            env, action, pending_reset[i], autoreset
+                        )
+                        results.append(result)
+                    conn.send((True, results))
+                elif command == "call":
+                    name, args, kwargs = data
+                    values = []
+                    for env in envs:
+                        attr = env.get_wrapper_attr(name)
+                        values.append(attr(*args, **kwargs) if callable(attr) else attr)
+                    conn.send((True, values))
+                elif command == "close":
+                    conn.send((True, None))
+                    return
+                else:
+                    raise EnvError(f"unknown worker command {command!r}")
+            except Exception:  # noqa: BLE001 - reported to the parent, which raises
+                conn.send((False, traceback.format_exc()))
+    except Exception:  # noqa: BLE001 - construction failed
+        conn.send((False, traceback.format_exc()))
+    finally:
+        for env in envs:
+            env.close()
+        conn.close()
+
+
+def _step_one(
+    env: gym.Env, action: Any, pending_reset: bool, autoreset: str
+) -> tuple[tuple[Any, float, bool, bool, dict[str, Any]], bool]:
+    """One env's part of a vector step, as ``SyncVectorEnv`` does it; returns the step's
+    ``(obs, reward, terminated, truncated, info)`` and whether the env must reset next step."""
+    if autoreset == AutoresetMode.NEXT_STEP.value and pending_reset:
+        obs, info = env.reset()
+        return (obs, 0.0, False, False, info), False
+    if autoreset == AutoresetMode.DISABLED.value and pending_reset:
+        raise EnvError("autoreset is disabled and this env ended: reset it before stepping")
+    obs, reward, terminated, truncated, info = env.step(action)
+    done = bool(terminated or truncated)
+    if autoreset == AutoresetMode.SAME_STEP.value and done:
+        final = {"final_obs": obs, "final_info": info}
+        obs, info = env.reset()
+        info = {**info, **final}
+        return (obs, float(reward), bool(terminated), bool(truncated), info), False
+    return (obs, float(reward), bool(terminated), bool(truncated), info), done
+
+
+class GroupedVectorEnv(VectorEnv):
+    """``len(env_fns)`` envs in ``num_workers`` processes, each stepping a contiguous group.
+
+    Args:
+        env_fns: functions that create the envs (pickled with cloudpickle, so lambdas work);
+            all must have the same observation and action spaces.
+        num_workers: processes; the envs are split into groups as equal as possible, env ``i``
+            in group ``i * num_workers // num_envs``.
+        autoreset_mode: as for Gymnasium's vector envs.
+        context: a ``multiprocessing`` start method (``fork``, ``spawn``, ``forkserver``) or
+            None for the platform's default.
+
+    Raises:
+        EnvError: no envs, ``num_workers`` outside ``1..len(env_fns)``, or a worker failed
+            (its traceback is in the message).
+    """
+
+    def __init__(
+        self,
+        env_fns: Sequence[EnvFn],
+        num_workers: int = 2,
+        autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
+        context: str | None = None,
+    ) -> None:
+        self._conns: list[Connection] = []
+        self._processes: list[Any] = []
+        if not env_fns:
+            raise EnvError("GroupedVectorEnv needs at least one env function")
+        if not 1 <= num_workers <= len(env_fns):
+            raise EnvError(f"num_workers must be in 1..{len(env_fns)}, got {num_workers}")
+        self.num_envs = len(env_fns)
+        self.autoreset_mode = AutoresetMode(autoreset_mode)
+        dummy = env_fns[0]()
+        self.metadata = {**dummy.metadata, "autoreset_mode": self.autoreset_mode}
+        self.render_mode = None
+        self.spec = dummy.spec
+        self.single_observation_space = dummy.observation_space
+        self.single_action_space = dummy.action_space
+        dummy.close()
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self._groups = [
+            [i for i in range(self.num_envs) if i * num_workers // self.num_envs == w]
+            for w in range(num_workers)
+        ]
+        ctx = mp.get_context(context)
+        self.closed = False
+        for group in self._groups:
+            parent, child = ctx.Pipe()
+            payload = cloudpickle.dumps([env_fns[i] for i in group])
+            process = ctx.Process(
+                target=_worker, args=(child, payload, self.autoreset_mode.value), daemon=True
+            )
+            process.start()
+            child.close()
+            self._conns.append(parent)
+            self._processes.append(process)
+        self._receive_all()
+
+    @property
+    def num_workers(self) -> int:
+        """The number of worker processes."""
+        return len(self._groups)
+
+    def reset(
+        self, *, seed: int | Sequence[int | None] | None = None, options: dict | None = None
+    ) -> tuple[Any, dict[str, Any]]:
+        """Reset every env; ``seed`` an int (env ``i`` gets ``seed + i``), a list, or None."""
+        if seed is None or isinstance(seed, int | np.integer):
+            seeds = [None if seed is None else int(seed) + i for i in range(self.num_envs)]
+        else:
+            seeds = list(seed)
+            if len(seeds) != self.num_envs:
+                raise EnvError(f"reset got {len(seeds)} seeds for {self.num_envs} envs")
+        for conn, group in zip(self._conns, self._groups, strict=True):
+            conn.send(("reset", ([seeds[i] for i in group], options)))
+        results = self._receive_all()
+        observations, infos = [], {}
+        for i, (obs, info) in enumerate(results):
+            observations.append(obs)
+            infos = self._add_info(infos, info, i)
+        return self._batch(observations), infos
+
+    def step(self, actions: Any) -> tuple[Any, np.ndarray, np.ndarray, np.ndarray, dict]:
+        """Step every env with its action; the batched results, as ``SyncVectorEnv.step``."""
+        per_env = list(iterate(self.action_space, actions))
+        for conn, group in zip(self._conns, self._groups, strict=True):
+            conn.send(("step", [per_env[i] for i in group]))
+        results = self._receive_all()
+        observations, infos = [], {}
+        rewards = np.zeros(self.num_envs, dtype=np.float64)
+        terminations = np.zeros(self.num_envs, dtype=np.bool_)
+        truncations = np.zeros(self.num_envs, dtype=np.bool_)
+        for i, (obs, reward, terminated, truncated, info) in enumerate(results):
+            observations.append(obs)
+            rewards[i], terminations[i], truncations[i] = reward, terminated, truncated
+            infos = self._add_info(infos, info, i)
+        return self._batch(observations), rewards, terminations, truncations, infos
+
+    def call(self, name: str, *args: Any, **kwargs: Any) -> tuple[Any, ...]:
+        """Call method ``name`` of every env (or read attribute ``name``); one value per env."""
+        for conn in self._conns:
+            conn.send(("call", (name, args, kwargs)))
+        return tuple(self._receive_all())
+
+    def get_attr(self, name: str) -> tuple[Any, ...]:
+        """Attribute ``name`` of every env."""
+        return self.call(name)
+
+    def close_extras(self, **kwargs: Any) -> None:
+        """Stop the workers (waits up to 5 s each, then terminates)."""
+        for conn in self._conns:
+            try:
+                conn.send(("close", None))
+                if conn.poll(5):
+                    conn.recv()
+            except (BrokenPipeError, EOFError, OSError):
+                pass
+            conn.close()
+        for process in self._processes:
+            process.join(timeout=5)
+            if process.is_alive():
+                process.terminate()
+
+    def _batch(self, observations: list[Any]) -> Any:
+        out = create_empty_array(self.single_observation_space, n=self.num_envs)
+        return concatenate(self.single_observation_space, observations, out)
+
+    def _receive_all(self) -> list[Any]:
+        """The workers' answers, flattened in env order; raises on any worker's error."""
+        results: list[Any] = []
+        errors: list[str] = []
+        for w, conn in enumerate(self._conns):
+            try:
+                ok, value = conn.recv()
+            except EOFError:
+                ok, value = False, f"worker {w} exited (pid {self._processes[w].pid})"
+            if not ok:
+                errors.append(f"worker {w}: {value}")
+            elif value is not None:
+                results.extend(value)
+        if errors:
+            self.close()
+            raise EnvError("GroupedVectorEnv worker failed:\n" + "\n".join(errors))
+        return results
+
+    def __del__(self) -> None:
+        if not getattr(self, "closed", True):
+            self.close()
+
+
+def make_grouped_vec(
+    env_id: str, num_envs: int, num_workers: int = 2, **kwargs: Any
+) -> GroupedVectorEnv:
+    """``num_envs`` copies of ``gym.make(env_id, **kwargs)`` in a :class:`GroupedVectorEnv`."""
+    return GroupedVectorEnv([lambda: gym.make(env_id, **kwargs)] * num_envs, num_workers)
