@@ -33,6 +33,7 @@ def test_trains_saves_and_loads(kind, tmp_path, tictactoe_grammar, languages):
         rows = list(csv.DictReader(handle))
     assert tuple(rows[0]) == CURVE_FIELDS
     assert [int(r["env_steps"]) for r in rows] == [0, 128, 256]
+    assert list((tmp_path / "tensorboard").rglob("events.out.tfevents.*")), "no TensorBoard log"
 
     loaded = load_agent(tmp_path / "agent")
     assert isinstance(loaded, GatingAgent) and loaded.kind == kind
