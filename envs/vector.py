@@ -7,7 +7,10 @@ on 2 cores with a feasible-random policy). :class:`GroupedVectorEnv` puts ``num_
 num_workers`` envs in each of ``num_workers`` processes; a worker steps its group one env after
 the other, so what each worker does per vector step is a sum of several primitive durations,
 whose spread relative to its mean shrinks like ``1 / sqrt(group size)``, and the workers finish
-close together. ``mpgrammar bench envs`` measures the effect.
+close together. That still leaves a barrier at every step; :meth:`GroupedVectorEnv.send` and
+:meth:`GroupedVectorEnv.recv` remove it (EnvPool's asynchronous scheme): ``recv(batch_size)``
+returns the first envs to finish, whose next actions the caller sends while the workers go on
+with the others. ``mpgrammar bench envs`` measures both against one process.
 
 The semantics are those of ``gymnasium.vector.SyncVectorEnv`` with the same envs (the tests
 compare the two step by step): batched observations, rewards, terminations, truncations; infos
@@ -21,6 +24,13 @@ Example::
     obs, info = vec.reset(seed=0)
     obs, reward, terminated, truncated, info = vec.step(vec.action_space.sample())
     masks = info["action_mask"]                    # (8, n_primitives)
+
+    vec.async_reset(seed=0)                        # asynchronous collection
+    for _ in range(100):
+        obs, reward, terminated, truncated, info = vec.recv(batch_size=4)
+        ids = info["env_id"]                       # which envs these rows are
+        vec.send(policy(obs, info["action_mask"]), ids)
+    vec.recv(batch_size=vec.num_pending)           # collect what is still in flight
     vec.close()
 """
 
@@ -29,7 +39,7 @@ from __future__ import annotations
 import multiprocessing as mp
 import traceback
 from collections.abc import Callable, Sequence
-from multiprocessing.connection import Connection
+from multiprocessing.connection import Connection, wait
 from typing import Any
 
 import cloudpickle
@@ -71,6 +81,17 @@ def _worker(conn: Connection, payload: bytes, autoreset: str) -> None:
                         )
                         results.append(result)
                     conn.send((True, results))
+                elif command == "reset_one":
+                    i, seed, options = data
+                    obs, info = envs[i].reset(seed=seed, options=options)
+                    pending_reset[i] = False
+                    conn.send((True, (i, (obs, 0.0, False, False, info))))
+                elif command == "step_one":
+                    i, action = data
+                    result, pending_reset[i] = _step_one(
+                        envs[i], action, pending_reset[i], autoreset
+                    )
+                    conn.send((True, (i, result)))
                 elif command == "call":
                     name, args, kwargs = data
                     values = []
@@ -159,6 +180,8 @@ class GroupedVectorEnv(VectorEnv):
             for w in range(num_workers)
         ]
         ctx = mp.get_context(context)
+        self._in_flight: set[int] = set()
+        self._ready: list[tuple[int, Any]] = []
         self.closed = False
         for group in self._groups:
             parent, child = ctx.Pipe()
@@ -181,12 +204,8 @@ class GroupedVectorEnv(VectorEnv):
         self, *, seed: int | Sequence[int | None] | None = None, options: dict | None = None
     ) -> tuple[Any, dict[str, Any]]:
         """Reset every env; ``seed`` an int (env ``i`` gets ``seed + i``), a list, or None."""
-        if seed is None or isinstance(seed, int | np.integer):
-            seeds = [None if seed is None else int(seed) + i for i in range(self.num_envs)]
-        else:
-            seeds = list(seed)
-            if len(seeds) != self.num_envs:
-                raise EnvError(f"reset got {len(seeds)} seeds for {self.num_envs} envs")
+        self._require_idle("reset")
+        seeds = self._seeds(seed)
         for conn, group in zip(self._conns, self._groups, strict=True):
             conn.send(("reset", ([seeds[i] for i in group], options)))
         results = self._receive_all()
@@ -198,6 +217,7 @@ class GroupedVectorEnv(VectorEnv):
 
     def step(self, actions: Any) -> tuple[Any, np.ndarray, np.ndarray, np.ndarray, dict]:
         """Step every env with its action; the batched results, as ``SyncVectorEnv.step``."""
+        self._require_idle("step")
         per_env = list(iterate(self.action_space, actions))
         for conn, group in zip(self._conns, self._groups, strict=True):
             conn.send(("step", [per_env[i] for i in group]))
@@ -214,6 +234,7 @@ class GroupedVectorEnv(VectorEnv):
 
     def call(self, name: str, *args: Any, **kwargs: Any) -> tuple[Any, ...]:
         """Call method ``name`` of every env (or read attribute ``name``); one value per env."""
+        self._require_idle("call")
         for conn in self._conns:
             conn.send(("call", (name, args, kwargs)))
         return tuple(self._receive_all())
@@ -221,6 +242,88 @@ class GroupedVectorEnv(VectorEnv):
     def get_attr(self, name: str) -> tuple[Any, ...]:
         """Attribute ``name`` of every env."""
         return self.call(name)
+
+    # -- asynchronous collection (EnvPool's send/recv) ------------------------------------------
+
+    def async_reset(self, seed: int | Sequence[int | None] | None = None) -> None:
+        """Start resetting every env; the results arrive through :meth:`recv` (reward 0)."""
+        self._require_idle("async_reset")
+        seeds = self._seeds(seed)
+        for env_id in range(self.num_envs):
+            self._send_one(env_id, "reset_one", (seeds[env_id], None))
+
+    @property
+    def num_pending(self) -> int:
+        """Requests sent (``send``, ``async_reset``) whose results ``recv`` has not returned."""
+        return len(self._in_flight) + len(self._ready)
+
+    def send(self, actions: Any, env_ids: Sequence[int] | np.ndarray) -> None:
+        """Start stepping envs ``env_ids`` with ``actions`` (one per id, in the same order).
+
+        Each worker steps the envs it was sent, one after the other, and answers each as soon
+        as it is done, so a worker is never idle while it has envs to step. An env that ended
+        is reset by its next step (``NEXT_STEP`` semantics; the action is then ignored).
+
+        Raises:
+            EnvError: an env id is out of range or already has a request in flight.
+        """
+        ids = [int(i) for i in np.asarray(env_ids).reshape(-1)]
+        per_env = list(iterate(batch_space(self.single_action_space, len(ids)), actions))
+        if len(per_env) != len(ids):
+            raise EnvError(f"send got {len(per_env)} actions for {len(ids)} env ids")
+        for env_id, action in zip(ids, per_env, strict=True):
+            self._send_one(env_id, "step_one", (action,))
+
+    def recv(self, batch_size: int = 1) -> tuple[Any, np.ndarray, np.ndarray, np.ndarray, dict]:
+        """The first ``batch_size`` envs to finish their request, in the order they finished:
+        ``(obs, rewards, terminations, truncations, infos)`` batched over those envs, with
+        ``infos["env_id"]`` naming them (as EnvPool's ``recv``).
+
+        Raises:
+            EnvError: fewer than ``batch_size`` requests are in flight, or a worker failed.
+        """
+        if not 1 <= batch_size <= self.num_pending:
+            raise EnvError(
+                f"recv({batch_size}) with {self.num_pending} requests "
+                "in flight: send actions (or async_reset) first"
+            )
+        while len(self._ready) < batch_size:
+            for conn in wait(self._conns):
+                worker = self._conns.index(conn)
+                ok, value = conn.recv()
+                if not ok:
+                    self.close()
+                    raise EnvError(f"GroupedVectorEnv worker {worker} failed:\n{value}")
+                local, result = value
+                env_id = self._groups[worker][local]
+                self._in_flight.discard(env_id)
+                self._ready.append((env_id, result))
+        batch, self._ready = self._ready[:batch_size], self._ready[batch_size:]
+        sizer = _BatchInfo(batch_size)
+        infos: dict[str, Any] = {}
+        for row, (env_id, (_, _, _, _, info)) in enumerate(batch):
+            infos = sizer._add_info(infos, {**info, "env_id": env_id}, row)
+        observations = self._batch([result[0] for _, result in batch], len(batch))
+        rewards = np.array([result[1] for _, result in batch], dtype=np.float64)
+        terminations = np.array([result[2] for _, result in batch], dtype=np.bool_)
+        truncations = np.array([result[3] for _, result in batch], dtype=np.bool_)
+        return observations, rewards, terminations, truncations, infos
+
+    def _send_one(self, env_id: int, command: str, data: tuple[Any, ...]) -> None:
+        if not 0 <= env_id < self.num_envs:
+            raise EnvError(f"env id {env_id} out of range 0..{self.num_envs - 1}")
+        if env_id in self._in_flight:
+            raise EnvError(f"env {env_id} already has a request in flight: recv it first")
+        worker = env_id * self.num_workers // self.num_envs
+        self._conns[worker].send((command, (self._groups[worker].index(env_id), *data)))
+        self._in_flight.add(env_id)
+
+    def _require_idle(self, what: str) -> None:
+        if self.num_pending:
+            raise EnvError(
+                f"{what} while {self.num_pending} asynchronous requests "
+                "are pending: recv them first"
+            )
 
     def close_extras(self, **kwargs: Any) -> None:
         """Stop the workers (waits up to 5 s each, then terminates)."""
@@ -237,8 +340,16 @@ class GroupedVectorEnv(VectorEnv):
             if process.is_alive():
                 process.terminate()
 
-    def _batch(self, observations: list[Any]) -> Any:
-        out = create_empty_array(self.single_observation_space, n=self.num_envs)
+    def _seeds(self, seed: int | Sequence[int | None] | None) -> list[int | None]:
+        if seed is None or isinstance(seed, int | np.integer):
+            return [None if seed is None else int(seed) + i for i in range(self.num_envs)]
+        seeds = list(seed)
+        if len(seeds) != self.num_envs:
+            raise EnvError(f"reset got {len(seeds)} seeds for {self.num_envs} envs")
+        return seeds
+
+    def _batch(self, observations: list[Any], n: int | None = None) -> Any:
+        out = create_empty_array(self.single_observation_space, n=n or self.num_envs)
         return concatenate(self.single_observation_space, observations, out)
 
     def _receive_all(self) -> list[Any]:
@@ -262,6 +373,15 @@ class GroupedVectorEnv(VectorEnv):
     def __del__(self) -> None:
         if not getattr(self, "closed", True):
             self.close()
+
+
+class _BatchInfo:
+    """``VectorEnv._add_info`` for a batch of ``num_envs`` rows (``recv``'s partial batches)."""
+
+    _add_info = VectorEnv._add_info
+
+    def __init__(self, num_envs: int) -> None:
+        self.num_envs = num_envs
 
 
 def make_grouped_vec(

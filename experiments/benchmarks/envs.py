@@ -9,13 +9,16 @@ In one run, for each registered ``MPGrammar/`` task:
   executor used are replayed from that copy on a scratch ``MjData``, timing only the
   ``mujoco.mj_step(model, data, nstep=5)`` calls (target <= 1.15);
 * **2-process speed-up**: physics steps per second of a 2-process vector env over the same
-  envs stepped in this process (``SyncVectorEnv``), both under the same feasible-random policy
-  (actions drawn uniformly from ``action_masks()``, seed 0: both do exactly the same physics,
-  which the benchmark checks), best of 3 alternating runs each (target >= 1.7 on 2 free
-  cores). With 2 envs the 2-process env is Gymnasium's ``AsyncVectorEnv`` (one env per
-  worker): primitives last 160-570 physics steps, so the worker with the shorter primitive
-  waits for the other at every step. With 4 and 8 envs it is ``envs.vector.GroupedVectorEnv``
-  (2 and 4 envs per worker), whose workers' loads even out.
+  envs stepped in this process (``SyncVectorEnv``), best of 3 alternating runs each (target
+  >= 1.7 on 2 free cores). Env ``i`` chooses uniformly among its feasible primitives with its
+  own generator (seed ``i``), so every run of the same envs does exactly the same physics
+  (checked). Three 2-process envs: Gymnasium's ``AsyncVectorEnv`` with 2 envs (one per worker:
+  primitives last 160-570 physics steps, so at every step the worker with the shorter one
+  waits for the other); ``envs.vector.GroupedVectorEnv`` with 8 envs (4 per worker) stepped
+  synchronously, whose workers' loads even out partly; and the same env collected
+  asynchronously with ``send``/``recv`` (EnvPool's scheme: the first 4 envs to finish are
+  returned, their next actions sent, while the workers go on with the others), where no
+  worker waits.
 
 Wall clock with ``time.perf_counter``; the load average is printed beside the table, since other
 processes on the machine share the cores. Run: ``python -m experiments.benchmarks.envs`` or
@@ -26,7 +29,6 @@ from __future__ import annotations
 
 import os
 import time
-from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -52,12 +54,8 @@ class Row:
     steps_per_s: float
     physics_steps_per_primitive: float
     step_over_raw: float
-    #: num_envs -> 2-process rate / 1-process rate for that many envs
-    speedups: dict[int, float]
-
-
-#: envs per vector env: 2 (one per worker, AsyncVectorEnv), then groups of 2 and 4 per worker
-GROUP_SIZES = (2, 4, 8)
+    #: column label of :data:`MODES` -> 2-process rate / 1-process rate of the same envs
+    speedups: dict[str, float]
 
 
 def _demonstrated_actions(env_id: str, n_primitives: int) -> list[tuple[int | None, int]]:
@@ -114,53 +112,101 @@ def _masked_random(mask: np.ndarray, rng: np.random.Generator) -> int:
 
 def vector_rate(vec: gym.vector.VectorEnv, n_steps: int) -> tuple[float, int]:
     """(physics steps per second, physics steps) of ``n_steps`` vector steps from
-    ``reset(seed=0)``, every env choosing uniformly among its feasible primitives (seed 0).
+    ``reset(seed=0)``; env ``i`` chooses uniformly among its feasible primitives with its own
+    generator (seed ``i``).
 
-    Every vector env built from the same env functions does exactly the same work here: same
-    seeds, same masks, hence the same actions and the same physics."""
-    rng = np.random.default_rng(0)
+    Every vector env of the same env functions does exactly the same work here (same seeds,
+    same masks, hence the same actions and the same physics), and so does :func:`async_rate`
+    with ``n_steps`` steps per env."""
+    rngs = [np.random.default_rng(i) for i in range(vec.num_envs)]
     _, info = vec.reset(seed=0)
     masks = info["action_mask"]
     physics = 0
     start = time.perf_counter()
     for _ in range(n_steps):
-        actions = np.array([_masked_random(mask, rng) for mask in masks])
+        actions = np.array(
+            [_masked_random(mask, rng) for mask, rng in zip(masks, rngs, strict=True)]
+        )
         _, _, _, _, info = vec.step(actions)
         masks = info["action_mask"]
         physics += int(np.sum(info.get("physics_steps", 0)))
     return physics / (time.perf_counter() - start), physics
 
 
-def _factories(env_id: str, num_envs: int) -> dict[str, Callable[[], gym.vector.VectorEnv]]:
+def async_rate(vec: GroupedVectorEnv, n_steps: int, batch_size: int) -> tuple[float, int]:
+    """As :func:`vector_rate`, collected asynchronously: ``recv`` the first ``batch_size`` envs
+    to finish, choose their actions, ``send`` them, until every env took ``n_steps`` steps."""
+    rngs = [np.random.default_rng(i) for i in range(vec.num_envs)]
+    steps = [0] * vec.num_envs
+    physics = 0
+    vec.async_reset(seed=0)
+    start = time.perf_counter()
+    while vec.num_pending:
+        _, _, _, _, info = vec.recv(min(batch_size, vec.num_pending))
+        physics += int(np.sum(info.get("physics_steps", 0)))
+        rows = [r for r, i in enumerate(info["env_id"]) if steps[i] < n_steps]
+        if rows:
+            ids = [int(info["env_id"][r]) for r in rows]
+            actions = [
+                _masked_random(info["action_mask"][r], rngs[i])
+                for r, i in zip(rows, ids, strict=True)
+            ]
+            vec.send(actions, ids)
+            for i in ids:
+                steps[i] += 1
+    return physics / (time.perf_counter() - start), physics
+
+
+#: The 2-process vector envs measured, as ``(column label, envs, how they are stepped)``.
+MODES = (
+    ("AsyncVectorEnv, 2 envs", 2, "gymnasium-async"),
+    ("GroupedVectorEnv step, 8 envs", 8, "grouped-step"),
+    ("GroupedVectorEnv send/recv, 8 envs", 8, "grouped-recv"),
+)
+
+
+def _measure(env_id: str, num_envs: int, mode: str, steps_per_env: int) -> tuple[float, int]:
     fns = [lambda: gym.make(env_id)] * num_envs
-    parallel: Callable[[], gym.vector.VectorEnv]
-    if num_envs == 2:  # one env per worker: Gymnasium's own AsyncVectorEnv
-        parallel = lambda: gym.vector.AsyncVectorEnv(fns)  # noqa: E731
+    vec: gym.vector.VectorEnv
+    if mode == "one-process":
+        vec = gym.vector.SyncVectorEnv(fns)
+    elif mode == "gymnasium-async":
+        vec = gym.vector.AsyncVectorEnv(fns)
     else:
-        parallel = lambda: GroupedVectorEnv(fns, num_workers=2)  # noqa: E731
-    return {"one": lambda: gym.vector.SyncVectorEnv(fns), "two": parallel}
+        vec = GroupedVectorEnv(fns, num_workers=2)
+    try:
+        if mode == "grouped-recv":
+            return async_rate(vec, steps_per_env, batch_size=num_envs // 2)  # type: ignore[arg-type]
+        return vector_rate(vec, steps_per_env)
+    finally:
+        vec.close()
 
 
-def speedup(env_id: str, num_envs: int, n_primitives: int, repeats: int) -> float:
-    """Best 2-process rate over best 1-process rate of ``repeats`` alternating runs, both
-    stepping ``num_envs`` envs for ``n_primitives`` primitives in all."""
-    rates: dict[str, list[float]] = {"one": [], "two": []}
-    work: set[int] = set()
+def speedups(env_id: str, n_primitives: int, repeats: int) -> dict[str, float]:
+    """For every mode of :data:`MODES`, its best rate over the best rate of the same envs
+    stepped in one process (``SyncVectorEnv``), of ``repeats`` alternating runs, each run
+    ``n_primitives`` primitives in all.
+
+    Raises:
+        RuntimeError: two runs of the same envs did different physics (an unfair comparison).
+    """
+    rates: dict[tuple[int, str], list[float]] = {}
+    work: dict[int, set[int]] = {}
+    runs = sorted({(n, "one-process") for _, n, _ in MODES} | {(n, m) for _, n, m in MODES})
     for _ in range(repeats):
-        for kind, make in _factories(env_id, num_envs).items():
-            vec = make()
-            try:
-                rate, physics = vector_rate(vec, n_primitives // num_envs)
-            finally:
-                vec.close()
-            rates[kind].append(rate)
-            work.add(physics)
-    if len(work) != 1:  # the comparison is only fair if both did the same physics
-        raise RuntimeError(f"{env_id}: runs did different work: {sorted(work)} physics steps")
-    return max(rates["two"]) / max(rates["one"])
+        for num_envs, mode in runs:
+            rate, physics = _measure(env_id, num_envs, mode, n_primitives // num_envs)
+            rates.setdefault((num_envs, mode), []).append(rate)
+            work.setdefault(num_envs, set()).add(physics)
+    for num_envs, seen in work.items():
+        if len(seen) != 1:
+            raise RuntimeError(f"{env_id}, {num_envs} envs: runs did different physics: {seen}")
+    return {
+        label: max(rates[(n, mode)]) / max(rates[(n, "one-process")]) for label, n, mode in MODES
+    }
 
 
-def run(n_primitives: int = 200, repeats: int = 3) -> list[Row]:
+def run(n_primitives: int = 200, vector_primitives: int = 960, repeats: int = 3) -> list[Row]:
     """One row per task; each speed-up is the best 2-process rate over the best 1-process rate
     of ``repeats`` alternating runs, the most stable figure on a shared machine."""
     rows = []
@@ -173,21 +219,21 @@ def run(n_primitives: int = 200, repeats: int = 3) -> list[Row]:
                 steps_per_s,
                 per_primitive,
                 ratio,
-                {n: speedup(env_id, n, 2 * n_primitives, repeats) for n in GROUP_SIZES},
+                speedups(env_id, vector_primitives, repeats),
             )
         )
     return rows
 
 
 def format_table(rows: list[Row]) -> str:
-    head = " | ".join(f"2 processes / 1, {n} envs" for n in GROUP_SIZES)
+    head = " | ".join(f"2 processes / 1: {label}" for label, _, _ in MODES)
     lines = [
         f"| env | primitives | env steps/s | physics steps/primitive | env.step / raw mj_step "
         f"| {head} |",
-        "|---|---|---|---|---|" + "---|" * len(GROUP_SIZES),
+        "|---|---|---|---|---|" + "---|" * len(MODES),
     ]
     for row in rows:
-        ratios = " | ".join(f"{row.speedups[n]:.2f}x" for n in GROUP_SIZES)
+        ratios = " | ".join(f"{row.speedups[label]:.2f}x" for label, _, _ in MODES)
         lines.append(
             f"| {row.env_id} | {row.primitives} | {row.steps_per_s:.1f} | "
             f"{row.physics_steps_per_primitive:.0f} | {row.step_over_raw:.3f} | {ratios} |"

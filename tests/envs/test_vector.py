@@ -136,3 +136,66 @@ def test_reset_rejects_a_wrong_number_of_seeds() -> None:
             vec.reset(seed=[1, 2, 3])
     finally:
         vec.close()
+
+
+def _per_env_actions(rngs: list[np.random.Generator], n_actions: int, env_ids: Any) -> np.ndarray:
+    return np.array([rngs[i].integers(n_actions) for i in env_ids])
+
+
+def test_async_send_recv_gives_each_env_the_trajectory_of_a_sync_run() -> None:
+    # Each env draws its actions from its own generator, so its trajectory cannot depend on the
+    # order in which the workers answer: it must equal the SyncVectorEnv's, env by env.
+    n_envs, steps = 5, 30
+    sync = gym.vector.SyncVectorEnv([_cartpole] * n_envs)
+    rngs = [np.random.default_rng(i) for i in range(n_envs)]
+    obs, _ = sync.reset(seed=7)
+    want: list[list[Any]] = [[(obs[i].tolist(), 0.0, False, False)] for i in range(n_envs)]
+    for _ in range(steps):
+        obs, reward, term, trunc, _ = sync.step(_per_env_actions(rngs, 2, range(n_envs)))
+        for i in range(n_envs):
+            want[i].append((obs[i].tolist(), reward[i], term[i], trunc[i]))
+    sync.close()
+
+    vec = GroupedVectorEnv([_cartpole] * n_envs, num_workers=2)
+    rngs = [np.random.default_rng(i) for i in range(n_envs)]
+    got: list[list[Any]] = [[] for _ in range(n_envs)]
+    orders = []
+    try:
+        vec.async_reset(seed=7)
+        while any(len(g) <= steps for g in got):
+            obs, reward, term, trunc, info = vec.recv(batch_size=min(2, vec.num_pending))
+            ids = info["env_id"]
+            orders.append(ids.tolist())
+            for row, i in enumerate(ids):
+                got[i].append((obs[row].tolist(), reward[row], term[row], trunc[row]))
+            more = [i for i in ids if len(got[i]) <= steps]
+            if more:
+                vec.send(_per_env_actions(rngs, 2, more), more)
+        assert vec.num_pending == 0
+    finally:
+        vec.close()
+    assert got == want
+    assert len(orders) >= n_envs * (steps + 1) // 2
+
+
+def test_async_misuse_is_refused() -> None:
+    vec = GroupedVectorEnv([_cartpole] * 3, num_workers=2)
+    try:
+        with pytest.raises(EnvError, match="requests in flight"):
+            vec.recv()
+        vec.async_reset(seed=0)
+        with pytest.raises(EnvError, match="already has a request"):
+            vec.send(np.array([0]), [1])
+        with pytest.raises(EnvError, match="pending"):
+            vec.step(np.zeros(3, dtype=np.int64))
+        with pytest.raises(EnvError, match="out of range"):
+            vec.recv(3)
+            vec.send(np.array([0]), [3])
+        vec.send(np.array([0, 1]), [0, 2])
+        _, _, _, _, info = vec.recv(2)
+        assert sorted(info["env_id"].tolist()) == [0, 2]
+        vec.send(np.array([1]), [1])
+        vec.recv(1)
+        vec.step(np.zeros(3, dtype=np.int64))  # nothing pending: the sync API works again
+    finally:
+        vec.close()

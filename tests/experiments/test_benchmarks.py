@@ -47,11 +47,19 @@ def test_env_benchmark_vector_envs_do_the_same_physics() -> None:
     for make in (lambda: gym.vector.SyncVectorEnv(fns), lambda: GroupedVectorEnv(fns, 2)):
         vec = make()
         try:
-            rate, physics = env_bench.vector_rate(vec, 2)
+            rate, physics = env_bench.vector_rate(vec, 3)
         finally:
             vec.close()
         assert rate > 0
         work.append(physics)
-    assert work[0] == work[1] > 4 * 100  # 8 primitives of 160-570 physics steps
-    row = env_bench.Row("X-v0", 8, 50.0, 350.0, 1.07, {2: 1.1, 4: 1.8, 8: 1.9})
+    vec = GroupedVectorEnv(fns, 2)
+    try:
+        work.append(env_bench.async_rate(vec, 3, batch_size=2)[1])
+    finally:
+        vec.close()
+    assert work[0] == work[1] == work[2] > 4 * 100  # 12 primitives of 0-570 physics steps
+    labels = [label for label, _, _ in env_bench.MODES]
+    row = env_bench.Row(
+        "X-v0", 8, 50.0, 350.0, 1.07, dict(zip(labels, (1.1, 1.8, 1.9), strict=True))
+    )
     assert "| 1.10x | 1.80x | 1.90x |" in env_bench.format_table([row])
