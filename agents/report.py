@@ -198,7 +198,8 @@ def write_report(
         f"\nBudget `{budget.name}`, seeds {seeds}, {budget.final_episodes} final evaluation "
         f"episodes per run; total wall-clock {wall_clock_s:.0f} s, CPU of all jobs "
         f"{sum(r.get('cpu_s', 0.0) for r in runs):.0f} s (longest job "
-        f"{max(r.get('cpu_s', 0.0) for r in runs):.0f} s).\n"
+        f"{max(r.get('cpu_s', 0.0) for r in runs):.0f} s). Success and its interval pool the "
+        "episodes of all seeds; the other columns are means per run over the seeds.\n"
     )
     for failure in failures:
         markdown += (
