@@ -229,7 +229,8 @@ def _write_csv(path: Path, fields: Sequence[str], rows: Sequence[dict[str, Any]]
 
 
 def plot_learning_curves(runs: Sequence[dict[str, Any]], path: Path) -> None:
-    """Success against env steps per task: PPO variants' mean over seeds; PCFG as a line."""
+    """Success against env steps per task: PPO variants' mean over seeds, with the range over
+    seeds shaded when there are several; the PCFG agent as a horizontal line."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -247,7 +248,15 @@ def plot_learning_curves(runs: Sequence[dict[str, Any]], path: Path) -> None:
                 for point in run["curve"]:
                     by_step.setdefault(point["env_steps"], []).append(point["success_rate"])
             xs = sorted(by_step)
-            axis.plot(xs, [statistics.fmean(by_step[x]) for x in xs], marker="o", label=agent)
+            seeds = len(group)
+            label = agent if seeds == 1 else f"{agent} (mean of {seeds} seeds, range shaded)"
+            (line,) = axis.plot(
+                xs, [statistics.fmean(by_step[x]) for x in xs], marker="o", label=label
+            )
+            if seeds > 1:
+                low = [min(by_step[x]) for x in xs]
+                high = [max(by_step[x]) for x in xs]
+                axis.fill_between(xs, low, high, color=line.get_color(), alpha=0.15, linewidth=0)
         for run in runs:
             if run["task"] == task and run["agent"] == "pcfg":
                 pcfg = [
