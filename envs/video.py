@@ -29,8 +29,9 @@ def save_video(frames: Sequence[NDArray[np.uint8]], path: str | Path, fps: float
 
     Args:
         frames: (height, width, 3) uint8 images, all the same size.
-        path: output file; its suffix chooses the format. MP4 needs the ``imageio-ffmpeg``
-            package.
+        path: output file; its suffix chooses the format. MP4 goes through the
+            ``imageio-ffmpeg`` package (a dependency); imageio resizes an odd frame side to
+            the next even one.
         fps: frames per second.
 
     Returns:
@@ -48,7 +49,8 @@ def save_video(frames: Sequence[NDArray[np.uint8]], path: str | Path, fps: float
     if suffix == ".gif":
         iio.imwrite(path, np.stack(frames), extension=".gif", duration=1000.0 / fps, loop=0)
     elif suffix == ".mp4":
-        iio.imwrite(path, np.stack(frames), extension=".mp4", fps=fps)
+        # H.264 in yuv420p needs even sides only; imageio's default (16) would resize 240x180.
+        iio.imwrite(path, np.stack(frames), extension=".mp4", fps=fps, macro_block_size=2)
     else:
         raise EnvError(f"{path}: unknown video format {suffix!r} (use .gif or .mp4)")
     return path

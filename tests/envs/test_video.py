@@ -67,3 +67,20 @@ def test_gymnasium_render_check(rendering_env: gym.Env, env_id: str) -> None:
         check_env(env.unwrapped)  # with its render check
     finally:
         env.close()
+
+
+def test_mp4_round_trip(tmp_path: Path) -> None:
+    """MP4 through imageio-ffmpeg (a dependency): the frames come back with their shape and,
+    up to compression, their content (a bright square moving right)."""
+    import imageio.v3 as iio
+
+    frames = []
+    for i in range(8):
+        frame = np.zeros((50, 64, 3), np.uint8)  # 50: even, not a multiple of 16
+        frame[16:32, 4 * i : 4 * i + 16] = 255
+        frames.append(frame)
+    path = save_video(frames, tmp_path / "moving.mp4", fps=4)
+    back = iio.imread(path)
+    assert back.shape == (8, 50, 64, 3)  # not resized
+    columns = [int(np.argmax(f.mean(axis=2)[24] > 128)) for f in back]  # middle row
+    assert columns == [4 * i for i in range(8)]
