@@ -9,7 +9,6 @@ masks for the maskable agents: SB3's plain ``EvalCallback`` would ignore them) r
 from __future__ import annotations
 
 import csv
-import importlib.util
 import time
 from collections.abc import Collection
 from dataclasses import dataclass
@@ -150,10 +149,6 @@ class _Progress(BaseCallback):
         self.bar.close()
 
 
-def tensorboard_available() -> bool:
-    return importlib.util.find_spec("tensorboard") is not None
-
-
 def train_gating(
     kind: str,
     env_id: str,
@@ -172,8 +167,8 @@ def train_gating(
     """Train a gating agent for ``steps`` env steps and save it.
 
     Writes ``out_dir/learning_curve.csv`` (appended at every evaluation), ``out_dir/agent/``
-    (the checkpoint at the end) and, when tensorboard is installed and ``tensorboard`` is set,
-    SB3's logs under ``out_dir/tensorboard``.
+    (the checkpoint at the end) and, when ``tensorboard`` is set, SB3's logs under
+    ``out_dir/tensorboard``.
 
     Args:
         kind: ``ppo``, ``maskable-ppo`` or ``grammar-ppo``.
@@ -186,7 +181,7 @@ def train_gating(
         eval_episodes: episodes per evaluation.
         language: the task's valid sequences, for the evaluation's coverage columns.
         progress_bar: show a tqdm progress bar over env steps.
-        tensorboard: write TensorBoard logs if tensorboard is installed.
+        tensorboard: write SB3's TensorBoard logs (the tensorboard package is a dependency).
         env_kwargs: passed to ``gym.make``.
         ppo_kwargs: overrides of :data:`agents.gating.DEFAULT_PPO_KWARGS`.
     """
@@ -195,7 +190,7 @@ def train_gating(
     out.mkdir(parents=True, exist_ok=True)
     counter = CostCounter(gym.make(env_id, **(env_kwargs or {})))
     train_env = DummyVecEnv([lambda: Monitor(wrap_for_kind(counter, kind, grammar))])
-    log_dir = str(out / "tensorboard") if tensorboard and tensorboard_available() else None
+    log_dir = str(out / "tensorboard") if tensorboard else None
     agent = make_gating_agent(kind, train_env, seed, grammar, log_dir, ppo_kwargs)
     started = time.perf_counter()
     run = _Run(

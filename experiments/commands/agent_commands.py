@@ -81,15 +81,13 @@ def _language(env_id: str) -> tuple[tuple[str, ...], ...]:
 
 def train_command(args: argparse.Namespace) -> int:
     import envs  # noqa: F401  (registers the MPGrammar IDs)
-    from agents.training import tensorboard_available, train_gating
+    from agents.training import train_gating
     from grammar.text import read_grammar
 
     if args.agent == "grammar-ppo" and not args.grammar:
         print("mpgrammar train: error: grammar-ppo needs --grammar FILE", file=sys.stderr)
         return 2
     grammar = read_grammar(args.grammar) if args.grammar else None
-    if not tensorboard_available():
-        print("mpgrammar train: tensorboard is not installed: no TensorBoard logs", file=sys.stderr)
     result = train_gating(
         args.agent,
         args.env,
