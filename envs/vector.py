@@ -179,6 +179,8 @@ class GroupedVectorEnv(VectorEnv):
             [i for i in range(self.num_envs) if i * num_workers // self.num_envs == w]
             for w in range(num_workers)
         ]
+        #: env id -> (its worker, its index in that worker's group)
+        self._slots = [(w, k) for w, group in enumerate(self._groups) for k in range(len(group))]
         ctx = mp.get_context(context)
         self._in_flight: set[int] = set()
         self._ready: list[tuple[int, Any]] = []
@@ -314,8 +316,8 @@ class GroupedVectorEnv(VectorEnv):
             raise EnvError(f"env id {env_id} out of range 0..{self.num_envs - 1}")
         if env_id in self._in_flight:
             raise EnvError(f"env {env_id} already has a request in flight: recv it first")
-        worker = env_id * self.num_workers // self.num_envs
-        self._conns[worker].send((command, (self._groups[worker].index(env_id), *data)))
+        worker, local = self._slots[env_id]
+        self._conns[worker].send((command, (local, *data)))
         self._in_flight.add(env_id)
 
     def _require_idle(self, what: str) -> None:
