@@ -223,16 +223,7 @@ class GroupedVectorEnv(VectorEnv):
         per_env = list(iterate(self.action_space, actions))
         for conn, group in zip(self._conns, self._groups, strict=True):
             conn.send(("step", [per_env[i] for i in group]))
-        results = self._receive_all()
-        observations, infos = [], {}
-        rewards = np.zeros(self.num_envs, dtype=np.float64)
-        terminations = np.zeros(self.num_envs, dtype=np.bool_)
-        truncations = np.zeros(self.num_envs, dtype=np.bool_)
-        for i, (obs, reward, terminated, truncated, info) in enumerate(results):
-            observations.append(obs)
-            rewards[i], terminations[i], truncations[i] = reward, terminated, truncated
-            infos = self._add_info(infos, info, i)
-        return self._batch(observations), rewards, terminations, truncations, infos
+        return self._batch_steps(self._receive_all())
 
     def call(self, name: str, *args: Any, **kwargs: Any) -> tuple[Any, ...]:
         """Call method ``name`` of every env (or read attribute ``name``); one value per env."""
@@ -301,15 +292,9 @@ class GroupedVectorEnv(VectorEnv):
                 self._in_flight.discard(env_id)
                 self._ready.append((env_id, result))
         batch, self._ready = self._ready[:batch_size], self._ready[batch_size:]
-        sizer = _BatchInfo(batch_size)
-        infos: dict[str, Any] = {}
-        for row, (env_id, (_, _, _, _, info)) in enumerate(batch):
-            infos = sizer._add_info(infos, {**info, "env_id": env_id}, row)
-        observations = self._batch([result[0] for _, result in batch], len(batch))
-        rewards = np.array([result[1] for _, result in batch], dtype=np.float64)
-        terminations = np.array([result[2] for _, result in batch], dtype=np.bool_)
-        truncations = np.array([result[3] for _, result in batch], dtype=np.bool_)
-        return observations, rewards, terminations, truncations, infos
+        return self._batch_steps(
+            [(obs, r, te, tr, {**info, "env_id": i}) for i, (obs, r, te, tr, info) in batch]
+        )
 
     def _send_one(self, env_id: int, command: str, data: tuple[Any, ...]) -> None:
         if not 0 <= env_id < self.num_envs:
@@ -350,9 +335,26 @@ class GroupedVectorEnv(VectorEnv):
             raise EnvError(f"reset got {len(seeds)} seeds for {self.num_envs} envs")
         return seeds
 
-    def _batch(self, observations: list[Any], n: int | None = None) -> Any:
-        out = create_empty_array(self.single_observation_space, n=n or self.num_envs)
+    def _batch(self, observations: list[Any]) -> Any:
+        out = create_empty_array(self.single_observation_space, n=len(observations))
         return concatenate(self.single_observation_space, observations, out)
+
+    def _batch_steps(
+        self, results: list[tuple[Any, float, bool, bool, dict[str, Any]]]
+    ) -> tuple[Any, np.ndarray, np.ndarray, np.ndarray, dict]:
+        """``(obs, reward, terminated, truncated, info)`` per env, batched over ``results``
+        (all envs for ``step``, a partial batch for ``recv``)."""
+        sizer = _BatchInfo(len(results))
+        infos: dict[str, Any] = {}
+        for row, (_, _, _, _, info) in enumerate(results):
+            infos = sizer._add_info(infos, info, row)
+        return (
+            self._batch([result[0] for result in results]),
+            np.array([result[1] for result in results], dtype=np.float64),
+            np.array([result[2] for result in results], dtype=np.bool_),
+            np.array([result[3] for result in results], dtype=np.bool_),
+            infos,
+        )
 
     def _receive_all(self) -> list[Any]:
         """The workers' answers, flattened in env order; raises on any worker's error."""
@@ -378,7 +380,7 @@ class GroupedVectorEnv(VectorEnv):
 
 
 class _BatchInfo:
-    """``VectorEnv._add_info`` for a batch of ``num_envs`` rows (``recv``'s partial batches)."""
+    """``VectorEnv._add_info`` for a batch of ``num_envs`` rows (all envs, or ``recv``'s part)."""
 
     _add_info = VectorEnv._add_info
 
