@@ -21,15 +21,20 @@ import os
 import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from agents.errors import AgentError
-from agents.tasks import TASKS, TaskSpec, get_task
-
-AGENTS = ("pcfg", "ppo", "maskable-ppo", "grammar-ppo")
-PPO_AGENTS = AGENTS[1:]
+from agents.registry import (
+    BuildRequest,
+    agent_names,
+    build_agent,
+    check_agent_names,
+    get_agent_kind,
+)
+from agents.report import write_report
+from envs.registry import ComparisonBudget, TaskSpec, get_task, make_env, task_names
 
 
 @dataclass(frozen=True, slots=True)
@@ -37,42 +42,39 @@ class Budget:
     """How much each run may spend.
 
     Attributes:
-        name: ``ci`` or ``full``.
-        ppo_steps: training env steps per PPO variant, by task name.
-        eval_every: env steps between learning-curve evaluations, by task name.
+        name: ``ci`` or ``full``; each task's PPO steps and curve spacing at this budget come
+            from the task (``TaskSpec.comparison``).
         curve_episodes: episodes per learning-curve evaluation.
         final_episodes: episodes of the final evaluation of every agent.
         seeds: default number of seeds.
         induction_iterations: MCMC iterations of the grammar induction.
+        ppo_steps: if set, the PPO steps of every task instead of the task's own (tests).
+        eval_every: if set, the curve spacing of every task instead of the task's own.
     """
 
     name: str
-    ppo_steps: dict[str, int]
-    eval_every: dict[str, int]
     curve_episodes: int
     final_episodes: int
     seeds: int
     induction_iterations: int = 400
+    ppo_steps: int | None = None
+    eval_every: int | None = None
+
+    def for_task(self, task: TaskSpec) -> ComparisonBudget:
+        """The task's PPO steps and curve spacing at this budget."""
+        if self.ppo_steps is not None and self.eval_every is not None:
+            return ComparisonBudget(self.ppo_steps, self.eval_every)
+        own = task.budget(self.name)
+        return ComparisonBudget(
+            self.ppo_steps if self.ppo_steps is not None else own.ppo_steps,
+            self.eval_every if self.eval_every is not None else own.eval_every,
+        )
 
 
 # ci: sized for <= 20 minutes on a 2-core machine (~40 ms per primitive step on one core).
 BUDGETS = {
-    "ci": Budget(
-        "ci",
-        ppo_steps={"tictactoe": 3072, "toolbox": 2048},
-        eval_every={"tictactoe": 512, "toolbox": 1024},
-        curve_episodes=10,
-        final_episodes=20,
-        seeds=1,
-    ),
-    "full": Budget(
-        "full",
-        ppo_steps={"tictactoe": 10_240, "toolbox": 20_480},
-        eval_every={"tictactoe": 512, "toolbox": 2048},
-        curve_episodes=20,
-        final_episodes=100,
-        seeds=3,
-    ),
+    "ci": Budget("ci", curve_episodes=10, final_episodes=20, seeds=1),
+    "full": Budget("full", curve_episodes=20, final_episodes=100, seeds=3),
 }
 
 
@@ -85,7 +87,7 @@ class Job:
     agent: str
     seed: int
     grammar_text: str
-    n_demos: int
+    demonstrations: tuple[tuple[str, ...], ...]
     induction_s: float
     language: tuple[tuple[str, ...], ...]
     ppo_steps: int
@@ -98,77 +100,61 @@ class Job:
 
 def run_job(job: Job) -> dict[str, Any]:
     """Obtain and evaluate one agent; the row of the per-run table plus its learning curve."""
-    import gymnasium as gym
-    import numpy as np
-
-    import envs  # noqa: F401  (registers the MPGrammar IDs in worker processes)
     from agents.evaluation import evaluate_agent
     from agents.gating import configure_torch
-    from agents.pcfg_policy import PCFGPolicy
-    from agents.training import EVAL_SEED_OFFSET, train_gating
-    from grammar.text import parse_grammar
+    from agents.training import EVAL_SEED_OFFSET
 
     configure_torch()
     cpu_started = time.process_time()
-    grammar = parse_grammar(job.grammar_text, f"<induced grammar {job.task} seed {job.seed}>")
-    env = gym.make(job.env_id, **job.env_kwargs)
+    kind = get_agent_kind(job.agent)
+    env = make_env(job.env_id, **job.env_kwargs)
     eval_seed = 2 * EVAL_SEED_OFFSET + 1000 * job.seed
-    run_dir = Path(job.out_dir) / "runs" / f"{job.task}-{job.agent}-seed{job.seed}"
-    curve: list[dict[str, float]] = []
-    steps_to_90: int | None = None
-    if job.agent == "pcfg":
-        policy = PCFGPolicy(
-            grammar, env.get_wrapper_attr("primitive_names"), rng=np.random.default_rng(job.seed)
-        )
-        policy.save(run_dir / "agent")
-        agent: Any = policy
-        env_steps = physics_steps = 0
-        wall_clock = job.induction_s
-        demos = job.n_demos
-    else:
-        trained = train_gating(
-            job.agent,
-            job.env_id,
-            job.ppo_steps,
-            job.seed,
-            run_dir,
-            grammar=grammar if job.agent == "grammar-ppo" else None,
-            eval_every=job.eval_every,
-            eval_episodes=job.curve_episodes,
-            language=job.language,
-            tensorboard=False,
-            env_kwargs=job.env_kwargs,
-        )
-        agent = trained.agent
-        env_steps, physics_steps = trained.env_steps, trained.physics_steps
-        wall_clock = trained.wall_clock_s
-        curve = list(trained.curve)
-        steps_to_90 = trained.steps_to_threshold
-        demos = job.n_demos if job.agent == "grammar-ppo" else 0
-    result = evaluate_agent(agent, env, job.final_episodes, eval_seed, language=job.language)
+    request = BuildRequest(
+        kind=job.agent,
+        env_id=job.env_id,
+        seed=job.seed,
+        out_dir=Path(job.out_dir) / "runs" / f"{job.task}-{job.agent}-seed{job.seed}",
+        primitive_names=tuple(env.get_wrapper_attr("primitive_names")),
+        demonstrations=job.demonstrations if kind.uses_demonstrations else (),
+        grammar_text=job.grammar_text if kind.uses_grammar else "",
+        induction_s=job.induction_s if kind.uses_grammar else 0.0,
+        ppo_steps=job.ppo_steps,
+        eval_every=job.eval_every,
+        curve_episodes=job.curve_episodes,
+        language=job.language,
+        env_kwargs=job.env_kwargs,
+    )
+    built = build_agent(request)
+    result = evaluate_agent(built.agent, env, job.final_episodes, eval_seed, language=job.language)
     env.close()
     return {
         "agent": job.agent,
         "task": job.task,
         "seed": job.seed,
-        "demonstrations": demos,
-        "env_steps": env_steps,
-        "physics_steps": physics_steps,
-        "wall_clock_s": wall_clock,
-        "steps_to_90": steps_to_90,
+        "demonstrations": built.demonstrations,
+        "env_steps": built.env_steps,
+        "physics_steps": built.physics_steps,
+        "wall_clock_s": built.wall_clock_s,
+        "steps_to_90": built.steps_to_90,
         "cpu_s": round(time.process_time() - cpu_started, 1),
-        "curve": curve,
+        "curve": list(built.curve),
         **{f"eval_{key}": value for key, value in result.to_dict().items()},
     }
 
 
-def induce_for_task(task: TaskSpec, seed: int, iterations: int) -> tuple[str, float]:
-    """The grammar induced from the task's demonstrations (text format) and the seconds taken."""
-    from agents.induction import induce_from_demonstrations
+def induce_for_task(
+    task: TaskSpec, demonstrations: Sequence[tuple[str, ...]], seed: int, iterations: int
+) -> tuple[str, float]:
+    """The grammar induced from the task's demonstrations (text format) and the seconds taken.
+
+    Merges are restricted by the ``can_follow`` relation of the task's shipped library.
+    """
+    from agents.induction import induce_from_demonstrations, library_follow_relation
     from grammar.text import format_grammar
 
     started = time.perf_counter()
-    grammar = induce_from_demonstrations(task.name, task.demonstrations(), seed, iterations)
+    relation = library_follow_relation(task.library_path)
+    grammar = induce_from_demonstrations(task.name, demonstrations, seed, iterations, relation)
     return format_grammar(grammar), time.perf_counter() - started
 
 
@@ -196,8 +182,12 @@ def build_jobs(
 ) -> list[Job]:
     jobs = []
     for task in tasks:
+        demonstrations = tuple(task.demonstration_sequences(task.n_demos))
+        task_budget = budget.for_task(task)
         for seed in seeds:
-            grammar_text, induction_s = induce_for_task(task, seed, budget.induction_iterations)
+            grammar_text, induction_s = induce_for_task(
+                task, demonstrations, seed, budget.induction_iterations
+            )
             progress(f"induced {task.name} grammar, seed {seed}, in {induction_s:.1f} s")
             grammar_dir = out_dir / "grammars"
             grammar_dir.mkdir(parents=True, exist_ok=True)
@@ -210,11 +200,11 @@ def build_jobs(
                         agent=agent,
                         seed=seed,
                         grammar_text=grammar_text,
-                        n_demos=task.n_demos,
+                        demonstrations=demonstrations,
                         induction_s=induction_s,
                         language=tuple(task.language),
-                        ppo_steps=budget.ppo_steps[task.name],
-                        eval_every=budget.eval_every[task.name],
+                        ppo_steps=task_budget.ppo_steps,
+                        eval_every=task_budget.eval_every,
                         curve_episodes=budget.curve_episodes,
                         final_episodes=budget.final_episodes,
                         out_dir=str(out_dir),
@@ -222,7 +212,10 @@ def build_jobs(
                     )
                 )
     # The longest jobs first, so that the pool is not left waiting on one straggler.
-    return sorted(jobs, key=lambda j: (j.agent == "pcfg", -j.ppo_steps * len(j.language[0])))
+    return sorted(
+        jobs,
+        key=lambda j: (not get_agent_kind(j.agent).trainable, -j.ppo_steps * len(j.language[0])),
+    )
 
 
 def run_jobs(
@@ -298,8 +291,8 @@ def compare(
     out_dir: str | Path = "results/compare",
     ray_address: str | None = None,
     workers: int | None = None,
-    tasks: Sequence[str] = tuple(TASKS),
-    agents: Sequence[str] = AGENTS,
+    tasks: Sequence[str] | None = None,
+    agents: Sequence[str] | None = None,
     task_specs: Sequence[TaskSpec] | None = None,
     progress: Callable[[str], None] = lambda message: None,
     env_kwargs: dict[str, Any] | None = None,
@@ -317,24 +310,21 @@ def compare(
         ray_address: run the jobs as Ray tasks on this cluster (``auto``, an address, or
             ``local`` for a fresh local Ray); None for the local process pool.
         workers: processes of the local pool; ``os.cpu_count()`` if None; 1 runs in-process.
-        tasks: task names (keys of ``agents.tasks.TASKS``).
-        agents: a subset of ``AGENTS``.
+        tasks: task names (``envs.registry``; default: every task).
+        agents: agent kinds (``agents.registry``; default: every kind).
         task_specs: explicit tasks instead of ``tasks`` (tests use symbolic envs).
         progress: called with one line per finished step.
         env_kwargs: passed to ``gym.make`` for every env.
     """
-    from agents.report import write_report
-
     if isinstance(budget, str) and budget not in BUDGETS:
         raise AgentError(f"unknown budget {budget!r} (choose from {', '.join(BUDGETS)})")
-    unknown = [a for a in agents if a not in AGENTS]
-    if unknown:
-        raise AgentError(f"unknown agent {unknown[0]!r} (choose from {', '.join(AGENTS)})")
+    agents = check_agent_names(agent_names() if agents is None else agents)
     started = time.perf_counter()
     spec = BUDGETS[budget] if isinstance(budget, str) else budget
-    specs = list(task_specs) if task_specs is not None else [get_task(t) for t in tasks]
     if task_specs is not None:
-        spec = _with_defaults(spec, specs)
+        specs = list(task_specs)
+    else:
+        specs = [get_task(t) for t in (task_names() if tasks is None else tasks)]
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     seed_list = list(range(seeds if seeds is not None else spec.seeds))
@@ -357,18 +347,3 @@ def compare(
         out_dir=out,
         wall_clock_s=time.perf_counter() - started,
     )
-
-
-def _with_defaults(budget: Budget, specs: Sequence[TaskSpec]) -> Budget:
-    """The budget extended to tasks it has no entry for (their values: the first task's)."""
-    first_steps = next(iter(budget.ppo_steps.values()))
-    first_every = next(iter(budget.eval_every.values()))
-    return replace(
-        budget,
-        ppo_steps={s.name: budget.ppo_steps.get(s.name, first_steps) for s in specs},
-        eval_every={s.name: budget.eval_every.get(s.name, first_every) for s in specs},
-    )
-
-
-def budget_summary(name: str) -> dict[str, Any]:
-    return asdict(BUDGETS[name])

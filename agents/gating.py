@@ -14,7 +14,6 @@ one save format: a directory with ``model.zip`` (SB3's), ``agent.json`` and, for
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -25,12 +24,15 @@ from sb3_contrib import MaskablePPO
 from stable_baselines3 import PPO
 from stable_baselines3.common.vec_env import VecEnv
 
-from agents.errors import AgentError, read_saved_metadata
+from agents.errors import AgentError
 from agents.grammar_mask import GrammarMaskWrapper
+from agents.registry import agent_names
+from agents.saved import read_metadata, write_metadata
 from grammar.model import Grammar
 from grammar.text import read_grammar, write_grammar
 
-KINDS = ("ppo", "maskable-ppo", "grammar-ppo")
+KINDS = agent_names(trainable=True)
+"""The PPO variants (the trainable kinds of ``agents.registry``)."""
 FORMAT = "mpgrammar.gating_agent"
 FORMAT_VERSION = 1
 DEFAULT_TORCH_THREADS = 1
@@ -108,11 +110,11 @@ class GatingAgent:
         directory = Path(path)
         directory.mkdir(parents=True, exist_ok=True)
         self.model.save(directory / "model.zip")
-        meta: dict[str, Any] = {"format": FORMAT, "version": FORMAT_VERSION, "agent": self.kind}
+        entries: dict[str, Any] = {}
         if self.grammar is not None:
             write_grammar(self.grammar, directory / "grammar.pcfg")
-            meta["grammar"] = "grammar.pcfg"
-        (directory / "agent.json").write_text(json.dumps(meta, indent=2) + "\n", encoding="utf-8")
+            entries["grammar"] = "grammar.pcfg"
+        write_metadata(directory, FORMAT, FORMAT_VERSION, self.kind, **entries)
 
     @classmethod
     def load(cls, path: str | Path, device: str = "cpu") -> GatingAgent:
@@ -122,8 +124,7 @@ class GatingAgent:
             AgentError: ``path/agent.json`` is missing or not a gating agent.
         """
         directory = Path(path)
-        meta_path = directory / "agent.json"
-        meta = read_saved_metadata(meta_path, "gating agent", FORMAT, FORMAT_VERSION)
+        meta = read_metadata(directory, "gating agent", FORMAT, FORMAT_VERSION)
         kind = check_kind(str(meta["agent"]))
         algorithm = PPO if kind == "ppo" else MaskablePPO
         model = algorithm.load(directory / "model.zip", device=device)
@@ -166,11 +167,6 @@ def make_gating_agent(
     return GatingAgent(kind, model, grammar if kind == "grammar-ppo" else None)
 
 
-def load_agent(path: str | Path) -> Any:
-    """A saved agent of any kind: a :class:`GatingAgent` or a PCFG policy directory."""
-    directory = Path(path)
-    if (directory / "policy.json").exists():
-        from agents.pcfg_policy import PCFGPolicy
-
-        return PCFGPolicy.load(directory)
-    return GatingAgent.load(directory)
+def load(path: Path, rng: Any = None) -> GatingAgent:
+    """The PPO kinds' loader (``agents.registry``); ``rng`` is unused (SB3 seeds itself)."""
+    return GatingAgent.load(path)

@@ -10,12 +10,14 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import replace
+from pathlib import Path
 
 from agents.errors import AgentError
 from grammar.induction import InductionSettings, induce
 from grammar.model import Grammar
 from grammar.operators import CanFollow
 from grammar.reproduce import EXPERIMENTS
+from primitives.library import PrimitiveLibrary
 
 
 def paper_settings(
@@ -44,12 +46,28 @@ def paper_settings(
 
 
 def induce_from_demonstrations(
-    task: str, demos: Sequence[Sequence[str]], seed: int, iterations: int = 400
+    task: str,
+    demos: Sequence[Sequence[str]],
+    seed: int,
+    iterations: int = 400,
+    can_follow: CanFollow | None = None,
 ) -> Grammar:
     """The best grammar of one MCMC chain with the paper's settings for ``task``.
+
+    Args:
+        can_follow: the merge continuity relation (``library_follow_relation``), or None.
 
     Raises:
         AgentError: no paper settings for ``task``.
     """
-    settings = paper_settings(task, seed, iterations)
+    settings = paper_settings(task, seed, iterations, can_follow)
     return induce([tuple(d) for d in demos], settings).grammar
+
+
+def library_follow_relation(path: str | Path) -> frozenset[tuple[str, str]]:
+    """The ``can_follow`` relation of the primitive library in ``path`` (for the merges).
+
+    Raises:
+        PrimitiveError: the file is missing or not a library.
+    """
+    return PrimitiveLibrary.load(path).follow_relation()

@@ -27,12 +27,12 @@ sentence from the grammar (deterministic: the greedy sentence, the most probable
 masks are ignored, which is the point of the open-loop baseline. A finished plan is followed by
 a new one.
 
-Save format: a directory holding ``grammar.pcfg`` (the grammar text format) and ``policy.json``.
+Save format: a directory holding ``grammar.pcfg`` (the grammar text format) and ``agent.json``
+(``agents.saved``).
 """
 
 from __future__ import annotations
 
-import json
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -41,11 +41,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from agents.errors import AgentError, read_saved_metadata
+from agents.errors import AgentError
 from agents.next_primitive import NextPrimitiveModel
+from agents.registry import BuildRequest, BuiltAgent
+from agents.saved import read_metadata, write_metadata
 from grammar.model import Grammar
 from grammar.sampling import sample
-from grammar.text import read_grammar, write_grammar
+from grammar.text import parse_grammar, read_grammar, write_grammar
 
 MODES = ("closed-loop", "open-loop")
 FORMAT = "mpgrammar.pcfg_policy"
@@ -225,31 +227,30 @@ class PCFGPolicy:
     # -- persistence --------------------------------------------------------------------------
 
     def save(self, path: str | Path) -> None:
-        """Write ``path/grammar.pcfg`` and ``path/policy.json`` (the directory is created)."""
+        """Write ``path/grammar.pcfg`` and ``path/agent.json`` (the directory is created)."""
         directory = Path(path)
         directory.mkdir(parents=True, exist_ok=True)
         write_grammar(self.grammar, directory / "grammar.pcfg")
-        meta = {
-            "format": FORMAT,
-            "version": FORMAT_VERSION,
-            "agent": "pcfg",
-            "grammar": "grammar.pcfg",
-            "primitive_names": list(self.primitive_names),
-            "use_masks": self.use_masks,
-            "mode": self.mode,
-        }
-        (directory / "policy.json").write_text(json.dumps(meta, indent=2) + "\n", encoding="utf-8")
+        write_metadata(
+            directory,
+            FORMAT,
+            FORMAT_VERSION,
+            "pcfg",
+            grammar="grammar.pcfg",
+            primitive_names=list(self.primitive_names),
+            use_masks=self.use_masks,
+            mode=self.mode,
+        )
 
     @classmethod
     def load(cls, path: str | Path, rng: np.random.Generator | None = None) -> PCFGPolicy:
         """Read a policy written by :meth:`save`.
 
         Raises:
-            AgentError: ``path/policy.json`` is missing or not a PCFG policy.
+            AgentError: ``path/agent.json`` is missing or not a PCFG policy.
         """
         directory = Path(path)
-        meta_path = directory / "policy.json"
-        meta = read_saved_metadata(meta_path, "PCFG policy", FORMAT, FORMAT_VERSION)
+        meta = read_metadata(directory, "PCFG policy", FORMAT, FORMAT_VERSION)
         return cls(
             read_grammar(directory / meta["grammar"]),
             meta["primitive_names"],
@@ -257,3 +258,21 @@ class PCFGPolicy:
             mode=str(meta["mode"]),
             rng=rng,
         )
+
+
+def build(request: BuildRequest) -> BuiltAgent:
+    """The ``pcfg`` agent kind (``agents.registry``): the policy of the induced grammar.
+
+    It takes no env step: its cost is the demonstrations and the induction's seconds.
+    """
+    grammar = parse_grammar(request.grammar_text, f"<induced grammar, seed {request.seed}>")
+    policy = PCFGPolicy(grammar, request.primitive_names, rng=np.random.default_rng(request.seed))
+    policy.save(request.out_dir / "agent")
+    return BuiltAgent(
+        policy, demonstrations=len(request.demonstrations), wall_clock_s=request.induction_s
+    )
+
+
+def load(path: Path, rng: np.random.Generator | None = None) -> PCFGPolicy:
+    """The ``pcfg`` agent kind's loader (``agents.registry``)."""
+    return PCFGPolicy.load(path, rng)

@@ -15,16 +15,14 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-import gymnasium as gym
-import mujoco
 import numpy as np
 
-import envs  # noqa: F401 - registers the MPGrammar/ tasks
 from agents.evaluation import EvaluationResult, evaluate_agent
 from agents.induction import paper_settings
 from agents.pcfg_policy import PCFGPolicy
-from agents.tasks import get_task
 from envs.recording import record_and_learn
+from envs.registry import get_task, make_env
+from envs.rendering import opengl_unavailable_reason
 from envs.video import record_episode, save_video
 from grammar.demos import read_demos
 from grammar.induction import induce
@@ -84,7 +82,7 @@ def run_main_job(
         log: receives one line per step (progress output).
 
     Raises:
-        AgentError: unknown task.
+        EnvError: unknown task.
         EnvError: a demonstration keeps failing in physics.
     """
     spec = get_task(task)
@@ -120,9 +118,9 @@ def run_main_job(
     )
 
     log(f"[3/4] the PCFG policy in {spec.env_id}: {episodes} episodes")
-    env = gym.make(spec.env_id, library_path=str(recorded.library_path))
+    env = make_env(spec.env_id, library_path=str(recorded.library_path))
     try:
-        names = env.unwrapped.primitive_names  # type: ignore[attr-defined]
+        names = env.unwrapped.primitive_names
         policy = PCFGPolicy(grammar, names, rng=np.random.default_rng(seed))
         evaluation = evaluate_agent(policy, env, episodes, seed=seed, language=spec.language)
     finally:
@@ -157,13 +155,10 @@ def _render_episode(
     env_id: str, library_path: Path, grammar: Grammar, seed: int, out: Path, task: str
 ) -> Path | None:
     """One episode of the policy's sentence as a GIF; None when MuJoCo cannot render here."""
-    env = gym.make(env_id, library_path=str(library_path), render_mode="rgb_array")
-    env.reset(seed=seed)
-    try:
-        env.render()
-    except (mujoco.FatalError, RuntimeError):  # no OpenGL context can be made on this machine
-        env.close()
+    # Probed in a child process: without a backend, GLFW aborts this process instead of raising.
+    if opengl_unavailable_reason() is not None:
         return None
+    env = make_env(env_id, library_path=str(library_path), render_mode="rgb_array")
     try:
         # The open-loop policy's choice: one sentence of the grammar, executed from reset.
         sentence = sample(grammar, np.random.default_rng(seed))

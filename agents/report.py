@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from agents.evaluation import wilson_interval
+from agents.registry import AGENT_KINDS
 
 TABLE_HEADER = (
     "agent",
@@ -48,12 +49,11 @@ CSV_FIELDS = (
 
 def aggregate(runs: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
     """One row per (agent, task), seeds pooled, in the order the pairs first appear sorted."""
-    from agents.compare import AGENTS
-
     groups: dict[tuple[str, str], list[dict[str, Any]]] = {}
     for run in runs:
         groups.setdefault((run["agent"], run["task"]), []).append(run)
-    order = sorted(groups, key=lambda key: (key[1], AGENTS.index(key[0])))
+    kinds = list(AGENT_KINDS)
+    order = sorted(groups, key=lambda key: (key[1], kinds.index(key[0])))
     rows = []
     for agent, task in order:
         group = groups[(agent, task)]
@@ -85,10 +85,10 @@ def aggregate(runs: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
 
 
 def thresholds(runs: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
-    """Env steps each PPO variant needed to reach 90% success, per task (seeds listed)."""
+    """Env steps each trainable agent needed to reach 90% success, per task (seeds listed)."""
     groups: dict[tuple[str, str], list[dict[str, Any]]] = {}
     for run in runs:
-        if run["agent"] != "pcfg":
+        if AGENT_KINDS[run["agent"]].trainable:
             groups.setdefault((run["agent"], run["task"]), []).append(run)
     rows = []
     for (agent, task), group in sorted(groups.items(), key=lambda item: (item[0][1], item[0][0])):
@@ -229,8 +229,9 @@ def _write_csv(path: Path, fields: Sequence[str], rows: Sequence[dict[str, Any]]
 
 
 def plot_learning_curves(runs: Sequence[dict[str, Any]], path: Path) -> None:
-    """Success against env steps per task: PPO variants' mean over seeds, with the range over
-    seeds shaded when there are several; the PCFG agent as a horizontal line."""
+    """Success against env steps per task: the trainable agents' mean over seeds, with the range
+    over seeds shaded when there are several; the agents that take no env step as horizontal
+    lines."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -239,7 +240,7 @@ def plot_learning_curves(runs: Sequence[dict[str, Any]], path: Path) -> None:
     tasks = sorted({r["task"] for r in runs})
     figure, axes = plt.subplots(1, len(tasks), figsize=(5.5 * len(tasks), 4), squeeze=False)
     for axis, task in zip(axes[0], tasks, strict=True):
-        for agent in ("ppo", "maskable-ppo", "grammar-ppo"):
+        for agent in (name for name, kind in AGENT_KINDS.items() if kind.trainable):
             group = [r for r in runs if r["task"] == task and r["agent"] == agent and r["curve"]]
             if not group:
                 continue
@@ -257,20 +258,15 @@ def plot_learning_curves(runs: Sequence[dict[str, Any]], path: Path) -> None:
                 low = [min(by_step[x]) for x in xs]
                 high = [max(by_step[x]) for x in xs]
                 axis.fill_between(xs, low, high, color=line.get_color(), alpha=0.15, linewidth=0)
-        for run in runs:
-            if run["task"] == task and run["agent"] == "pcfg":
-                pcfg = [
-                    r["eval_success_rate"]
-                    for r in runs
-                    if r["task"] == task and r["agent"] == "pcfg"
-                ]
+        for agent in (name for name, kind in AGENT_KINDS.items() if not kind.trainable):
+            finals = [r for r in runs if r["task"] == task and r["agent"] == agent]
+            if finals:
                 axis.axhline(
-                    statistics.fmean(pcfg),
-                    color="black",
+                    statistics.fmean(r["eval_success_rate"] for r in finals),
+                    color="black" if agent == "pcfg" else None,
                     linestyle="--",
-                    label=f"PCFG ({run['demonstrations']} demonstrations, 0 env steps)",
+                    label=f"{agent} ({finals[0]['demonstrations']} demonstrations, 0 env steps)",
                 )
-                break
         axis.set_title(task)
         axis.set_xlabel("env steps (primitives)")
         axis.set_ylabel("success rate")

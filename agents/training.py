@@ -22,7 +22,10 @@ from stable_baselines3.common.vec_env import DummyVecEnv
 
 from agents.evaluation import PHYSICS_STEPS_KEY, EvaluationResult, evaluate_agent
 from agents.gating import GatingAgent, configure_torch, make_gating_agent, wrap_for_kind
+from agents.registry import BuildRequest, BuiltAgent, get_agent_kind
+from envs.registry import make_env
 from grammar.model import Grammar
+from grammar.text import parse_grammar
 
 CURVE_FIELDS = (
     "env_steps",
@@ -188,14 +191,14 @@ def train_gating(
     configure_torch()
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    counter = CostCounter(gym.make(env_id, **(env_kwargs or {})))
+    counter = CostCounter(make_env(env_id, **(env_kwargs or {})))
     train_env = DummyVecEnv([lambda: Monitor(wrap_for_kind(counter, kind, grammar))])
     log_dir = str(out / "tensorboard") if tensorboard else None
     agent = make_gating_agent(kind, train_env, seed, grammar, log_dir, ppo_kwargs)
     started = time.perf_counter()
     run = _Run(
         agent=agent,
-        eval_env=gym.make(env_id, **(env_kwargs or {})),
+        eval_env=make_env(env_id, **(env_kwargs or {})),
         counter=counter,
         eval_every=eval_every,
         eval_episodes=eval_episodes,
@@ -222,4 +225,38 @@ def train_gating(
         wall_clock_s=wall_clock,
         steps_to_threshold=int(reached[0]) if reached else None,
         final=run.last,
+    )
+
+
+def build(request: BuildRequest) -> BuiltAgent:
+    """The PPO kinds (``agents.registry``): train for ``request.ppo_steps`` and save.
+
+    ``grammar-ppo`` masks with the grammar induced from the demonstrations, so it counts them;
+    plain and feasibility-masked PPO learn from the env alone.
+    """
+    kind = get_agent_kind(request.kind)
+    grammar = None
+    if kind.uses_grammar:
+        grammar = parse_grammar(request.grammar_text, f"<induced grammar, seed {request.seed}>")
+    trained = train_gating(
+        request.kind,
+        request.env_id,
+        request.ppo_steps,
+        request.seed,
+        request.out_dir,
+        grammar=grammar,
+        eval_every=request.eval_every,
+        eval_episodes=request.curve_episodes,
+        language=request.language,
+        tensorboard=False,
+        env_kwargs=dict(request.env_kwargs),
+    )
+    return BuiltAgent(
+        trained.agent,
+        demonstrations=len(request.demonstrations) if kind.uses_demonstrations else 0,
+        env_steps=trained.env_steps,
+        physics_steps=trained.physics_steps,
+        wall_clock_s=trained.wall_clock_s,
+        curve=trained.curve,
+        steps_to_90=trained.steps_to_threshold,
     )

@@ -1,21 +1,13 @@
 """MuJoCo scenes, the scripted demonstrator and the primitive-level Gymnasium tasks.
 
-``import envs`` registers the tasks below (namespace ``MPGrammar``). Entry points are strings,
-so importing this package loads neither MuJoCo nor a primitive library; ``gym.make`` does, and
+Shared mechanics live here (``base``, ``scenes``, ``executor``, ``ik``, ``demonstrator``,
+``recording``, ``rendering``, ``video``, ``vector``, ``logic``); each task is one folder
+(``tictactoe/``, ``toolbox/``) listed in ``envs.registry``. ``import envs`` registers every
+task's env (namespace ``MPGrammar``). Entry points are strings, so importing this package loads
+neither MuJoCo nor a primitive library; ``gym.make`` does, and
 ``gym.make("envs:MPGrammar/TicTacToeTurn-v0")`` imports this package itself.
 """
 
-from gymnasium.envs.registration import register
+from envs.registry import register_envs
 
-# Truncation (10 / 60 primitives) is the envs' own (``max_primitives``), not a TimeLimit wrapper.
-
-register(
-    id="MPGrammar/TicTacToeTurn-v0",
-    entry_point="envs.tictactoe_turn:TicTacToeTurnEnv",
-    max_episode_steps=None,
-)
-register(
-    id="MPGrammar/ToolboxAssembly-v0",
-    entry_point="envs.toolbox_assembly:ToolboxAssemblyEnv",
-    max_episode_steps=None,
-)
+register_envs()

@@ -3,10 +3,10 @@
 Like Gymnasium's ``MujocoEnv``, :class:`PrimitiveEnv` owns the physics (a scene of
 ``envs/scenes.py``) and the step/reset/render machinery; a task subclass fills in the hooks
 ``_get_obs``, ``_reward`` (named reward terms, summed into the step's reward and reported in
-``info["reward_terms"]``; it also sets the step's ``envs.tasks.Outcome``, from which the base
+``info["reward_terms"]``; it also sets the step's ``envs.logic.Outcome``, from which the base
 answers ``_is_success``, ``_is_terminated`` and ``_reason``) and ``_feasible``.
 
-The primitive library comes from a file shipped as package data (``envs/data/*_library.npz``,
+The primitive library comes from a file shipped as package data (``envs/<task>/data/library.npz``,
 learned from the scripted demonstrations of issue 4); it is loaded once per process
 (:func:`load_task_library`), so ``gym.make`` and vector-env workers start in well under a second.
 """
@@ -25,12 +25,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from envs.errors import EnvError
-from envs.scenes import make_scene
-from envs.tasks import Outcome
+from envs.logic import Outcome
+from envs.registry import get_task, make_scene
 from primitives.hand import GRIPPER_OPEN_M
 from primitives.library import PrimitiveLibrary
 
-DATA_DIR = Path(__file__).parent / "data"
 #: The arm is "at home" when the point between the fingers is this close to where it is in the
 #: home keyframe (a hand pose: the redundant joints may differ).
 HOME_RADIUS_M = 0.05
@@ -89,14 +88,16 @@ class PrimitiveEnv(gym.Env[NDArray[np.float64], np.int64]):
     Args:
         render_mode: ``None`` or ``"rgb_array"`` (MuJoCo's offscreen renderer).
         max_primitives: primitives after which the episode is truncated (task default if None).
-        library_path: primitive library file (default: the shipped ``envs/data`` file).
+        library_path: primitive library file (default: the task's shipped library).
         width: rendered image width, pixels.
         height: rendered image height, pixels.
         camera: name of the scene camera used by ``render``, or ``"closeup"`` for a free
             camera nearer to the task's objects.
     """
 
-    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 4}
+    metadata: dict[str, Any] = {"render_modes": ["rgb_array"], "render_fps": 4}  # noqa: RUF012
+    action_space: gym.spaces.Discrete
+    observation_space: gym.spaces.Box  # type: ignore[assignment]
     task: ClassVar[str] = ""
     primitive_order: ClassVar[tuple[str, ...]] = ()
     default_max_primitives: ClassVar[int] = 0
@@ -134,7 +135,7 @@ class PrimitiveEnv(gym.Env[NDArray[np.float64], np.int64]):
         }
         self.render_mode = render_mode
         self.max_primitives = max_primitives or self.default_max_primitives
-        path = library_path or str(DATA_DIR / f"{self.task}_library.npz")
+        path = library_path or str(get_task(self.task).library_path)
         self.library = load_task_library(path)
         missing = [name for name in self.primitive_order if name not in self.library]
         if missing:
@@ -179,7 +180,7 @@ class PrimitiveEnv(gym.Env[NDArray[np.float64], np.int64]):
         """Named reward terms of the primitive just executed; sets ``self._outcome``."""
         raise NotImplementedError
 
-    # The task's verdict on the step, from the outcome ``_reward`` set (``envs.tasks``).
+    # The task's verdict on the step, from the outcome ``_reward`` set (``envs.logic``).
     _outcome: Outcome
 
     def _is_success(self) -> bool:

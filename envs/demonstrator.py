@@ -20,6 +20,7 @@ from numpy.typing import NDArray
 from envs.errors import EnvError
 from envs.executor import arm_controls, gripper_controls, track
 from envs.ik import HAND_DOWN, DampedLeastSquaresIK
+from envs.registry import load_entry_point
 from envs.scenes import HAND_SITE, HOME_QPOS, Scene
 
 #: Height of the point between the fingers above an object's base when grasping: the fingertips
@@ -41,7 +42,7 @@ class ScriptedDemonstrator:
     """Demonstrates the primitives of a scene's task in physics and records them.
 
     Args:
-        scene: a reset ``TicTacToeScene`` or ``ToolboxScene``.
+        scene: a reset task scene; its ``demonstration`` names the task's scripted motions.
         rng: source of the via-point and timing noise.
         via_noise_m: standard deviation of the via-point noise (m).
         duration_jitter: relative half-width of the uniform jitter of segment durations.
@@ -59,7 +60,10 @@ class ScriptedDemonstrator:
         self.via_noise_m = via_noise_m
         self.duration_jitter = duration_jitter
         self.ik = DampedLeastSquaresIK(scene.model, HAND_SITE, scene.arm_dof_adr, HOME_QPOS)
-        self._motions: dict[str, Callable[[], NDArray]] = scene.demonstrated_motions(self)
+        if not scene.demonstration:
+            raise EnvError(f"{scene.task}: the scene names no scripted demonstration")
+        motions = load_entry_point(scene.demonstration)
+        self._motions: dict[str, Callable[[], NDArray]] = motions(scene, self)
 
     @property
     def primitive_names(self) -> tuple[str, ...]:

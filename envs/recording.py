@@ -19,27 +19,11 @@ from numpy.typing import NDArray
 
 from envs.demonstrator import ScriptedDemonstrator
 from envs.errors import EnvError
-from envs.scenes import TASKS, Scene, make_scene
+from envs.registry import get_task, make_scene
+from envs.scenes import Scene
+from grammar.demos import write_demos
 from primitives.library import PrimitiveLibrary, Segment
 
-_TURNS = [
-    (pick, "close", place, "open", "home")
-    for place in ("place_right", "place_left")
-    for pick in ("pick_far", "pick_near")
-]
-_BOARD = ("take_board", "close_board", "give_board", "open_board", "home")
-_SCREW = ("take_screw", "close_screw", "give_screw", "open_screw", "home")
-_ORDERS = ("BSBSBSBS", "SBSBSBSB", "BBSBSBSS")
-
-#: The demonstrated primitive sequences of each task (paper Section V): the four tic-tac-toe
-#: turns and the three toolbox hand-over orders.
-TASK_SEQUENCES: dict[str, tuple[tuple[str, ...], ...]] = {
-    "tictactoe": tuple(_TURNS),
-    "toolbox": tuple(
-        tuple(p for letter in order for p in (_BOARD if letter == "B" else _SCREW))
-        for order in _ORDERS
-    ),
-}
 _FILE_VERSION = 1
 
 
@@ -100,7 +84,8 @@ def record_demonstrations(
     progress: Callable[[int, int, tuple[str, ...]], None] | None = None,
     max_attempts_per_demo: int = 5,
 ) -> list[Demonstration]:
-    """Record ``n_demos`` successful demonstrations of ``task``, cycling through its sequences.
+    """Record ``n_demos`` successful demonstrations of ``task``, cycling through its
+    demonstrated sequences (``TaskSpec.demonstrations``).
 
     A demonstration that fails in physics (a slipped grasp) is discarded and redone with fresh
     noise, as a teacher would redo it.
@@ -108,18 +93,15 @@ def record_demonstrations(
     Raises:
         EnvError: unknown task, bad ``n_demos`` or ``seed``, or a demonstration keeps failing.
     """
-    if task not in TASKS:
-        raise EnvError(f"unknown task {task!r} (choose from {', '.join(TASKS)})")
+    spec = get_task(task)
     if n_demos < 1:
-        raise EnvError(f"--n must be at least 1, got {n_demos}")
+        raise EnvError(f"the number of demonstrations must be at least 1, got {n_demos}")
     if seed < 0:
-        raise EnvError(f"--seed must be a non-negative integer, got {seed}")
+        raise EnvError(f"the seed must be a non-negative integer, got {seed}")
     rng = np.random.default_rng(seed)
     scene = make_scene(task)
-    sequences = TASK_SEQUENCES[task]
     demos = []
-    for i in range(n_demos):
-        sequence = sequences[i % len(sequences)]
+    for i, sequence in enumerate(spec.demonstration_sequences(n_demos)):
         for _ in range(max_attempts_per_demo):
             demo, success = record_demonstration(scene, sequence, rng)
             if success:
@@ -235,10 +217,8 @@ def record_and_learn(
     out.mkdir(parents=True, exist_ok=True)  # before recording: a bad --out fails at once
     demos = record_demonstrations(task, n_demos, seed, progress)
     demos_path = out / f"{task}.demos"
-    header = f"# {n_demos} scripted {task} demonstrations in MuJoCo (seed {seed})\n"
-    demos_path.write_text(
-        header + "".join(" ".join(d.labels) + "\n" for d in demos), encoding="utf-8"
-    )
+    comment = f"{n_demos} scripted {task} demonstrations in MuJoCo (seed {seed})"
+    write_demos(demos_path, (d.labels for d in demos), comment)
     trajectories_path = out / f"{task}_trajectories.npz"
     save_trajectories(trajectories_path, task, demos)
     library = fit_library(demos)

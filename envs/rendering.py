@@ -18,7 +18,8 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from envs.scenes import Scene, make_scene
+from envs.registry import make_scene
+from envs.scenes import Scene
 
 # Renders one frame of an empty model (a bare GLContext "succeeds" under GLFW without a display).
 _PROBE = (

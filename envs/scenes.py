@@ -1,10 +1,14 @@
-"""The MuJoCo scenes of both tasks on the Franka Panda, and the robot-facing part of a scene.
+"""The base of the tasks' MuJoCo scenes on the Franka Panda: model loading and the robot's state.
+
+Each task's scene (``envs/<task>/scene.py``) subclasses :class:`Scene` and names its MJCF file
+(``envs/<task>/<task>.xml``), which includes the shared robot and table of ``envs/assets/``.
 
 Model loading: the Panda's MJCF and meshes come from the installed gymnasium-robotics package
 (``gymnasium_robotics/envs/assets/kitchen_franka/franka_assets``). Its ``assets.xml`` names the
-mesh directory relative to the main model file, so :func:`load_model` copies our own MJCF
-(``envs/assets/*.xml``) into a temporary directory beside a symlink to the package's
-``franka_assets`` and compiles it there; nothing of the package is copied into this repository.
+mesh directory relative to the main model file, so :func:`load_model` copies the task's MJCF and
+the shared ones (``envs/assets/*.xml``) into a temporary directory beside a symlink to the
+package's ``franka_assets`` and compiles it there; nothing of the package is copied into this
+repository.
 
 Changes made to the packaged robot with ``mujoco.MjSpec`` (why in brackets):
 
@@ -28,14 +32,13 @@ A primitive lasts 1.4 s on average: about 350 physics steps (70 control updates)
 
 from __future__ import annotations
 
+import copy
 import functools
 import importlib.util
 import os
 import shutil
 import tempfile
-from collections.abc import Callable
 from pathlib import Path
-from typing import Any
 
 import mujoco
 import numpy as np
@@ -44,8 +47,6 @@ from numpy.typing import NDArray
 from envs.errors import EnvError
 
 ASSETS_DIR = Path(__file__).parent / "assets"
-SCENE_FILES = {"tictactoe": "tictactoe.xml", "toolbox": "toolbox.xml"}
-TASKS = tuple(SCENE_FILES)
 
 ARM_JOINTS = tuple(f"robot:panda0_joint{i}" for i in range(1, 8))
 FINGER_JOINTS = ("robot:panda0_finger_joint1", "robot:panda0_finger_joint2")
@@ -73,14 +74,15 @@ def franka_assets_dir() -> Path:
 
 
 @functools.cache
-def _compiled_model(task: str) -> mujoco.MjModel:
-    if task not in SCENE_FILES:
-        raise EnvError(f"unknown task {task!r} (choose from {', '.join(TASKS)})")
+def _compiled_model(mjcf: Path) -> mujoco.MjModel:
+    if not mjcf.is_file():
+        raise EnvError(f"{mjcf}: scene MJCF file not found")
     with tempfile.TemporaryDirectory(prefix="mpgrammar_scene_") as tmp:
         os.symlink(franka_assets_dir(), Path(tmp) / "franka_assets")
         for xml in ASSETS_DIR.glob("*.xml"):
             shutil.copy(xml, tmp)
-        spec = mujoco.MjSpec.from_file(str(Path(tmp) / SCENE_FILES[task]))
+        shutil.copy(mjcf, tmp)
+        spec = mujoco.MjSpec.from_file(str(Path(tmp) / mjcf.name))
         _adapt_robot(spec)
         return spec.compile()
 
@@ -117,17 +119,16 @@ def _adapt_robot(spec: mujoco.MjSpec) -> None:
         spec.joint(name).armature = _ARMATURE
 
 
-def load_model(task: str) -> mujoco.MjModel:
-    """A fresh copy of the compiled scene of ``task`` ("tictactoe" or "toolbox").
+def load_model(mjcf: str | Path) -> mujoco.MjModel:
+    """A fresh copy of the compiled scene ``mjcf`` (a task's MJCF file, e.g.
+    ``envs/tictactoe/tictactoe.xml``), with the shared robot and table beside it.
 
     The scene is compiled once per process; each call returns an independent copy.
 
     Raises:
-        EnvError: unknown task, or the gymnasium-robotics assets are missing.
+        EnvError: the file is missing, or the gymnasium-robotics assets are missing.
     """
-    import copy
-
-    return copy.deepcopy(_compiled_model(task))
+    return copy.deepcopy(_compiled_model(Path(mjcf).resolve()))
 
 
 def _ids(model: mujoco.MjModel, kind: mujoco.mjtObj, names: tuple[str, ...]) -> NDArray:
@@ -141,20 +142,24 @@ class Scene:
     positions (rad) and the commanded gripper opening (m, the sum of the two finger targets,
     0 closed to 0.08 open).
 
-    Subclasses name their movable ``objects``, place them in ``_reset_objects`` and implement
-    the task's hooks ``after_primitive`` (called by the executor after every primitive),
-    ``is_success``, and, for the scripted demonstrator, ``demonstrated_motions`` and
-    ``half_height``.
+    Subclasses name their MJCF file (``mjcf``) and their movable ``objects``, place them in
+    ``_reset_objects`` and implement the task's hooks ``after_primitive`` (called by the
+    executor after every primitive), ``is_success``, and, for the scripted demonstrator,
+    ``half_height``; ``demonstration`` names the task's scripted motions.
 
     Args:
         object_jitter_m: half-width of the uniform jitter of object positions at reset.
     """
 
     task = ""
+    mjcf: Path = Path()
+    #: ``module:function`` of the task's scripted demonstration: ``(scene, demonstrator) ->
+    #: {primitive name: () -> control rows}`` (``envs/<task>/demonstration.py``).
+    demonstration = ""
     objects: tuple[str, ...] = ()
 
     def __init__(self, object_jitter_m: float = 0.01) -> None:
-        self.model = load_model(self.task)
+        self.model = load_model(self.mjcf)
         self.data = mujoco.MjData(self.model)
         self.object_jitter_m = object_jitter_m
         m = self.model
@@ -265,25 +270,3 @@ class Scene:
     def half_height(self, kind: str) -> float:
         """Half the height of an object of ``kind`` (for grasp poses)."""
         raise NotImplementedError
-
-    def demonstrated_motions(self, demo: Any) -> dict[str, Callable[[], NDArray[np.float64]]]:
-        """Primitive name -> the scripted motion (control rows) of ``demo``, a
-        ``envs.demonstrator.ScriptedDemonstrator``."""
-        raise NotImplementedError
-
-
-def make_scene(task: str, object_jitter_m: float = 0.01) -> Scene:
-    """The scene object of ``task`` ("tictactoe" or "toolbox").
-
-    Raises:
-        EnvError: unknown task.
-    """
-    if task == "tictactoe":
-        from envs.tictactoe_scene import TicTacToeScene
-
-        return TicTacToeScene(object_jitter_m)
-    if task == "toolbox":
-        from envs.toolbox_scene import ToolboxScene
-
-        return ToolboxScene(object_jitter_m)
-    raise EnvError(f"unknown task {task!r} (choose from {', '.join(TASKS)})")

@@ -14,8 +14,9 @@ with the others. ``mpgrammar bench envs`` measures both against one process.
 
 The semantics are those of ``gymnasium.vector.SyncVectorEnv`` with the same envs (the tests
 compare the two step by step): batched observations, rewards, terminations, truncations; infos
-batched with ``_key`` masks by ``VectorEnv._add_info``; autoreset ``NEXT_STEP`` (the default),
-``SAME_STEP`` or ``DISABLED``; ``reset(seed=s)`` seeds env ``i`` with ``s + i``.
+batched with ``_key`` masks by :func:`add_info` (Gymnasium's convention); autoreset
+``NEXT_STEP`` (the default), ``SAME_STEP`` or ``DISABLED``; ``reset(seed=s)`` seeds env ``i``
+with ``s + i``.
 
 Example::
 
@@ -40,7 +41,7 @@ import multiprocessing as mp
 import traceback
 from collections.abc import Callable, Sequence
 from multiprocessing.connection import Connection, wait
-from typing import Any
+from typing import Any, cast
 
 import cloudpickle
 import gymnasium as gym
@@ -68,13 +69,13 @@ def _worker(conn: Connection, payload: bytes, autoreset: str) -> None:
             try:
                 if command == "reset":
                     seeds, options = data
-                    results = [
+                    results: list[Any] = [
                         e.reset(seed=s, options=options) for e, s in zip(envs, seeds, strict=True)
                     ]
                     pending_reset = [False] * len(envs)
                     conn.send((True, results))
                 elif command == "step":
-                    results = []
+                    results = []  # (obs, reward, terminated, truncated, info) per env
                     for i, (env, action) in enumerate(zip(envs, data, strict=True)):
                         result, pending_reset[i] = _step_one(
                             env, action, pending_reset[i], autoreset
@@ -181,7 +182,8 @@ class GroupedVectorEnv(VectorEnv):
         ]
         #: env id -> (its worker, its index in that worker's group)
         self._slots = [(w, k) for w, group in enumerate(self._groups) for k in range(len(group))]
-        ctx = mp.get_context(context)
+        # typeshed types get_context of a non-literal name as a BaseContext without Process.
+        ctx: Any = mp.get_context(context)
         self._in_flight: set[int] = set()
         self._ready: list[tuple[int, Any]] = []
         self.closed = False
@@ -211,10 +213,11 @@ class GroupedVectorEnv(VectorEnv):
         for conn, group in zip(self._conns, self._groups, strict=True):
             conn.send(("reset", ([seeds[i] for i in group], options)))
         results = self._receive_all()
-        observations, infos = [], {}
+        observations: list[Any] = []
+        infos: dict[str, Any] = {}
         for i, (obs, info) in enumerate(results):
             observations.append(obs)
-            infos = self._add_info(infos, info, i)
+            add_info(infos, info, i, self.num_envs)
         return self._batch(observations), infos
 
     def step(self, actions: Any) -> tuple[Any, np.ndarray, np.ndarray, np.ndarray, dict]:
@@ -281,7 +284,8 @@ class GroupedVectorEnv(VectorEnv):
                 "in flight: send actions (or async_reset) first"
             )
         while len(self._ready) < batch_size:
-            for conn in wait(self._conns):
+            ready = cast(list[Connection], wait(self._conns))
+            for conn in ready:
                 worker = self._conns.index(conn)
                 ok, value = conn.recv()
                 if not ok:
@@ -336,7 +340,7 @@ class GroupedVectorEnv(VectorEnv):
         return seeds
 
     def _batch(self, observations: list[Any]) -> Any:
-        out = create_empty_array(self.single_observation_space, n=len(observations))
+        out: Any = create_empty_array(self.single_observation_space, n=len(observations))
         return concatenate(self.single_observation_space, observations, out)
 
     def _batch_steps(
@@ -344,10 +348,9 @@ class GroupedVectorEnv(VectorEnv):
     ) -> tuple[Any, np.ndarray, np.ndarray, np.ndarray, dict]:
         """``(obs, reward, terminated, truncated, info)`` per env, batched over ``results``
         (all envs for ``step``, a partial batch for ``recv``)."""
-        sizer = _BatchInfo(len(results))
         infos: dict[str, Any] = {}
         for row, (_, _, _, _, info) in enumerate(results):
-            infos = sizer._add_info(infos, info, row)
+            add_info(infos, info, row, len(results))
         return (
             self._batch([result[0] for result in results]),
             np.array([result[1] for result in results], dtype=np.float64),
@@ -379,13 +382,44 @@ class GroupedVectorEnv(VectorEnv):
             self.close()
 
 
-class _BatchInfo:
-    """``VectorEnv._add_info`` for a batch of ``num_envs`` rows (all envs, or ``recv``'s part)."""
+def add_info(
+    vector_infos: dict[str, Any], env_info: dict[str, Any], index: int, num_envs: int
+) -> dict[str, Any]:
+    """Add one env's ``info`` to the batched infos of ``num_envs`` envs, in Gymnasium's convention.
 
-    _add_info = VectorEnv._add_info
+    The arrays and ``_key`` masks are those of Gymnasium's vector envs (``SyncVectorEnv``): a
+    number becomes an array of its type, an ndarray a stacked array, anything else an object
+    array; ``final_obs`` an object array; a dict is batched key by key; ``_key[index]`` marks the
+    envs that reported ``key``. (Gymnasium keeps this in a private method of ``VectorEnv``.)
 
-    def __init__(self, num_envs: int) -> None:
-        self.num_envs = num_envs
+    Returns:
+        ``vector_infos``, updated in place.
+    """
+    for key, value in env_info.items():
+        array: Any
+        if key == "final_obs":
+            array = vector_infos.get(key)
+            if array is None:
+                array = np.full(num_envs, fill_value=None, dtype=object)
+            array[index] = value
+        elif isinstance(value, dict):
+            array = add_info(vector_infos.get(key, {}), value, index, num_envs)
+        else:
+            array = vector_infos.get(key)
+            if array is None:
+                if type(value) in (int, float, bool) or isinstance(value, np.number):
+                    array = np.zeros(num_envs, dtype=type(value))
+                elif isinstance(value, np.ndarray):
+                    array = np.zeros((num_envs, *value.shape), dtype=value.dtype)
+                else:
+                    array = np.full(num_envs, fill_value=None, dtype=object)
+            array[index] = value
+        mask = vector_infos.get(f"_{key}")
+        if mask is None:
+            mask = np.zeros(num_envs, dtype=np.bool_)
+        mask[index] = True
+        vector_infos[key], vector_infos[f"_{key}"] = array, mask
+    return vector_infos
 
 
 def make_grouped_vec(

@@ -162,15 +162,14 @@ def save_episode_video(
 
     The README's GIFs were made with (``MUJOCO_GL=osmesa`` on a headless machine)::
 
-        python -c "from envs.video import save_episode_video as s; from envs.recording import \\
-            TASK_SEQUENCES as t; \\
-            s('MPGrammar/TicTacToeTurn-v0', t['tictactoe'][3], 'docs/tictactoe_turn.gif'); \\
-            s('MPGrammar/ToolboxAssembly-v0', t['toolbox'][0], 'docs/toolbox_assembly.gif', \\
-              frames_per_primitive=1, fps=8)"
+        python -c "from envs.video import save_episode_video as s; from envs.registry import \\
+            get_task as t; \\
+            s('MPGrammar/TicTacToeTurn-v0', t('tictactoe').demonstrations[3], \\
+              'docs/tictactoe_turn.gif'); \\
+            s('MPGrammar/ToolboxAssembly-v0', t('toolbox').demonstrations[0], \\
+              'docs/toolbox_assembly.gif', frames_per_primitive=1, fps=8)"
     """
     import gymnasium as gym
-
-    import envs  # noqa: F401 - registers the MPGrammar IDs
 
     env = gym.make(env_id, render_mode="rgb_array", width=width, height=height, camera=camera)
     try:

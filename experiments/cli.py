@@ -2,17 +2,19 @@
 
 Each subcommand lives in its own module under ``experiments/commands/`` with a
 ``register(subparsers)`` function that adds its parser and sets ``handler`` to a function
-``(args) -> int``. A user's mistake (a project exception or a missing file) becomes one line on
-stderr and exit status 2, never a traceback.
+``(args) -> int``. A user's mistake (any ``mpgrammar.errors.MPGrammarError``, which every
+package's own error derives from, or an ``OSError`` of a file) becomes one line on stderr and
+exit status 2, never a traceback: caught here, in one place.
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib
-import importlib.util
 import sys
 from collections.abc import Sequence
+
+from mpgrammar.errors import MPGrammarError
 
 # One line per subcommand module; the order is the order of ``mpgrammar --help``.
 COMMAND_MODULES = [
@@ -23,18 +25,6 @@ COMMAND_MODULES = [
     "experiments.commands.agent_commands",
     "experiments.commands.bench_commands",
 ]
-
-
-def user_errors() -> tuple[type[BaseException], ...]:
-    """The exception types that mean "the user's input is at fault"."""
-    from grammar.errors import GrammarError
-
-    errors: list[type[BaseException]] = [GrammarError, OSError]
-    # Imported lazily so that the grammar commands start without loading MuJoCo.
-    for module, name in [("primitives.errors", "PrimitiveError"), ("envs.errors", "EnvError")]:
-        if importlib.util.find_spec(module) is not None:
-            errors.append(getattr(importlib.import_module(module), name))
-    return tuple(errors)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -53,7 +43,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return int(args.handler(args) or 0)
-    except user_errors() as error:
+    except (MPGrammarError, OSError) as error:
         print(f"mpgrammar {args.command}: error: {error}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

@@ -76,6 +76,12 @@ def read_numbered_demos(path: str | Path) -> list[tuple[int, Demonstration]]:
     return parse_numbered_demos(text, str(path))
 
 
-def format_demos(demos: Iterable[Iterable[str]]) -> str:
-    """Demonstrations in the DEMOS format."""
-    return "".join(" ".join(demo) + "\n" for demo in demos)
+def format_demos(demos: Iterable[Iterable[str]], comment: str = "") -> str:
+    """Demonstrations in the DEMOS format, after an optional ``# comment`` line."""
+    header = f"# {comment}\n" if comment else ""
+    return header + "".join(" ".join(demo) + "\n" for demo in demos)
+
+
+def write_demos(path: str | Path, demos: Iterable[Iterable[str]], comment: str = "") -> None:
+    """Write a DEMOS file (:func:`format_demos`) that :func:`read_demos` reads back."""
+    Path(path).write_text(format_demos(demos, comment), encoding="utf-8")

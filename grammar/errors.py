@@ -1,7 +1,9 @@
 """The exception a user sees when a grammar, a sequence or a demonstration file is at fault."""
 
+from mpgrammar.errors import MPGrammarError
 
-class GrammarError(ValueError):
+
+class GrammarError(MPGrammarError):
     """Bad grammar input: the message names the file, line, rule or symbol at fault.
 
     Args:

@@ -192,9 +192,13 @@ class Grammar:
         return hash((self.start, self._key))
 
     def __str__(self) -> str:
-        from grammar.text import format_grammar
-
-        return format_grammar(self)
+        """The grammar in the text format (``grammar.text``), one line per nonterminal, exact
+        probabilities: ``MOVE -> pick_near TO [0.4] | pick_far TO [0.6]``."""
+        lines = []
+        for lhs, productions in self.rules().items():
+            alternatives = " | ".join(f"{' '.join(p.rhs)} [{p.prob!r}]" for p in productions)
+            lines.append(f"{lhs} -> {alternatives}")
+        return "\n".join(lines) + "\n"
 
     def __repr__(self) -> str:
         return f"Grammar({len(self._by_lhs)} rules, {len(self.productions)} productions)"

@@ -125,12 +125,9 @@ def _resolve_probabilities(
 
 
 def format_grammar(grammar: Grammar) -> str:
-    """The grammar in the text format, one line per nonterminal, exact probabilities."""
-    lines = []
-    for lhs, productions in grammar.rules().items():
-        alternatives = " | ".join(f"{' '.join(p.rhs)} [{p.prob!r}]" for p in productions)
-        lines.append(f"{lhs} -> {alternatives}")
-    return "\n".join(lines) + "\n"
+    """The grammar in the text format, one line per nonterminal, exact probabilities (the
+    grammar's ``str``, which :func:`parse_grammar` reads back)."""
+    return str(grammar)
 
 
 def pretty(grammar: Grammar, digits: int = 2) -> str:

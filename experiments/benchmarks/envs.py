@@ -30,21 +30,15 @@ from __future__ import annotations
 import os
 import time
 from dataclasses import dataclass
-from pathlib import Path
+from typing import cast
 
 import gymnasium as gym
 import mujoco
 import numpy as np
 
-import envs  # noqa: F401 - registers the MPGrammar IDs
+from envs.base import PrimitiveEnv
+from envs.registry import task_for_env, tasks
 from envs.vector import GroupedVectorEnv
-from grammar.demos import read_demos
-
-DATA = Path(__file__).resolve().parents[1] / "data"
-DEMOS = {
-    "MPGrammar/TicTacToeTurn-v0": DATA / "tictactoe.demos",
-    "MPGrammar/ToolboxAssembly-v0": DATA / "toolbox.demos",
-}
 
 
 @dataclass(frozen=True)
@@ -58,10 +52,16 @@ class Row:
     speedups: dict[str, float]
 
 
+def _unwrapped(env_id: str) -> PrimitiveEnv:
+    return cast(PrimitiveEnv, gym.make(env_id).unwrapped)
+
+
 def _demonstrated_actions(env_id: str, n_primitives: int) -> list[tuple[int | None, int]]:
     """``(seed or None, action)`` pairs: demonstrated sequences cycled, a seed at each start."""
-    names = gym.spec(env_id).make().unwrapped.primitive_names
-    sequences = sorted(set(read_demos(DEMOS[env_id])))
+    names = _unwrapped(env_id).primitive_names
+    task = task_for_env(env_id)
+    assert task is not None, env_id
+    sequences = sorted(set(task.demonstrations))
     plan: list[tuple[int | None, int]] = []
     episode = 0
     while len(plan) < n_primitives:
@@ -75,7 +75,7 @@ def step_over_raw(env_id: str, n_primitives: int) -> tuple[float, float, float]:
     """(env steps per s, physics steps per primitive, env.step time / raw mj_step time)."""
     from envs.executor import plan_primitive
 
-    env = gym.make(env_id).unwrapped
+    env = _unwrapped(env_id)
     model, data = env.model, env.data
     scratch = mujoco.MjData(model)
     spec = mujoco.mjtState.mjSTATE_INTEGRATION
@@ -210,7 +210,7 @@ def run(n_primitives: int = 200, vector_primitives: int = 960, repeats: int = 3)
     """One row per task; each speed-up is the best 2-process rate over the best 1-process rate
     of ``repeats`` alternating runs, the most stable figure on a shared machine."""
     rows = []
-    for env_id in DEMOS:
+    for env_id in (spec.env_id for spec in tasks().values() if spec.demonstrations):
         steps_per_s, per_primitive, ratio = step_over_raw(env_id, n_primitives)
         rows.append(
             Row(

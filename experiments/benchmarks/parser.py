@@ -96,7 +96,7 @@ def compare(
     parser = EarleyParser(grammar)
     viterbi = nltk.ViterbiParser(to_nltk(grammar))
     try:
-        baseline = nltk.ViterbiParser(to_nltk(grammar), max_time=None)  # type: ignore[call-arg]
+        baseline = nltk.ViterbiParser(to_nltk(grammar), max_time=None)
         viterbi = baseline
     except TypeError:  # older NLTK without a time limit
         pass

@@ -21,18 +21,15 @@ from __future__ import annotations
 import argparse
 import sys
 import time
-from pathlib import Path
 
 import mujoco
 import numpy as np
 from mujoco import rollout
 
 from envs.executor import execute_primitive, plan_primitive
-from envs.recording import TASK_SEQUENCES
-from envs.scenes import CONTROL_STEPS, make_scene
+from envs.registry import get_task, make_scene, tasks
+from envs.scenes import CONTROL_STEPS
 from primitives.library import PrimitiveLibrary
-
-DATA_DIR = Path(__file__).parents[2] / "envs" / "data"
 
 
 def measure(task: str, repeats: int = 3, seed: int = 0) -> dict[str, float]:
@@ -42,7 +39,8 @@ def measure(task: str, repeats: int = 3, seed: int = 0) -> dict[str, float]:
         primitives, physics_steps_per_primitive, execute_s, raw_s, ratio, primitives_per_s,
         raw_us_per_step.
     """
-    library = PrimitiveLibrary.load(DATA_DIR / f"{task}_library.npz")
+    spec = get_task(task)
+    library = PrimitiveLibrary.load(spec.library_path)
     scene = make_scene(task)
     model, data = scene.model, scene.data
     state_spec = mujoco.mjtState.mjSTATE_INTEGRATION
@@ -53,7 +51,7 @@ def measure(task: str, repeats: int = 3, seed: int = 0) -> dict[str, float]:
     n_primitives = n_steps = 0
     rng = np.random.default_rng(seed)
     for _ in range(repeats):
-        for sequence in TASK_SEQUENCES[task]:
+        for sequence in spec.demonstrations:
             scene.reset(rng)
             for name in sequence:
                 primitive = library[name]
@@ -123,7 +121,8 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=3)
     args = parser.parse_args([] if argv is None else argv)
-    rows = {task: measure(task, args.repeats) for task in TASK_SEQUENCES}
+    names = [name for name, spec in tasks().items() if spec.scene_entry_point]
+    rows = {task: measure(task, args.repeats) for task in names}
     print(format_table(rows))
     return 0
 

@@ -3,19 +3,17 @@
 from __future__ import annotations
 
 import argparse
-import functools
 import json
 import sys
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-AGENT_CHOICES = ("pcfg", "ppo", "maskable-ppo", "grammar-ppo")
+from agents.registry import AGENT_KINDS, agent_names
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[type-arg,unused-ignore]
     train = subparsers.add_parser("train", help="train a PPO gating agent on a task")
-    train.add_argument("--agent", required=True, choices=AGENT_CHOICES[1:])
+    train.add_argument("--agent", required=True, choices=agent_names(trainable=True))
     train.add_argument("--env", required=True, help="env ID, e.g. MPGrammar/TicTacToeTurn-v0")
     train.add_argument("--steps", type=int, required=True, help="training budget in env steps")
     train.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
@@ -24,10 +22,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
     train.add_argument("--eval-every", type=int, default=500, help="env steps between evals")
     train.add_argument("--eval-episodes", type=int, default=20, help="episodes per evaluation")
     train.add_argument("--no-progress", action="store_true", help="no progress bar")
-    train.set_defaults(handler=_user_errors(train_command))
+    train.set_defaults(handler=train_command)
 
     evaluate = subparsers.add_parser("evaluate", help="evaluate an agent: success with a 95%% CI")
-    evaluate.add_argument("--agent", required=True, choices=AGENT_CHOICES)
+    evaluate.add_argument("--agent", required=True, choices=agent_names())
     evaluate.add_argument("--env", required=True, help="env ID, e.g. MPGrammar/TicTacToeTurn-v0")
     evaluate.add_argument("--model", help="a saved agent directory (train's OUT/agent)")
     evaluate.add_argument("--grammar", help="pcfg: a grammar file instead of --model")
@@ -39,54 +37,42 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
         "--mode", choices=("closed-loop", "open-loop"), default="closed-loop", help="pcfg mode"
     )
     evaluate.add_argument("--json", action="store_true", help="print JSON")
-    evaluate.set_defaults(handler=_user_errors(evaluate_command))
+    evaluate.set_defaults(handler=evaluate_command)
+
+    from agents.compare import BUDGETS
+    from envs.registry import task_names
 
     compare = subparsers.add_parser(
-        "compare", help="every agent on both tasks over seeds: the comparison table"
+        "compare", help="every agent on every task over seeds: the comparison table"
     )
-    compare.add_argument("--budget", choices=("ci", "full"), default="ci")
+    compare.add_argument("--budget", choices=list(BUDGETS), default="ci")
     compare.add_argument("--seeds", type=int, help="number of seeds (budget default)")
     compare.add_argument("--out", default="results/compare", help="output directory")
     compare.add_argument("--ray", metavar="ADDRESS", help="run jobs on Ray ('auto' or address)")
     compare.add_argument("--workers", type=int, help="local processes (default: CPU count)")
-    compare.add_argument("--tasks", nargs="+", default=["tictactoe", "toolbox"])
-    compare.add_argument("--agents", nargs="+", default=list(AGENT_CHOICES))
-    compare.set_defaults(handler=_user_errors(compare_command))
-
-
-def _user_errors(handler: Callable[[argparse.Namespace], int]) -> Callable[..., int]:
-    """AgentError and an unknown env ID are user errors the dispatcher does not know: map them."""
-
-    @functools.wraps(handler)
-    def wrapped(args: argparse.Namespace) -> int:
-        from gymnasium.error import Error as GymError
-
-        from agents.errors import AgentError
-
-        try:
-            return handler(args)
-        except (AgentError, GymError) as error:
-            print(f"mpgrammar {args.command}: error: {error}", file=sys.stderr)
-            return 2
-
-    return wrapped
+    compare.add_argument(
+        "--tasks", nargs="+", default=list(task_names()), help=f"of {', '.join(task_names())}"
+    )
+    compare.add_argument(
+        "--agents", nargs="+", default=list(agent_names()), help=f"of {', '.join(agent_names())}"
+    )
+    compare.set_defaults(handler=compare_command)
 
 
 def _language(env_id: str) -> tuple[tuple[str, ...], ...]:
-    from agents.tasks import task_for_env
+    from envs.registry import task_for_env
 
     task = task_for_env(env_id)
     return task.language if task is not None else ()
 
 
 def train_command(args: argparse.Namespace) -> int:
-    import envs  # noqa: F401  (registers the MPGrammar IDs)
+    from agents.errors import AgentError
     from agents.training import train_gating
     from grammar.text import read_grammar
 
-    if args.agent == "grammar-ppo" and not args.grammar:
-        print("mpgrammar train: error: grammar-ppo needs --grammar FILE", file=sys.stderr)
-        return 2
+    if AGENT_KINDS[args.agent].uses_grammar and not args.grammar:
+        raise AgentError(f"{args.agent} needs --grammar FILE")
     grammar = read_grammar(args.grammar) if args.grammar else None
     result = train_gating(
         args.agent,
@@ -117,28 +103,28 @@ def _load_for_evaluation(args: argparse.Namespace, primitive_names: Any, grammar
     import numpy as np
 
     from agents.errors import AgentError
-    from agents.gating import GatingAgent
     from agents.pcfg_policy import PCFGPolicy
+    from agents.registry import load_agent
+    from agents.saved import saved_kind
 
     rng = np.random.default_rng(args.seed)
     if args.agent == "pcfg":
         if grammar is None:
             grammar = PCFGPolicy.load(args.model).grammar
         return PCFGPolicy(grammar, primitive_names, not args.no_masks, args.mode, rng)
-    agent = GatingAgent.load(args.model)
-    if agent.kind != args.agent:
-        raise AgentError(f"{args.model}: holds a {agent.kind} agent, not {args.agent}")
+    kind = saved_kind(args.model)
+    if kind != args.agent:
+        raise AgentError(f"{args.model}: holds a {kind} agent, not {args.agent}")
+    agent = load_agent(kind, args.model, rng)
     agent.model.set_random_seed(args.seed)
     return agent
 
 
 def evaluate_command(args: argparse.Namespace) -> int:
-    import gymnasium as gym
-
-    import envs  # noqa: F401
     from agents.errors import AgentError
     from agents.evaluation import evaluate_agent
     from agents.gating import configure_torch
+    from envs.registry import make_env
     from grammar.text import read_grammar
 
     if args.agent == "pcfg" and not (args.grammar or args.model):
@@ -147,7 +133,7 @@ def evaluate_command(args: argparse.Namespace) -> int:
         raise AgentError(f"--agent {args.agent} needs --model DIR (train's OUT/agent)")
     grammar = read_grammar(args.grammar) if args.grammar else None
     configure_torch()
-    env = gym.make(args.env)
+    env = make_env(args.env)
     agent = _load_for_evaluation(args, env.get_wrapper_attr("primitive_names"), grammar)
     result = evaluate_agent(
         agent, env, args.episodes, args.seed, args.deterministic, _language(args.env)

@@ -42,7 +42,7 @@ BENCHMARKS: dict[str, Callable[[], int]] = {
 }
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def register(subparsers: argparse._SubParsersAction) -> None:
     bench = subparsers.add_parser("bench", help="run a benchmark and print its table")
     bench.add_argument("name", choices=[*BENCHMARKS, "all"], help="which benchmark ('all': each)")
     bench.set_defaults(handler=bench_command)

@@ -6,7 +6,7 @@ import argparse
 import time
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def register(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser(
         "demo",
         help="the main job: MuJoCo demonstrations -> ProMPs -> induced grammar -> PCFG policy",
@@ -15,7 +15,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
             "by MCMC, run the PCFG policy in the task's env and render one episode."
         ),
     )
-    parser.add_argument("task", nargs="?", default="tictactoe", choices=["tictactoe", "toolbox"])
+    from envs.registry import task_names
+
+    parser.add_argument("task", nargs="?", default="tictactoe", choices=task_names())
     parser.add_argument("--out", default="results/demo", help="output directory")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--episodes", type=int, default=20, help="evaluation episodes")

@@ -6,10 +6,13 @@ import argparse
 import sys
 import time
 
-DEFAULT_DEMOS = {"tictactoe": 16, "toolbox": 3}
+from experiments.cli_checks import check_at_least
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
+    from envs.registry import tasks
+
+    recordable = {name: spec for name, spec in tasks().items() if spec.scene_entry_point}
     parser = subparsers.add_parser(
         "demos",
         help="record task demonstrations in physics and learn the primitive library",
@@ -20,12 +23,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             "TASK_trajectories.npz and TASK_library.npz into --out."
         ),
     )
-    parser.add_argument("task", choices=sorted(DEFAULT_DEMOS))
+    parser.add_argument("task", choices=list(recordable))
+    defaults = ", ".join(f"{spec.n_demos} for {name}" for name, spec in recordable.items())
     parser.add_argument(
-        "--n",
-        type=int,
-        default=None,
-        help="demonstrations (default: the paper's 16 for tictactoe, 3 for toolbox)",
+        "--n", type=int, default=None, help=f"demonstrations (default: the task's: {defaults})"
     )
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", default="results/demos", help="output directory")
@@ -45,8 +46,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from envs.recording import record_and_learn
+    from envs.registry import get_task
 
-    n_demos = DEFAULT_DEMOS[args.task] if args.n is None else args.n
+    n_demos = get_task(args.task).n_demos if args.n is None else args.n
+    check_at_least(n_demos, 1, "--n")
+    check_at_least(args.seed, 0, "--seed", "must be a non-negative integer")
     start = time.perf_counter()
 
     def progress(done: int, total: int, sequence: tuple[str, ...]) -> None:

@@ -18,7 +18,7 @@ from grammar.sampling import DEFAULT_MAX_LENGTH, sample_many
 from grammar.text import format_grammar, read_grammar
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def register(subparsers: argparse._SubParsersAction) -> None:
     parse = subparsers.add_parser(
         "parse", help="parse a sequence: inside probability, parse count, Viterbi tree"
     )

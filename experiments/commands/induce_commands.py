@@ -26,7 +26,7 @@ def _add_prior_options(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def register(subparsers: argparse._SubParsersAction) -> None:
     induce = subparsers.add_parser("induce", help="induce a PCFG from demonstrations")
     induce.add_argument("demos", help="DEMOS file: one demonstration per line")
     _add_prior_options(induce)

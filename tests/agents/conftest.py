@@ -17,17 +17,18 @@ import numpy as np
 import pytest
 from gymnasium import spaces
 
-from envs.tasks import TICTACTOE_PRIMITIVES, TOOLBOX_PRIMITIVES
+from envs.tictactoe.logic import PRIMITIVES as TICTACTOE_PRIMITIVES
+from envs.toolbox.logic import ORDERS as TOOLBOX_ORDERS
+from envs.toolbox.logic import PRIMITIVES as TOOLBOX_PRIMITIVES
 from grammar.model import Grammar
 from grammar.text import read_grammar
 
 DATA = Path(__file__).resolve().parents[2] / "experiments" / "data"
 PHYSICS_STEPS_PER_PRIMITIVE = 100  # a made-up constant so that the step counting is testable
 
-# The registered tasks' action orders (envs.tasks is pure Python: no physics is loaded).
+# The registered tasks' action orders (the logic modules are pure Python: no physics).
 TICTACTOE_NAMES = TICTACTOE_PRIMITIVES
 TOOLBOX_NAMES = TOOLBOX_PRIMITIVES
-TOOLBOX_ORDERS = ("BSBSBSBS", "SBSBSBSB", "BBSBSBSS")
 
 
 class _SymbolicEnv(gym.Env):

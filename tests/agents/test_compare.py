@@ -8,20 +8,17 @@ from dataclasses import replace
 
 import pytest
 
-from agents.compare import AGENTS, BUDGETS, compare
-from agents.tasks import TaskSpec
+from agents.compare import BUDGETS, compare
+from agents.registry import agent_names
+from envs.registry import get_task
+
+AGENTS = agent_names()
 
 SYMBOLIC = [
-    TaskSpec("tictactoe", "MPGrammarTest/SymbolicTicTacToe-v0", 16),
-    TaskSpec("toolbox", "MPGrammarTest/SymbolicToolbox-v0", 3),
+    replace(get_task("tictactoe"), env_id="MPGrammarTest/SymbolicTicTacToe-v0"),
+    replace(get_task("toolbox"), env_id="MPGrammarTest/SymbolicToolbox-v0"),
 ]
-TINY = replace(
-    BUDGETS["ci"],
-    ppo_steps={"tictactoe": 128, "toolbox": 128},
-    eval_every={"tictactoe": 128, "toolbox": 128},
-    curve_episodes=3,
-    final_episodes=20,
-)
+TINY = replace(BUDGETS["ci"], ppo_steps=128, eval_every=128, curve_episodes=3, final_episodes=20)
 
 
 def _check_report(result, tasks, agents) -> None:
@@ -90,7 +87,9 @@ def test_a_failing_job_is_reported_not_fatal(workers):
     from agents.compare import Job, run_jobs
 
     jobs = [
-        Job("tictactoe", "X-v0", agent, 0, "S -> a", 16, 0.0, (("a",),), 1, 1, 1, 1, ".")
+        Job(
+            "tictactoe", "X-v0", agent, 0, "S -> a", (("a",),) * 16, 0.0, (("a",),), 1, 1, 1, 1, "."
+        )
         for agent in ("pcfg", "ppo", "maskable-ppo")
     ]
     messages: list[str] = []

@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from agents.evaluation import evaluate_agent
-from agents.gating import GatingAgent, load_agent
+from agents.gating import GatingAgent
+from agents.registry import load_saved_agent
 from agents.training import CURVE_FIELDS, train_gating
 
 TTT = "MPGrammarTest/SymbolicTicTacToe-v0"
@@ -35,7 +36,7 @@ def test_trains_saves_and_loads(kind, tmp_path, tictactoe_grammar, languages):
     assert [int(r["env_steps"]) for r in rows] == [0, 128, 256]
     assert list((tmp_path / "tensorboard").rglob("events.out.tfevents.*")), "no TensorBoard log"
 
-    loaded = load_agent(tmp_path / "agent")
+    loaded = load_saved_agent(tmp_path / "agent")
     assert isinstance(loaded, GatingAgent) and loaded.kind == kind
     assert (loaded.grammar is not None) == (kind == "grammar-ppo")
     env = gym.make(TTT)

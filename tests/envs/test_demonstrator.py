@@ -7,8 +7,9 @@ import pytest
 from envs.demonstrator import GRASP_HEIGHT_M, ScriptedDemonstrator, minimum_jerk
 from envs.executor import CONTROL_STEPS, PrimitiveExecutor, plan_primitive
 from envs.ik import HAND_DOWN, DampedLeastSquaresIK
-from envs.scenes import HAND_SITE, HOME_QPOS, make_scene
-from envs.tictactoe_scene import STONE_HALF_HEIGHT_M
+from envs.registry import get_task, make_scene
+from envs.scenes import HAND_SITE, HOME_QPOS
+from envs.tictactoe.scene import STONE_HALF_HEIGHT_M
 from primitives.library import PrimitiveLibrary
 
 
@@ -65,9 +66,7 @@ def test_executor_starts_at_the_current_state_and_counts_physics_steps(tictactoe
 
 @pytest.fixture(scope="module")
 def tictactoe_library():
-    from envs.scenes import ASSETS_DIR
-
-    return PrimitiveLibrary.load(ASSETS_DIR.parent / "data" / "tictactoe_library.npz")
+    return PrimitiveLibrary.load(get_task("tictactoe").library_path)
 
 
 def test_affine_plan_equals_direct_conditioning_from_an_off_demonstration_state(
@@ -91,9 +90,7 @@ def test_repeated_home_from_home_does_not_drift_away():
     # and the hand ends 0.11, 0.15, 0.17 m from where it started over three `home`s. Also
     # conditioning on the demonstrated end distribution (measured): plan ends <= 0.053 rad off,
     # hand 0.066, 0.083, 0.088 m (converging). Tolerances: 0.07 rad, 0.1 m.
-    from envs.scenes import ASSETS_DIR
-
-    library = PrimitiveLibrary.load(ASSETS_DIR.parent / "data" / "toolbox_library.npz")
+    library = PrimitiveLibrary.load(get_task("toolbox").library_path)
     scene = make_scene("toolbox")
     scene.reset(np.random.default_rng(0))
     start = scene.hand_position()

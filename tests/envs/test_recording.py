@@ -8,14 +8,13 @@ import pytest
 
 from envs.errors import EnvError
 from envs.recording import (
-    TASK_SEQUENCES,
     load_trajectories,
     record_and_learn,
     save_trajectories,
 )
+from envs.registry import get_task
 from primitives.library import PrimitiveLibrary
 
-DATA = Path(__file__).parents[2] / "envs" / "data"
 ARM = ("pick_far", "pick_near", "place_left", "place_right", "home")
 
 
@@ -32,7 +31,7 @@ def test_demos_file_lists_the_four_turns_one_per_line(recorded):
         for line in output.demos_path.read_text().splitlines()
         if line and not line.startswith("#")
     ]
-    assert [tuple(line) for line in lines] == list(TASK_SEQUENCES["tictactoe"])
+    assert [tuple(line) for line in lines] == list(get_task("tictactoe").demonstrations)
 
 
 def test_segments_are_contiguous_and_start_where_the_previous_one_ended(recorded):
@@ -64,9 +63,11 @@ def test_can_follow_holds_for_every_recorded_pair_and_fails_for_distant_states(r
 
 @pytest.mark.parametrize("task", ["tictactoe", "toolbox"])
 def test_shipped_library_relation_contains_every_demonstrated_pair(task):
-    library = PrimitiveLibrary.load(DATA / f"{task}_library.npz")
-    pairs = {pair for seq in TASK_SEQUENCES[task] for pair in zip(seq, seq[1:], strict=False)}
-    assert set(library.names) == {name for seq in TASK_SEQUENCES[task] for name in seq}
+    library = PrimitiveLibrary.load(get_task(task).library_path)
+    pairs = {
+        pair for seq in get_task(task).demonstrations for pair in zip(seq, seq[1:], strict=False)
+    }
+    assert set(library.names) == {name for seq in get_task(task).demonstrations for name in seq}
     assert pairs <= library.follow_relation()
     carry = ("place_left", "place_right") if task == "tictactoe" else ("give_board", "give_screw")
     assert all(not library.can_follow("home", name) for name in carry)
@@ -119,4 +120,4 @@ def test_demonstrated_sequences_are_the_papers(task):
     from grammar.demos import read_demos
 
     paper = Path(__file__).parents[2] / "experiments" / "data" / f"{task}.demos"
-    assert {tuple(demo) for demo in read_demos(paper)} == set(TASK_SEQUENCES[task])
+    assert {tuple(demo) for demo in read_demos(paper)} == set(get_task(task).demonstrations)

@@ -14,7 +14,8 @@ import numpy as np
 import pytest
 
 import envs  # noqa: F401 - registers the MPGrammar IDs
-from envs.tasks import TICTACTOE_PRIMITIVES, TOOLBOX_PRIMITIVES
+from envs.tictactoe.logic import PRIMITIVES as TICTACTOE_PRIMITIVES
+from envs.toolbox.logic import PRIMITIVES as TOOLBOX_PRIMITIVES
 
 ENV_IDS = sorted(env_id for env_id in gym.registry if env_id.startswith("MPGrammar/"))
 MAX_PRIMITIVES = {"MPGrammar/TicTacToeTurn-v0": 10, "MPGrammar/ToolboxAssembly-v0": 60}
@@ -201,6 +202,81 @@ def test_library_file_errors_name_the_file(tmp_path: Path) -> None:
     with pytest.raises(EnvError, match="missing.npz: primitive library file not found"):
         gym.make("MPGrammar/TicTacToeTurn-v0", library_path=str(missing))
     # The toolbox library lacks the tic-tac-toe primitives.
-    toolbox = Path(envs.__file__).parent / "data" / "toolbox_library.npz"
-    with pytest.raises(EnvError, match="toolbox_library.npz: library lacks the tictactoe"):
+    toolbox = Path(envs.__file__).parent / "toolbox" / "data" / "library.npz"
+    with pytest.raises(EnvError, match="toolbox/data/library.npz: library lacks the tictactoe"):
         gym.make("MPGrammar/TicTacToeTurn-v0", library_path=str(toolbox))
+
+
+THROWAWAY_INIT = """
+from pathlib import Path
+
+from envs.registry import TaskSpec
+
+TASKS = (
+    TaskSpec(
+        name="throwaway",
+        env_id="MPGrammar/Throwaway-v0",
+        env_entry_point="mpg_throwaway.env:ThrowawayEnv",
+        folder=Path(__file__).parent,
+        demonstrations=(("a", "b"),),
+    ),
+)
+"""
+THROWAWAY_ENV = """
+import gymnasium as gym
+import numpy as np
+
+
+class ThrowawayEnv(gym.Env):
+    primitive_names = ("a", "b")
+
+    def __init__(self):
+        self.action_space = gym.spaces.Discrete(2)
+        self.observation_space = gym.spaces.Box(0.0, 1.0, (1,), dtype=np.float64)
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        return np.zeros(1), {}
+
+    def step(self, action):
+        return np.zeros(1), 0.0, True, False, {"is_success": False}
+"""
+
+
+def test_a_task_from_a_new_folder_reaches_gym_make_and_the_cli(tmp_path, monkeypatch) -> None:
+    """Adding a task is a folder plus one registry line: here a folder outside the tree."""
+    from envs import registry
+    from experiments.cli import build_parser
+
+    folder = tmp_path / "mpg_throwaway"
+    folder.mkdir()
+    (folder / "__init__.py").write_text(THROWAWAY_INIT)
+    (folder / "env.py").write_text(THROWAWAY_ENV)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.setattr(registry, "_TASKS", dict(registry.tasks()))
+    monkeypatch.setattr(registry, "TASK_PACKAGES", list(registry.TASK_PACKAGES))
+    try:
+        (spec,) = registry.register_task_package("mpg_throwaway")
+        assert registry.get_task("throwaway") is spec
+        assert registry.task_for_env("envs:MPGrammar/Throwaway-v0") is spec
+        env = gym.make("MPGrammar/Throwaway-v0")
+        assert env.unwrapped.primitive_names == ("a", "b")
+        env.close()
+        parser = build_parser()
+        assert parser.parse_args(["demo", "throwaway"]).task == "throwaway"
+        assert "throwaway" in parser.parse_args(["compare"]).tasks
+    finally:
+        gym.registry.pop("MPGrammar/Throwaway-v0", None)
+
+
+def test_a_task_package_without_tasks_is_refused(tmp_path, monkeypatch) -> None:
+    from envs import registry
+    from envs.errors import EnvError
+
+    (tmp_path / "mpg_empty").mkdir()
+    (tmp_path / "mpg_empty" / "__init__.py").write_text("")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    with pytest.raises(EnvError, match="mpg_empty.*no TASKS"):
+        registry.register_task_package("mpg_empty")
+    with pytest.raises(EnvError, match="cannot be imported"):
+        registry.register_task_package("mpg_no_such_package")

@@ -4,8 +4,10 @@ import mujoco
 import numpy as np
 import pytest
 
+from envs.registry import make_scene
 from envs.rendering import opengl_unavailable_reason, render
-from envs.scenes import TASKS, make_scene
+
+TASKS = ("tictactoe", "toolbox")
 
 
 @pytest.fixture(scope="module")

@@ -6,17 +6,13 @@ of 20 seeded trials (seeds 0..19, objects jittered by the scene's reset) per seq
 most one failure in 20.
 """
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 
 from envs.executor import PrimitiveExecutor
-from envs.recording import TASK_SEQUENCES
-from envs.scenes import make_scene
+from envs.registry import get_task, make_scene
 from primitives.library import PrimitiveLibrary
 
-DATA = Path(__file__).parents[2] / "envs" / "data"
 TRIALS = 20
 
 
@@ -30,7 +26,7 @@ def _outcome_ok(scene, sequence):
 
 
 def _success_rate(task, sequence):
-    library = PrimitiveLibrary.load(DATA / f"{task}_library.npz")
+    library = PrimitiveLibrary.load(get_task(task).library_path)
     scene = make_scene(task)
     executor = PrimitiveExecutor(scene, library)
     successes = 0
@@ -46,7 +42,7 @@ def _success_rate(task, sequence):
 @pytest.mark.slow
 @pytest.mark.parametrize(
     ("task", "sequence"),
-    [(task, seq) for task in ("tictactoe", "toolbox") for seq in TASK_SEQUENCES[task]],
+    [(task, seq) for task in ("tictactoe", "toolbox") for seq in get_task(task).demonstrations],
     ids=lambda value: value if isinstance(value, str) else "-".join(value[:3]),
 )
 def test_replayed_sequence_succeeds_in_95_percent_of_20_seeds(task, sequence):

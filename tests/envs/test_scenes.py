@@ -5,7 +5,14 @@ import numpy as np
 import pytest
 
 from envs.errors import EnvError
-from envs.scenes import CONTROL_STEPS, HOME_QPOS, TASKS, load_model, make_scene
+from envs.registry import get_task, load_entry_point, make_scene
+from envs.scenes import CONTROL_STEPS, HOME_QPOS, load_model
+
+TASKS = ("tictactoe", "toolbox")
+
+
+def _mjcf(task: str):
+    return load_entry_point(get_task(task).scene_entry_point).mjcf
 
 
 @pytest.mark.parametrize("task", TASKS)
@@ -45,7 +52,7 @@ def test_reset_is_deterministic_given_the_generator():
 
 
 def test_load_model_returns_independent_copies():
-    first, second = load_model("tictactoe"), load_model("tictactoe")
+    first, second = load_model(_mjcf("tictactoe")), load_model(_mjcf("tictactoe"))
     first.opt.timestep = 0.01
     assert second.opt.timestep == pytest.approx(0.004)
 
@@ -58,4 +65,4 @@ def test_unknown_task_is_a_clear_error():
 @pytest.mark.parametrize("task", TASKS)
 def test_grasping_has_no_weld_assist(task):
     # Grasps hold by contact and friction only (envs/scenes.py): no equality constraints at all.
-    assert load_model(task).neq == 0
+    assert load_model(_mjcf(task)).neq == 0

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 import envs  # noqa: F401 - registers the MPGrammar IDs
-from envs.tasks import TOOLBOX_VALID_ORDERS
+from envs.toolbox.logic import VALID_ORDERS as TOOLBOX_VALID_ORDERS
 from grammar.demos import read_demos
 
 DATA = Path(__file__).resolve().parents[2] / "experiments" / "data"

@@ -10,6 +10,7 @@ import pytest
 
 import envs  # noqa: F401 - registers the MPGrammar IDs
 from envs.errors import EnvError
+from envs.rendering import opengl_unavailable_reason
 from envs.video import record_episode, save_video
 
 TURN = ("pick_near", "close", "place_left", "open", "home")
@@ -17,12 +18,12 @@ TURN = ("pick_near", "close", "place_left", "open", "home")
 
 @pytest.fixture
 def rendering_env() -> gym.Env:
+    # Probed in a child process: without a backend, GLFW aborts this process instead of raising.
+    reason = opengl_unavailable_reason()
+    if reason is not None:
+        pytest.skip(reason)
     env = gym.make("MPGrammar/TicTacToeTurn-v0", render_mode="rgb_array", width=64, height=48)
     env.reset(seed=0)
-    try:
-        env.render()
-    except Exception as error:  # any GL failure means "cannot render here"
-        pytest.skip(f"no OpenGL backend for MuJoCo's renderer: {error}")
     yield env
     env.close()
 

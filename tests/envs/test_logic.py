@@ -1,4 +1,5 @@
-"""Symbolic task logic: valid toolbox orders, tic-tac-toe outcomes, feasibility masks."""
+"""Symbolic task logic (``envs.logic`` and the tasks' ``logic`` modules): valid toolbox orders,
+tic-tac-toe outcomes, feasibility masks."""
 
 from __future__ import annotations
 
@@ -7,18 +8,13 @@ from pathlib import Path
 
 import pytest
 
-from envs.tasks import (
-    TICTACTOE_PRIMITIVES,
-    TOOLBOX_ITEMS,
-    TOOLBOX_PRIMITIVES,
-    TOOLBOX_VALID_ORDERS,
-    HandState,
-    StoneState,
-    feasible_mask,
-    is_valid_prefix,
-    tictactoe_outcome,
-    toolbox_outcome,
-)
+from envs.logic import HandState, feasible_mask
+from envs.tictactoe.logic import PRIMITIVES as TICTACTOE_PRIMITIVES
+from envs.tictactoe.logic import StoneState, tictactoe_outcome
+from envs.toolbox.logic import ITEMS as TOOLBOX_ITEMS
+from envs.toolbox.logic import PRIMITIVES as TOOLBOX_PRIMITIVES
+from envs.toolbox.logic import VALID_ORDERS as TOOLBOX_VALID_ORDERS
+from envs.toolbox.logic import is_valid_prefix, toolbox_outcome
 from grammar.demos import read_demos
 
 DATA = Path(__file__).resolve().parents[2] / "experiments" / "data"

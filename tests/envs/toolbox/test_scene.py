@@ -3,8 +3,8 @@
 import mujoco
 import numpy as np
 
-from envs.scenes import make_scene
-from envs.toolbox_scene import HANDOVER_CENTER, HANDOVER_TOP_M, ITEMS
+from envs.registry import make_scene
+from envs.toolbox.scene import HANDOVER_CENTER, HANDOVER_TOP_M, ITEMS
 
 
 def test_released_item_in_the_zone_is_taken_and_the_next_one_presented():

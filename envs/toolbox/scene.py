@@ -17,18 +17,13 @@ the presented items, the tray and the robot make contacts). ``reset`` restores a
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from typing import TYPE_CHECKING
+from pathlib import Path
 
 import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
 from envs.scenes import Scene
-from primitives.hand import GRIPPER_CLOSED_M, GRIPPER_OPEN_M
-
-if TYPE_CHECKING:
-    from envs.demonstrator import ScriptedDemonstrator
 
 KINDS = ("board", "screw")
 ITEMS_PER_KIND = 4
@@ -55,6 +50,8 @@ class ToolboxScene(Scene):
     """
 
     task = "toolbox"
+    mjcf = Path(__file__).parent / "toolbox.xml"
+    demonstration = "envs.toolbox.demonstration:scripted_motions"
 
     def __init__(self, object_jitter_m: float = 0.01) -> None:
         super().__init__(object_jitter_m)
@@ -136,28 +133,3 @@ class ToolboxScene(Scene):
     def is_success(self) -> bool:
         """All eight items have been handed over."""
         return len(self.handed) == len(self.objects)
-
-    def demonstrated_motions(
-        self, demo: ScriptedDemonstrator
-    ) -> dict[str, Callable[[], NDArray[np.float64]]]:
-        """The scripted motion of each primitive of the assembly (see ``envs.demonstrator``)."""
-        open_m, closed_m = GRIPPER_OPEN_M, GRIPPER_CLOSED_M
-        handover = np.array([*HANDOVER_CENTER, 0.0])
-
-        def take(kind: str) -> Callable[[], NDArray[np.float64]]:
-            return lambda: demo.pick(ITEMS[kind][self.presented[kind]], kind)
-
-        def give(kind: str) -> Callable[[], NDArray[np.float64]]:
-            return lambda: demo.place(handover, kind, HANDOVER_TOP_M)
-
-        return {
-            "take_board": take("board"),
-            "take_screw": take("screw"),
-            "give_board": give("board"),
-            "give_screw": give("screw"),
-            "home": demo.home,
-            "close_board": lambda: demo.gripper(closed_m),
-            "open_board": lambda: demo.gripper(open_m),
-            "close_screw": lambda: demo.gripper(closed_m),
-            "open_screw": lambda: demo.gripper(open_m),
-        }

@@ -6,14 +6,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from envs.base import ObservationLayout, PrimitiveEnv, flag_field, pose_field, robot_fields
-from envs.tasks import (
-    TICTACTOE_PRIMITIVES,
-    HandState,
-    Outcome,
-    StoneState,
-    feasible_mask,
-    tictactoe_outcome,
-)
+from envs.logic import HandState, Outcome, feasible_mask
+from envs.tictactoe.logic import PRIMITIVES, StoneState, tictactoe_outcome
 
 STONES = ("stone_near", "stone_far")
 PICKS = {"stone_near": "pick_near", "stone_far": "pick_far"}
@@ -56,7 +50,7 @@ class TicTacToeTurnEnv(PrimitiveEnv):
     | 5   | `close`       | close the gripper                          |
     | 6   | `open`        | open the gripper                           |
 
-    ``action_masks()`` gives the physically feasible primitives (``envs.tasks.feasible_mask``):
+    ``action_masks()`` gives the physically feasible primitives (``envs.logic.feasible_mask``):
     ``pick_*`` needs an open, empty gripper and a stone at that supply; ``place_*`` needs a held
     stone; ``close`` an open, empty gripper; ``open`` a closed gripper; ``home`` is always
     feasible. The mask knows nothing of the task's order. An infeasible primitive asked for
@@ -103,14 +97,14 @@ class TicTacToeTurnEnv(PrimitiveEnv):
     ``gym.make("MPGrammar/TicTacToeTurn-v0", render_mode=None, max_primitives=10,
     library_path=None, width=320, height=240, camera="overview")``: ``render_mode`` ``None`` or
     ``"rgb_array"``; ``library_path`` another primitive library (default: the shipped
-    ``envs/data/tictactoe_library.npz``, loaded once per process); ``width``/``height``/``camera``
+    ``envs/tictactoe/data/library.npz``, loaded once per process); ``width``/``height``/``camera``
     of ``render()`` (``camera`` a scene camera, ``"overview"``, or ``"closeup"``, a free camera
     nearer to the task). ``info`` of ``step`` holds ``primitive``, ``feasible``, ``physics_steps``,
     ``reward_terms``, ``is_success``, ``reason`` and ``action_mask``.
     """
 
     task = "tictactoe"
-    primitive_order = TICTACTOE_PRIMITIVES
+    primitive_order = PRIMITIVES
     default_max_primitives = 10
     closeup_lookat = (0.45, -0.1, 0.2)
     task_state_attributes = ("_supply_xy", "_free_targets", "_outcome")

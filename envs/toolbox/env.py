@@ -6,15 +6,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from envs.base import ObservationLayout, PrimitiveEnv, flag_field, pose_field, robot_fields
-from envs.tasks import (
-    TOOLBOX_ITEMS,
-    TOOLBOX_KINDS,
-    TOOLBOX_PRIMITIVES,
-    HandState,
-    Outcome,
-    feasible_mask,
-    toolbox_outcome,
-)
+from envs.logic import HandState, Outcome, feasible_mask
+from envs.toolbox.logic import ITEMS as TOOLBOX_ITEMS
+from envs.toolbox.logic import KINDS as TOOLBOX_KINDS
+from envs.toolbox.logic import PRIMITIVES, toolbox_outcome
 
 ITEMS_PER_KIND = TOOLBOX_ITEMS // len(TOOLBOX_KINDS)
 ITEMS = tuple(f"{kind}_{i}" for kind in TOOLBOX_KINDS for i in range(ITEMS_PER_KIND))
@@ -54,7 +49,7 @@ class ToolboxAssemblyEnv(PrimitiveEnv):
     | 7   | `close_screw` | close the gripper (screw grasp)                 |
     | 8   | `open_screw`  | open the gripper (screw grasp)                  |
 
-    ``action_masks()`` gives the physically feasible primitives (``envs.tasks.feasible_mask``):
+    ``action_masks()`` gives the physically feasible primitives (``envs.logic.feasible_mask``):
     ``take_*`` needs an open, empty gripper and an item of that kind at its slot; ``give_*`` a
     held item; ``close_*`` an open, empty gripper; ``open_*`` a closed gripper; ``home`` is
     always feasible. The mask knows nothing of the valid orders. An infeasible primitive asked
@@ -87,7 +82,7 @@ class ToolboxAssemblyEnv(PrimitiveEnv):
     ## Rewards
     +1/8 (term ``"handover"``) for each item the person takes while the sequence of handed kinds
     is still a prefix of a valid order: B S B S B S B S, S B S B S B S B or B B S B S B S S
-    (``envs.tasks.TOOLBOX_VALID_ORDERS``); the item that breaks every valid order earns 0. A
+    (``envs.toolbox.logic.VALID_ORDERS``); the item that breaks every valid order earns 0. A
     complete valid assembly thus returns 1. The terms are in ``info["reward_terms"]``.
 
     ## Starting State
@@ -105,7 +100,7 @@ class ToolboxAssemblyEnv(PrimitiveEnv):
     ``gym.make("MPGrammar/ToolboxAssembly-v0", render_mode=None, max_primitives=60,
     library_path=None, width=320, height=240, camera="overview")``: ``render_mode`` ``None`` or
     ``"rgb_array"``; ``library_path`` another primitive library (default: the shipped
-    ``envs/data/toolbox_library.npz``, loaded once per process); ``width``/``height``/``camera``
+    ``envs/toolbox/data/library.npz``, loaded once per process); ``width``/``height``/``camera``
     of ``render()`` (``camera`` a scene camera, ``"overview"``, or ``"closeup"``, a free camera
     nearer to the task). ``info`` of ``step`` holds ``primitive``, ``feasible``, ``physics_steps``,
     ``reward_terms``, ``is_success``, ``reason``, ``handed`` (kinds in order) and
@@ -113,7 +108,7 @@ class ToolboxAssemblyEnv(PrimitiveEnv):
     """
 
     task = "toolbox"
-    primitive_order = TOOLBOX_PRIMITIVES
+    primitive_order = PRIMITIVES
     default_max_primitives = 60
     closeup_lookat = (0.6, 0.0, 0.2)
     task_state_attributes = ("_handed_before", "_outcome")

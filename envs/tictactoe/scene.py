@@ -3,17 +3,12 @@ whose cells ``left`` and ``right`` are the targets of a turn."""
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from typing import TYPE_CHECKING
+from pathlib import Path
 
 import numpy as np
 from numpy.typing import NDArray
 
 from envs.scenes import Scene
-from primitives.hand import GRIPPER_CLOSED_M, GRIPPER_OPEN_M
-
-if TYPE_CHECKING:
-    from envs.demonstrator import ScriptedDemonstrator
 
 STONES = ("stone_near", "stone_far")
 SUPPLY = ("near", "far")
@@ -28,6 +23,8 @@ class TicTacToeScene(Scene):
     """The tic-tac-toe scene. ``reset`` jitters both stones uniformly by ``object_jitter_m``."""
 
     task = "tictactoe"
+    mjcf = Path(__file__).parent / "tictactoe.xml"
+    demonstration = "envs.tictactoe.demonstration:scripted_motions"
     objects = STONES
 
     def _reset_objects(self) -> None:
@@ -65,22 +62,3 @@ class TicTacToeScene(Scene):
     def half_height(self, kind: str) -> float:
         """Half the height of an object of ``kind`` (only "stone" here)."""
         return STONE_HALF_HEIGHT_M
-
-    def demonstrated_motions(
-        self, demo: ScriptedDemonstrator
-    ) -> dict[str, Callable[[], NDArray[np.float64]]]:
-        """The scripted motion of each primitive of a turn (see ``envs.demonstrator``)."""
-        open_m, closed_m = GRIPPER_OPEN_M, GRIPPER_CLOSED_M
-
-        def place(cell: str) -> Callable[[], NDArray[np.float64]]:
-            return lambda: demo.place(self.site_position(cell), "stone", BOARD_TOP_M)
-
-        return {
-            "pick_near": lambda: demo.pick("stone_near", "stone"),
-            "pick_far": lambda: demo.pick("stone_far", "stone"),
-            "place_left": place("left"),
-            "place_right": place("right"),
-            "home": demo.home,
-            "close": lambda: demo.gripper(closed_m),
-            "open": lambda: demo.gripper(open_m),
-        }

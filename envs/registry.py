@@ -1,0 +1,229 @@
+"""The one list of tasks: every other place (Gymnasium registration, the CLI's choices, recording,
+``compare``, ``reproduce``, the benchmarks) derives what it knows of a task from here.
+
+A task is one folder ``envs/<task>/`` whose ``__init__.py`` defines ``TASKS``: a tuple of
+:class:`TaskSpec`, one per registered env version. The folder's ``__init__`` holds plain data and
+entry-point strings only, so listing the tasks imports neither MuJoCo nor a library; the entry
+points are imported when an env, a scene or a motion script is needed (as Gymnasium does with
+its ``entry_point`` strings).
+
+Adding a task: a new folder with its ``TASKS``, and its package name in :data:`TASK_PACKAGES`.
+A package outside this repository can be added at run time with :func:`register_task_package`.
+"""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import MappingProxyType
+from typing import Any
+
+from envs.errors import EnvError
+
+TASK_PACKAGES: list[str] = ["envs.tictactoe", "envs.toolbox"]
+"""The task folders, one line each."""
+
+NAMESPACE = "MPGrammar"
+
+
+@dataclass(frozen=True, slots=True)
+class ComparisonBudget:
+    """What ``compare`` spends on a task at one budget.
+
+    Attributes:
+        ppo_steps: training env steps of each PPO variant.
+        eval_every: env steps between learning-curve evaluations.
+    """
+
+    ppo_steps: int
+    eval_every: int
+
+
+@dataclass(frozen=True, slots=True)
+class TaskSpec:
+    """One registered task version: what the rest of the project needs to know of it.
+
+    Attributes:
+        name: the task's name on the command line and in tables (``tictactoe``).
+        env_id: the Gymnasium ID (``MPGrammar/TicTacToeTurn-v0``).
+        env_entry_point: ``module:Class`` of the env.
+        folder: the task's folder (its ``data/`` holds the shipped library).
+        scene_entry_point: ``module:Class`` of the task's MuJoCo scene (recording, rendering),
+            or ``""`` for a task without a scene of ours.
+        demonstrations: the primitive sequences the scripted demonstrator executes, cycled in
+            this order (``envs.recording``).
+        n_demos: the default number of demonstrations (the paper's count where it has one).
+        comparison: ``compare``'s budget per budget name (``ci``, ``full``).
+        env_kwargs: default keyword arguments of ``gym.make``.
+    """
+
+    name: str
+    env_id: str
+    env_entry_point: str
+    folder: Path
+    scene_entry_point: str = ""
+    demonstrations: tuple[tuple[str, ...], ...] = ()
+    n_demos: int = 1
+    comparison: Mapping[str, ComparisonBudget] = field(default_factory=dict)
+    env_kwargs: Mapping[str, Any] = field(default_factory=dict)
+
+    @property
+    def library_path(self) -> Path:
+        """The shipped primitive library of the task."""
+        return self.folder / "data" / "library.npz"
+
+    @property
+    def language(self) -> tuple[tuple[str, ...], ...]:
+        """The task's valid primitive sequences (today: the demonstrated ones)."""
+        return self.demonstrations
+
+    def demonstration_sequences(self, n_demos: int) -> list[tuple[str, ...]]:
+        """The labelled sequences of ``n_demos`` scripted demonstrations, in recording order.
+
+        The demonstrator cycles through :attr:`demonstrations`, so 16 tic-tac-toe
+        demonstrations hold each turn 4 times and 3 toolbox ones each order once.
+        """
+        return [self.demonstrations[i % len(self.demonstrations)] for i in range(n_demos)]
+
+    def budget(self, name: str) -> ComparisonBudget:
+        """``compare``'s budget of this task at budget ``name``.
+
+        Raises:
+            EnvError: the task has no such budget.
+        """
+        try:
+            return self.comparison[name]
+        except KeyError:
+            known = ", ".join(self.comparison) or "none"
+            raise EnvError(f"task {self.name!r} has no budget {name!r} ({known})") from None
+
+
+_TASKS: dict[str, TaskSpec] = {}
+
+
+def _load_package(package: str) -> tuple[TaskSpec, ...]:
+    try:
+        module = importlib.import_module(package)
+    except ImportError as error:
+        raise EnvError(f"task package {package!r} cannot be imported ({error})") from None
+    specs = getattr(module, "TASKS", None)
+    if not isinstance(specs, tuple) or not all(isinstance(s, TaskSpec) for s in specs):
+        raise EnvError(f"task package {package!r} defines no TASKS tuple of TaskSpec")
+    return specs
+
+
+def _add(specs: Sequence[TaskSpec]) -> None:
+    for spec in specs:
+        known = _TASKS.get(spec.name)
+        if known is not None and known != spec:
+            raise EnvError(f"two tasks are named {spec.name!r}")
+        _TASKS[spec.name] = spec
+
+
+def tasks() -> Mapping[str, TaskSpec]:
+    """Every registered task version by name, in registration order."""
+    if not _TASKS:
+        for package in TASK_PACKAGES:
+            _add(_load_package(package))
+    return MappingProxyType(_TASKS)
+
+
+def task_names() -> tuple[str, ...]:
+    """The names of the registered tasks (the CLI's choices)."""
+    return tuple(tasks())
+
+
+def get_task(name: str) -> TaskSpec:
+    """The task called ``name``.
+
+    Raises:
+        EnvError: no task of that name.
+    """
+    try:
+        return tasks()[name]
+    except KeyError:
+        raise EnvError(f"unknown task {name!r} (choose from {', '.join(tasks())})") from None
+
+
+def task_for_env(env_id: str) -> TaskSpec | None:
+    """The task whose env is ``env_id`` (an ``envs:`` prefix allowed), or None."""
+    bare = env_id.split(":", 1)[-1]
+    return next((task for task in tasks().values() if task.env_id == bare), None)
+
+
+def register_envs(specs: Sequence[TaskSpec] | None = None) -> None:
+    """Register the envs of ``specs`` (default: every task) with Gymnasium, once each."""
+    import gymnasium as gym
+
+    for spec in tasks().values() if specs is None else specs:
+        if spec.env_id not in gym.registry:
+            gym.register(
+                id=spec.env_id,
+                entry_point=spec.env_entry_point,
+                max_episode_steps=None,  # truncation is the envs' own ``max_primitives``
+                kwargs=dict(spec.env_kwargs),
+            )
+
+
+def register_task_package(package: str) -> tuple[TaskSpec, ...]:
+    """Add the tasks of an importable package (a folder with ``TASKS``) and register their envs.
+
+    Returns:
+        The package's task specs.
+
+    Raises:
+        EnvError: the package cannot be imported, has no ``TASKS``, or reuses a task name.
+    """
+    specs = _load_package(package)
+    tasks()
+    _add(specs)
+    if package not in TASK_PACKAGES:
+        TASK_PACKAGES.append(package)
+    register_envs(specs)
+    return specs
+
+
+def load_entry_point(entry_point: str) -> Callable[..., Any]:
+    """The object that a ``module:name`` string names.
+
+    Raises:
+        EnvError: malformed string, or the module or name does not exist.
+    """
+    module_name, _, attribute = entry_point.partition(":")
+    if not module_name or not attribute:
+        raise EnvError(f"entry point {entry_point!r} is not 'module:name'")
+    try:
+        return getattr(importlib.import_module(module_name), attribute)
+    except (ImportError, AttributeError) as error:
+        raise EnvError(f"entry point {entry_point!r} cannot be loaded ({error})") from None
+
+
+def make_scene(task: str, **kwargs: Any) -> Any:
+    """A fresh scene object of ``task`` (``envs.scenes.Scene``), e.g. for recording.
+
+    Raises:
+        EnvError: unknown task, or a task without a scene of ours.
+    """
+    spec = get_task(task)
+    if not spec.scene_entry_point:
+        raise EnvError(f"task {task!r} has no scene of its own")
+    return load_entry_point(spec.scene_entry_point)(**kwargs)
+
+
+def make_env(env_id: str, **kwargs: Any) -> Any:
+    """``gym.make(env_id, **kwargs)``, with Gymnasium's errors for an unknown or malformed ID
+    (or bad keyword arguments) turned into :class:`EnvError`.
+
+    Raises:
+        EnvError: no such env, or it rejects the arguments.
+    """
+    import gymnasium as gym
+
+    try:
+        return gym.make(env_id, **kwargs)
+    except gym.error.Error as error:
+        raise EnvError(f"env {env_id!r}: {error}") from None
+    except TypeError as error:
+        raise EnvError(f"env {env_id!r} rejects the arguments {sorted(kwargs)}: {error}") from None
