@@ -16,6 +16,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from grammar.files import open_trace
 from grammar.initial import initial_grammar
 from grammar.mcmc import write_best
 from grammar.operators import chunk, chunk_domain, merge, merge_domain, sequence_occurrences
@@ -58,7 +59,7 @@ def beam_search(
     expanded = 0
     steps_run = 0
     steps = max_steps if max_steps is not None else settings.iterations
-    trace = open(trace_path, "w", encoding="utf-8") if trace_path else None  # noqa: SIM115
+    trace = open_trace(trace_path) if trace_path else None
     try:
         for step in range(1, steps + 1):
             steps_run = step
@@ -87,7 +88,7 @@ def beam_search(
                 if best_path is not None and best_score.grammar is not None:
                     write_best(best_path, best_score.grammar)
             if trace is not None:
-                trace.write(
+                trace.write_line(
                     json.dumps(
                         {
                             "step": step,
@@ -96,9 +97,7 @@ def beam_search(
                             "best_log_posterior": best_score.log_posterior,
                         }
                     )
-                    + "\n"
                 )
-                trace.flush()
             if not improved:
                 break
     finally:

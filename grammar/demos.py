@@ -1,15 +1,29 @@
 """The DEMOS text format: one demonstration per line, primitive names separated by whitespace.
 
-``#`` starts a comment; blank lines are ignored.
+``#`` starts a comment; blank lines are ignored; a UTF-8 byte-order mark at the start is dropped.
+A primitive name follows the grammar text format's rule for symbols
+(:func:`grammar.text.symbol_problem`), so that an induced grammar can always be written.
+
+Limits (:mod:`mpgrammar.limits`), checked while reading: ``MPGRAMMAR_MAX_DEMO_LENGTH``
+primitives per demonstration and ``MPGRAMMAR_MAX_DEMOS_PRIMITIVES`` in all; the induction adds
+``MPGRAMMAR_MAX_INDUCTION_SYMBOLS`` (:func:`check_induction_size`).
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+import sys
+from collections.abc import Iterable, Sequence
 from pathlib import Path
 
 from grammar.errors import GrammarError
-from grammar.files import read_text_file
+from grammar.files import BYTE_ORDER_MARK, read_text_file, write_text_file
+from grammar.text import symbol_problem
+from mpgrammar.limits import (
+    MAX_DEMO_LENGTH,
+    MAX_DEMOS_PRIMITIVES,
+    MAX_INDUCTION_SYMBOLS,
+    induction_symbols,
+)
 
 Demonstration = tuple[str, ...]
 
@@ -27,16 +41,56 @@ def parse_numbered_demos(text: str, source: str = "<demos>") -> list[tuple[int, 
     """As :func:`parse_demos`, each demonstration with its 1-based line number.
 
     Raises:
-        GrammarError: the text holds no demonstration.
+        GrammarError: the text holds no demonstration, or a primitive name the grammar text
+            format cannot write.
+        LimitError: a demonstration longer than ``MPGRAMMAR_MAX_DEMO_LENGTH``, or more than
+            ``MPGRAMMAR_MAX_DEMOS_PRIMITIVES`` primitives in all.
     """
     demos = []
-    for number, line in enumerate(text.splitlines(), start=1):
-        symbols = tuple(line.split("#", 1)[0].split())
-        if symbols:
-            demos.append((number, symbols))
+    total = 0
+    known: set[str] = set()
+    for number, line in enumerate(text.removeprefix(BYTE_ORDER_MARK).splitlines(), start=1):
+        names = line.split("#", 1)[0].split()
+        if not names:
+            continue
+        MAX_DEMO_LENGTH.check(len(names), f"{source}:{number}", "demonstration")
+        symbols = tuple(sys.intern(name) for name in names)
+        total += len(symbols)
+        MAX_DEMOS_PRIMITIVES.check(total, f"{source}:{number}", "demonstrations with at least")
+        for symbol in set(symbols) - known:
+            problem = symbol_problem(symbol)
+            if problem is not None:
+                raise GrammarError(f"{source}:{number}: {problem}")
+            known.add(symbol)
+        demos.append((number, symbols))
     if not demos:
         raise GrammarError(f"{source}: no demonstrations")
     return demos
+
+
+def check_induction_size(
+    numbered: Sequence[tuple[int, Sequence[str]]], source: str = "<demonstrations>"
+) -> None:
+    """Check that inducing a grammar from these demonstrations stays within memory.
+
+    The induction's memory grows with the cube of the demonstrations' lengths (see
+    :mod:`mpgrammar.limits`): ``sum L (L - 1) (L + 4) / 6`` symbols must stay within
+    ``MPGRAMMAR_MAX_INDUCTION_SYMBOLS``.
+
+    Raises:
+        LimitError: naming the longest demonstration's line.
+    """
+    lengths = [len(demo) for _, demo in numbered]
+    needed = induction_symbols(lengths)
+    if needed > MAX_INDUCTION_SYMBOLS.value:
+        line, longest = max(numbered, key=lambda item: len(item[1]))
+        MAX_INDUCTION_SYMBOLS.check(
+            needed,
+            source,
+            "the induction's chunk domain",
+            f"it grows with the cube of a demonstration's length, and the longest of the "
+            f"{len(lengths)} demonstration(s), line {line}, has {len(longest)} primitives",
+        )
 
 
 def check_terminals(
@@ -83,5 +137,9 @@ def format_demos(demos: Iterable[Iterable[str]], comment: str = "") -> str:
 
 
 def write_demos(path: str | Path, demos: Iterable[Iterable[str]], comment: str = "") -> None:
-    """Write a DEMOS file (:func:`format_demos`) that :func:`read_demos` reads back."""
-    Path(path).write_text(format_demos(demos, comment), encoding="utf-8")
+    """Write a DEMOS file (:func:`format_demos`) that :func:`read_demos` reads back, atomically.
+
+    Raises:
+        GrammarError: the file cannot be written (the message names it).
+    """
+    write_text_file(path, format_demos(demos, comment), "demonstrations")

@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from grammar.demos import check_induction_size
 from grammar.errors import GrammarError
 from grammar.initial import initial_grammar
 from grammar.mcmc import ChainResult, MetropolisHastings, TemperatureSchedule, write_best
@@ -213,12 +214,15 @@ def induce(
 
     Raises:
         GrammarError: bad settings or demonstrations.
+        LimitError: the demonstrations are too long for the induction's memory bound
+            (:func:`grammar.demos.check_induction_size`; checked before any work).
         KeyboardInterrupt: the run was interrupted; with several chains the workers are
             terminated (and stop by themselves when the parent process is killed); their traces
             and best grammars so far stay on disk.
     """
     settings = settings or InductionSettings()
     demos = [tuple(d) for d in demos]
+    check_induction_size(list(enumerate(demos, start=1)))
     if settings.search == "beam":
         from grammar.beam import beam_search
 

@@ -13,21 +13,22 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import IO, Any
+from typing import Any
 
 import numpy as np
 
 from grammar.errors import GrammarError
+from grammar.files import open_trace, write_text_file
 from grammar.model import Grammar
 from grammar.posterior import Posterior, Score
 from grammar.proposal import Proposal, ProposalDistribution
 from grammar.structure import Structure
 from grammar.text import format_grammar, grammar_file_text
+from mpgrammar.files import LineLog
 
 
 @dataclass(frozen=True, slots=True)
@@ -87,17 +88,9 @@ class ChainResult:
     seconds: dict[str, float] = field(default_factory=dict)
 
 
-def write_atomic(path: str | Path, text: str) -> None:
-    """Write ``text`` to ``path`` through a temporary file and an atomic rename."""
-    path = Path(path)
-    temporary = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    temporary.write_text(text, encoding="utf-8")
-    os.replace(temporary, path)
-
-
 def write_best(path: str | Path, grammar: Grammar) -> None:
     """Replace the best-grammar file atomically (JSON if it ends in ``.json``, else text)."""
-    write_atomic(path, grammar_file_text(grammar, path))
+    write_text_file(path, grammar_file_text(grammar, path), "best grammar")
 
 
 class MetropolisHastings:
@@ -153,9 +146,9 @@ class MetropolisHastings:
         best, best_score, best_iteration = current, current_score, 0
         accepted = 0
         visits: dict[Any, int] = {}
-        trace: IO[str] | None = None
+        trace: LineLog | None = None
         if trace_path is not None:
-            trace = open(trace_path, "w", encoding="utf-8")  # noqa: SIM115 - closed below
+            trace = open_trace(trace_path)
         try:
             self._log(trace, 0, chain, None, True, current_score, 1.0, best_score)
             if best_path is not None:
@@ -217,7 +210,7 @@ class MetropolisHastings:
 
     @staticmethod
     def _log(
-        trace: IO[str] | None,
+        trace: LineLog | None,
         iteration: int,
         chain: int,
         proposal: Proposal | None,
@@ -246,8 +239,7 @@ class MetropolisHastings:
         }
         if accepted and score is not None and score.grammar is not None:
             record["grammar"] = format_grammar(score.grammar)
-        trace.write(json.dumps(record) + "\n")
-        trace.flush()
+        trace.write_line(json.dumps(record))
 
 
 def _finite(value: float) -> float | None:

@@ -13,6 +13,19 @@ side. The first rule's left-hand side is the start symbol. A production without 
 equal share of what the explicit probabilities of its nonterminal leave (with none given: the
 uniform share). :func:`format_grammar` writes probabilities with ``repr`` so that
 ``parse_grammar(format_grammar(g)) == g`` exactly.
+
+The readers accept only what they can write back (documented choices):
+
+- a symbol is a run of printable characters without whitespace, ``[``, ``]``, ``|``, ``#`` or
+  ``->``, and not ``<end>`` (the parser's end-of-sentence marker); the JSON reader checks its
+  symbols by the same rule, so that every grammar it reads can be written in the text format;
+- a production listed twice for one nonterminal (``START -> a [0.3] | a [0.7]``) is an error,
+  not merged: the two would count as two parse trees of the same sentence;
+- a UTF-8 byte-order mark at the start of the text is dropped;
+- JSON fields must have their own types: ``rhs`` a list of symbols (not a string), ``prob`` a
+  number (not ``true`` nor ``"1"``), no unknown keys;
+- a grammar of more than ``MPGRAMMAR_MAX_GRAMMAR_SYMBOLS`` right-hand-side symbols is refused
+  while it is read (:mod:`mpgrammar.limits`), and the file size and JSON depth are limited too.
 """
 
 from __future__ import annotations
@@ -24,11 +37,42 @@ from pathlib import Path
 from typing import Any
 
 from grammar.errors import GrammarError
-from grammar.files import read_text_file
+from grammar.files import BYTE_ORDER_MARK, read_text_file, write_text_file
 from grammar.model import Grammar, Production
+from mpgrammar.files import parse_json
+from mpgrammar.limits import MAX_GRAMMAR_SYMBOLS
 
 _PROBABILITY = re.compile(r"\[\s*([^\]]*?)\s*\]\s*$")
 _SYMBOL = re.compile(r"^[^\s\[\]|#]+$")
+END_MARKER = "<end>"
+
+
+def symbol_problem(symbol: object) -> str | None:
+    """Why ``symbol`` cannot be a symbol of the text format, or None when it can."""
+    if not isinstance(symbol, str):
+        return f"{symbol!r} is not a string"
+    if not symbol or not _SYMBOL.match(symbol) or "->" in symbol or not symbol.isprintable():
+        return (
+            f"bad symbol {symbol!r} (a symbol is printable, without whitespace, '[', ']', '|', "
+            "'#' or '->')"
+        )
+    if symbol == END_MARKER:
+        return f"bad symbol {symbol!r} (reserved for the end of a sentence)"
+    return None
+
+
+class _SymbolCount:
+    """Counts right-hand-side symbols while a grammar is read, against the grammar-size limit."""
+
+    def __init__(self, source: str) -> None:
+        self.source = source
+        self.limit = MAX_GRAMMAR_SYMBOLS.value
+        self.total = 0
+
+    def add(self, count: int) -> None:
+        self.total += count
+        if self.total > self.limit:
+            MAX_GRAMMAR_SYMBOLS.check(self.total, self.source, "grammar with at least")
 
 
 def parse_grammar(text: str, source: str = "<grammar>") -> Grammar:
@@ -43,8 +87,10 @@ def parse_grammar(text: str, source: str = "<grammar>") -> Grammar:
     """
     entries: list[tuple[str, tuple[str, ...], float | None, int]] = []
     first_line: dict[str, int] = {}
+    listed: dict[tuple[str, tuple[str, ...]], int] = {}
+    count = _SymbolCount(source)
     current: str | None = None
-    for number, raw in enumerate(text.splitlines(), start=1):
+    for number, raw in enumerate(text.removeprefix(BYTE_ORDER_MARK).splitlines(), start=1):
         line = raw.split("#", 1)[0].strip()
         if not line:
             continue
@@ -57,11 +103,21 @@ def parse_grammar(text: str, source: str = "<grammar>") -> Grammar:
                 raise GrammarError(f"{source}:{number}: expected 'LHS -> production', got {line!r}")
             head, body = line.split("->", 1)
             current = head.strip()
-            if not _SYMBOL.match(current):
+            if symbol_problem(current) is not None:
                 raise GrammarError(f"{source}:{number}: bad left-hand side {current!r}")
             first_line.setdefault(current, number)
         for alternative in body.split("|"):
-            entries.append((current, *_parse_alternative(alternative, source, number, current)))
+            entry = (current, *_parse_alternative(alternative, source, number, current))
+            count.add(len(entry[1]))
+            key = (current, entry[1])
+            if key in listed:
+                raise GrammarError(
+                    f"{source}:{number}: rule {current}: production {' '.join(entry[1])} is "
+                    f"listed twice (first on line {listed[key]})",
+                    rule=current,
+                )
+            listed[key] = number
+            entries.append(entry)
 
     if not entries:
         raise GrammarError(f"{source}: no rules")
@@ -96,8 +152,9 @@ def _parse_alternative(
     if not symbols:
         raise GrammarError(f"{source}:{number}: rule {lhs}: empty production")
     for symbol in symbols:
-        if not _SYMBOL.match(symbol):
-            raise GrammarError(f"{source}:{number}: rule {lhs}: bad symbol {symbol!r}")
+        problem = symbol_problem(symbol)
+        if problem is not None:
+            raise GrammarError(f"{source}:{number}: rule {lhs}: {problem}")
     return symbols, probability, number
 
 
@@ -152,27 +209,78 @@ def grammar_to_json(grammar: Grammar) -> dict[str, Any]:
     }
 
 
-def grammar_from_json(data: dict[str, Any], source: str = "<json>") -> Grammar:
-    """Inverse of :func:`grammar_to_json`.
+def grammar_from_json(data: Any, source: str = "<json>") -> Grammar:
+    """Inverse of :func:`grammar_to_json`, strict about the types of the fields.
 
     Raises:
-        GrammarError: the data is not of that shape or the grammar is invalid.
+        GrammarError: ``source: rules[0].productions[1].rhs: expected a list of symbols, got
+            'abc'``, a symbol the text format cannot write, a production listed twice, or an
+            invalid grammar.
+        LimitError: more than ``MPGRAMMAR_MAX_GRAMMAR_SYMBOLS`` right-hand-side symbols.
     """
-    try:
-        productions = tuple(
-            Production(str(rule["lhs"]), tuple(str(s) for s in p["rhs"]), float(p["prob"]))
-            for rule in data["rules"]
-            for p in rule["productions"]
+    top = _fields(data, "", {"start", "rules"}, {"start", "rules"}, source)
+    rules = _typed(top["rules"], list, "rules", "a list of rules", source)
+    count = _SymbolCount(source)
+    productions: list[Production] = []
+    listed: set[tuple[str, tuple[str, ...]]] = set()
+    for i, rule in enumerate(rules):
+        where = f"rules[{i}]"
+        fields = _fields(rule, where, {"lhs", "productions"}, {"lhs", "productions"}, source)
+        lhs = _symbol(fields["lhs"], f"{where}.lhs", source)
+        alternatives = _typed(
+            fields["productions"], list, f"{where}.productions", "a list of productions", source
         )
-        start = str(data["start"])
-    except (KeyError, TypeError, ValueError) as error:
-        if isinstance(error, GrammarError):
-            raise GrammarError(f"{source}: {error}", rule=error.rule) from None
-        raise GrammarError(f"{source}: not a grammar in JSON form ({error!r})") from None
+        for j, production in enumerate(alternatives):
+            at = f"{where}.productions[{j}]"
+            entry = _fields(production, at, {"rhs", "prob"}, {"rhs", "prob"}, source)
+            rhs_list = _typed(entry["rhs"], list, f"{at}.rhs", "a list of symbols", source)
+            count.add(len(rhs_list))
+            rhs = tuple(_symbol(s, f"{at}.rhs[{k}]", source) for k, s in enumerate(rhs_list))
+            prob = entry["prob"]
+            if isinstance(prob, bool) or not isinstance(prob, int | float):
+                raise GrammarError(f"{source}: {at}.prob: expected a number, got {prob!r}")
+            if (lhs, rhs) in listed:
+                raise GrammarError(
+                    f"{source}: {at}: rule {lhs}: production {' '.join(rhs)} is listed twice",
+                    rule=lhs,
+                )
+            listed.add((lhs, rhs))
+            try:
+                productions.append(Production(lhs, rhs, float(prob)))
+            except (GrammarError, OverflowError) as error:
+                raise GrammarError(f"{source}: {at}: {error}", rule=lhs) from None
+    start = _symbol(top["start"], "start", source)
     try:
-        return Grammar(productions, start)
+        return Grammar(tuple(productions), start)
     except GrammarError as error:
         raise GrammarError(f"{source}: {error}", rule=error.rule) from None
+
+
+def _typed(value: Any, kind: type, where: str, expected: str, source: str) -> Any:
+    if not isinstance(value, kind):
+        shown = repr(value) if len(repr(value)) <= 60 else repr(value)[:57] + "..."
+        raise GrammarError(f"{source}: {where}: expected {expected}, got {shown}")
+    return value
+
+
+def _fields(
+    value: Any, where: str, allowed: set[str], required: set[str], source: str
+) -> dict[str, Any]:
+    mapping = _typed(value, dict, where or "top level", "an object", source)
+    unknown = sorted(set(mapping) - allowed)
+    if unknown:
+        raise GrammarError(f"{source}: {where or 'top level'}: unknown key {unknown[0]!r}")
+    missing = sorted(required - set(mapping))
+    if missing:
+        raise GrammarError(f"{source}: {where or 'top level'}: missing key {missing[0]!r}")
+    return mapping
+
+
+def _symbol(value: Any, where: str, source: str) -> str:
+    problem = symbol_problem(value)
+    if problem is not None:
+        raise GrammarError(f"{source}: {where}: {problem}")
+    return str(value)
 
 
 def read_grammar(path: str | Path) -> Grammar:
@@ -184,11 +292,7 @@ def read_grammar(path: str | Path) -> Grammar:
     path = Path(path)
     text = read_text_file(path, "grammar")
     if path.suffix == ".json":
-        try:
-            data = json.loads(text)
-        except json.JSONDecodeError as error:
-            raise GrammarError(f"{path}:{error.lineno}: invalid JSON ({error.msg})") from None
-        return grammar_from_json(data, str(path))
+        return grammar_from_json(parse_json(text, str(path), GrammarError), str(path))
     return parse_grammar(text, str(path))
 
 
@@ -201,5 +305,10 @@ def grammar_file_text(grammar: Grammar, path: str | Path) -> str:
 
 
 def write_grammar(grammar: Grammar, path: str | Path) -> None:
-    """Write a grammar file: JSON when the path ends in ``.json``, else the text format."""
-    Path(path).write_text(grammar_file_text(grammar, path), encoding="utf-8")
+    """Write a grammar file atomically: JSON when the path ends in ``.json``, else the text format.
+
+    Raises:
+        GrammarError: the file cannot be written (the message names it); the old file, if any,
+            is left as it was.
+    """
+    write_text_file(path, grammar_file_text(grammar, path), "grammar")

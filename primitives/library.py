@@ -359,3 +359,5 @@ class PrimitiveLibrary:
             if source in str(error):
                 raise
             raise PrimitiveError(f"{source}: {error}") from error
+        except ValueError as error:  # a header value of the wrong type, e.g. follow_prob "abc"
+            raise PrimitiveError(f"{source}: malformed library entry ({error})") from error

@@ -96,7 +96,7 @@ def test_json_round_trip(tmp_path):
     path = tmp_path / "g.json"
     write_grammar(grammar, path)
     assert read_grammar(path) == grammar
-    with pytest.raises(GrammarError, match="not a grammar in JSON form"):
+    with pytest.raises(GrammarError, match="top level: missing key 'start'"):
         grammar_from_json({"rules": []})
     path.write_text("{ nope", encoding="utf-8")
     with pytest.raises(GrammarError, match=r"g.json:1: invalid JSON"):
