@@ -9,18 +9,25 @@ from pathlib import Path
 from typing import Any
 
 from agents.registry import AGENT_KINDS, agent_names
+from experiments.cli_checks import positive_int, seed
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[type-arg,unused-ignore]
     train = subparsers.add_parser("train", help="train a PPO gating agent on a task")
     train.add_argument("--agent", required=True, choices=agent_names(trainable=True))
     train.add_argument("--env", required=True, help="env ID, e.g. MPGrammar/TicTacToeTurn-v0")
-    train.add_argument("--steps", type=int, required=True, help="training budget in env steps")
-    train.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    train.add_argument(
+        "--steps", type=positive_int, required=True, help="training budget in env steps"
+    )
+    train.add_argument("--seed", type=seed, default=0, help="random seed (default 0)")
     train.add_argument("--out", required=True, help="output directory")
     train.add_argument("--grammar", help="grammar file for the grammar-ppo mask")
-    train.add_argument("--eval-every", type=int, default=500, help="env steps between evals")
-    train.add_argument("--eval-episodes", type=int, default=20, help="episodes per evaluation")
+    train.add_argument(
+        "--eval-every", type=positive_int, default=500, help="env steps between evals"
+    )
+    train.add_argument(
+        "--eval-episodes", type=positive_int, default=20, help="episodes per evaluation"
+    )
     train.add_argument("--no-progress", action="store_true", help="no progress bar")
     train.set_defaults(handler=train_command)
 
@@ -29,14 +36,22 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
     evaluate.add_argument("--env", required=True, help="env ID, e.g. MPGrammar/TicTacToeTurn-v0")
     evaluate.add_argument("--model", help="a saved agent directory (train's OUT/agent)")
     evaluate.add_argument("--grammar", help="pcfg: a grammar file instead of --model")
-    evaluate.add_argument("--episodes", type=int, default=100, help="episodes (default 100)")
-    evaluate.add_argument("--seed", type=int, default=0, help="first reset seed (default 0)")
+    evaluate.add_argument(
+        "--episodes", type=positive_int, default=100, help="episodes (default 100)"
+    )
+    evaluate.add_argument("--seed", type=seed, default=0, help="first reset seed (default 0)")
     evaluate.add_argument("--deterministic", action="store_true", help="greedy actions")
     evaluate.add_argument("--no-masks", action="store_true", help="pcfg: ignore action masks")
     evaluate.add_argument(
         "--mode", choices=("closed-loop", "open-loop"), default="closed-loop", help="pcfg mode"
     )
     evaluate.add_argument("--json", action="store_true", help="print JSON")
+    evaluate.add_argument(
+        "--trust-pickle",
+        action="store_true",
+        help="PPO agents: load SB3's model.zip with SB3's loader, which unpickles (runs) what "
+        "the file holds; only for files you trust (needed for agents saved before format 2)",
+    )
     evaluate.set_defaults(handler=evaluate_command)
 
     from agents.compare import BUDGETS
@@ -46,10 +61,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
         "compare", help="every agent on every task over seeds: the comparison table"
     )
     compare.add_argument("--budget", choices=list(BUDGETS), default="ci")
-    compare.add_argument("--seeds", type=int, help="number of seeds (budget default)")
+    compare.add_argument("--seeds", type=positive_int, help="number of seeds (budget default)")
     compare.add_argument("--out", default="results/compare", help="output directory")
     compare.add_argument("--ray", metavar="ADDRESS", help="run jobs on Ray ('auto' or address)")
-    compare.add_argument("--workers", type=int, help="local processes (default: CPU count)")
+    compare.add_argument(
+        "--workers", type=positive_int, help="local processes (default: CPU count)"
+    )
     compare.add_argument(
         "--tasks", nargs="+", default=list(task_names()), help=f"of {', '.join(task_names())}"
     )
@@ -68,12 +85,14 @@ def _language(env_id: str) -> tuple[tuple[str, ...], ...]:
 
 def train_command(args: argparse.Namespace) -> int:
     from agents.errors import AgentError
+    from agents.gating import make_primitive_env
     from agents.training import train_gating
     from grammar.text import read_grammar
 
     if AGENT_KINDS[args.agent].uses_grammar and not args.grammar:
         raise AgentError(f"{args.agent} needs --grammar FILE")
     grammar = read_grammar(args.grammar) if args.grammar else None
+    make_primitive_env(args.env).close()  # a mistaken --env fails here, before any training
     result = train_gating(
         args.agent,
         args.env,
@@ -99,15 +118,16 @@ def train_command(args: argparse.Namespace) -> int:
     return 0
 
 
-def _load_for_evaluation(args: argparse.Namespace, primitive_names: Any, grammar: Any) -> Any:
+def _load_for_evaluation(args: argparse.Namespace, env: Any, grammar: Any) -> Any:
     import numpy as np
 
     from agents.errors import AgentError
+    from agents.gating import GatingAgent
     from agents.pcfg_policy import PCFGPolicy
-    from agents.registry import load_agent
     from agents.saved import saved_kind
 
     rng = np.random.default_rng(args.seed)
+    primitive_names = env.get_wrapper_attr("primitive_names")
     if args.agent == "pcfg":
         if grammar is None:
             grammar = PCFGPolicy.load(args.model).grammar
@@ -115,7 +135,8 @@ def _load_for_evaluation(args: argparse.Namespace, primitive_names: Any, grammar
     kind = saved_kind(args.model)
     if kind != args.agent:
         raise AgentError(f"{args.model}: holds a {kind} agent, not {args.agent}")
-    agent = load_agent(kind, args.model, rng)
+    agent = GatingAgent.load(args.model, trust_pickle=args.trust_pickle)
+    agent.check_env(env, args.env)
     agent.model.set_random_seed(args.seed)
     return agent
 
@@ -123,8 +144,7 @@ def _load_for_evaluation(args: argparse.Namespace, primitive_names: Any, grammar
 def evaluate_command(args: argparse.Namespace) -> int:
     from agents.errors import AgentError
     from agents.evaluation import evaluate_agent
-    from agents.gating import configure_torch
-    from envs.registry import make_env
+    from agents.gating import configure_torch, make_primitive_env
     from grammar.text import read_grammar
 
     if args.agent == "pcfg" and not (args.grammar or args.model):
@@ -133,8 +153,8 @@ def evaluate_command(args: argparse.Namespace) -> int:
         raise AgentError(f"--agent {args.agent} needs --model DIR (train's OUT/agent)")
     grammar = read_grammar(args.grammar) if args.grammar else None
     configure_torch()
-    env = make_env(args.env)
-    agent = _load_for_evaluation(args, env.get_wrapper_attr("primitive_names"), grammar)
+    env = make_primitive_env(args.env)
+    agent = _load_for_evaluation(args, env, grammar)
     result = evaluate_agent(
         agent, env, args.episodes, args.seed, args.deterministic, _language(args.env)
     )

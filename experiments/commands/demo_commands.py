@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 import time
 
+from experiments.cli_checks import non_negative_int, positive_int, seed
+
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser(
@@ -19,9 +21,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
     parser.add_argument("task", nargs="?", default="tictactoe", choices=task_names())
     parser.add_argument("--out", default="results/demo", help="output directory")
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--episodes", type=int, default=20, help="evaluation episodes")
-    parser.add_argument("--iterations", type=int, default=400, help="MCMC iterations")
+    parser.add_argument("--seed", type=seed, default=0)
+    parser.add_argument("--episodes", type=positive_int, default=20, help="evaluation episodes")
+    parser.add_argument("--iterations", type=non_negative_int, default=400, help="MCMC iterations")
     parser.add_argument("--no-gif", action="store_true", help="skip rendering")
     parser.set_defaults(handler=demo_command)
 

@@ -6,7 +6,7 @@ import argparse
 import sys
 import time
 
-from experiments.cli_checks import check_at_least
+from experiments.cli_checks import positive_int, seed
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -26,9 +26,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("task", choices=list(recordable))
     defaults = ", ".join(f"{spec.n_demos} for {name}" for name, spec in recordable.items())
     parser.add_argument(
-        "--n", type=int, default=None, help=f"demonstrations (default: the task's: {defaults})"
+        "--n",
+        type=positive_int,
+        default=None,
+        help=f"demonstrations (default: the task's: {defaults})",
     )
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--seed", type=seed, default=0)
     parser.add_argument("--out", default="results/demos", help="output directory")
     parser.set_defaults(handler=run)
     library = subparsers.add_parser(
@@ -49,8 +52,6 @@ def run(args: argparse.Namespace) -> int:
     from envs.registry import get_task
 
     n_demos = get_task(args.task).n_demos if args.n is None else args.n
-    check_at_least(n_demos, 1, "--n")
-    check_at_least(args.seed, 0, "--seed", "must be a non-negative integer")
     start = time.perf_counter()
 
     def progress(done: int, total: int, sequence: tuple[str, ...]) -> None:

@@ -10,12 +10,14 @@ from typing import Any
 
 import numpy as np
 
+from experiments.cli_checks import non_negative_float, non_negative_int, positive_int, seed
 from grammar.demos import read_numbered_demos
 from grammar.earley import EarleyParser, ImpossiblePrefixError
 from grammar.errors import GrammarError
 from grammar.inside_outside import inside_outside, parse_numbered_demos
-from grammar.sampling import DEFAULT_MAX_LENGTH, sample_many
+from grammar.sampling import DEFAULT_MAX_LENGTH, sample
 from grammar.text import format_grammar, read_grammar
+from mpgrammar.limits import MAX_DEMO_LENGTH
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -35,25 +37,33 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     nxt.add_argument("--json", action="store_true", help="print JSON")
     nxt.set_defaults(handler=next_command)
 
-    sample = subparsers.add_parser("sample", help="sample sequences from a grammar")
-    sample.add_argument("grammar", help="grammar file (text format, or .json)")
-    sample.add_argument("-n", type=int, default=10, help="number of sequences (default 10)")
-    sample.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
-    sample.add_argument(
+    sampler = subparsers.add_parser(
+        "sample", help="sample sequences from a grammar (one per line, as they are drawn)"
+    )
+    sampler.add_argument("grammar", help="grammar file (text format, or .json)")
+    sampler.add_argument(
+        "-n", type=non_negative_int, default=10, help="number of sequences (default 10)"
+    )
+    sampler.add_argument("--seed", type=seed, default=0, help="random seed (default 0)")
+    sampler.add_argument(
         "--max-length",
-        type=int,
+        type=positive_int,
         default=DEFAULT_MAX_LENGTH,
         help=f"error out when a sequence grows past this (default {DEFAULT_MAX_LENGTH})",
     )
-    sample.set_defaults(handler=sample_command)
+    sampler.set_defaults(handler=sample_command)
 
     fit = subparsers.add_parser(
         "fit", help="re-estimate a grammar's probabilities by inside-outside on demonstrations"
     )
     fit.add_argument("grammar", help="grammar file (text format, or .json)")
     fit.add_argument("demos", help="DEMOS file: one demonstration per line")
-    fit.add_argument("--max-rounds", type=int, default=100, help="EM rounds at most (100)")
-    fit.add_argument("--tolerance", type=float, default=1e-6, help="stop below this gain")
+    fit.add_argument(
+        "--max-rounds", type=non_negative_int, default=100, help="EM rounds at most (100)"
+    )
+    fit.add_argument(
+        "--tolerance", type=non_negative_float, default=1e-6, help="stop below this gain"
+    )
     fit.set_defaults(handler=fit_command)
 
 
@@ -63,6 +73,7 @@ def _finite(value: float) -> float | None:
 
 def _symbols(text: str, option: str, parser: EarleyParser) -> list[str]:
     symbols = text.split()
+    MAX_DEMO_LENGTH.check(len(symbols), option, "sequence")
     try:
         parser.encode(symbols)
     except GrammarError as error:
@@ -116,20 +127,15 @@ def next_command(args: argparse.Namespace) -> int:
 
 
 def sample_command(args: argparse.Namespace) -> int:
-    if args.n < 0:
-        raise GrammarError(f"-n must be >= 0, got {args.n}")
+    """Print each sentence as it is drawn (the same stream as ``sample_many``)."""
     grammar = read_grammar(args.grammar)
     rng = np.random.default_rng(args.seed)
-    for sentence in sample_many(grammar, args.n, rng, args.max_length):
-        print(" ".join(sentence))
+    for _ in range(args.n):
+        print(" ".join(sample(grammar, rng, args.max_length)))
     return 0
 
 
 def fit_command(args: argparse.Namespace) -> int:
-    if args.max_rounds < 0:
-        raise GrammarError(f"--max-rounds must be >= 0, got {args.max_rounds}")
-    if math.isnan(args.tolerance):
-        raise GrammarError("--tolerance must be a number, got nan")
     grammar = read_grammar(args.grammar)
     numbered = read_numbered_demos(args.demos)
     forests = parse_numbered_demos(grammar, numbered, args.demos, args.grammar)

@@ -6,6 +6,7 @@ import argparse
 import json
 from pathlib import Path
 
+from experiments.cli_checks import non_negative_int, positive_int, seed
 from grammar.errors import GrammarError
 
 DATA_DIR = Path(__file__).resolve().parent.parent / "data"
@@ -30,14 +31,18 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     induce = subparsers.add_parser("induce", help="induce a PCFG from demonstrations")
     induce.add_argument("demos", help="DEMOS file: one demonstration per line")
     _add_prior_options(induce)
-    induce.add_argument("--iterations", type=int, default=400, help="proposals per chain (400)")
-    induce.add_argument("--seed", type=int, default=0)
+    induce.add_argument(
+        "--iterations", type=non_negative_int, default=400, help="proposals per chain (400)"
+    )
+    induce.add_argument("--seed", type=seed, default=0)
     induce.add_argument(
         "--op-weights", default="", help="eta_op, e.g. merge=1,split=1,chunk=2,insert=2"
     )
-    induce.add_argument("--chains", type=int, default=1, help="independent parallel chains")
+    induce.add_argument(
+        "--chains", type=positive_int, default=1, help="independent parallel chains"
+    )
     induce.add_argument("--search", choices=["mcmc", "beam"], default="mcmc")
-    induce.add_argument("--beam-width", type=int, default=3)
+    induce.add_argument("--beam-width", type=positive_int, default=3)
     induce.add_argument(
         "--temperature",
         type=float,
@@ -48,7 +53,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     induce.add_argument(
         "--min-occurrences",
-        type=int,
+        type=positive_int,
         default=2,
         help="chunk/insert only what occurs this often (1: the paper's domains)",
     )
@@ -79,10 +84,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
     reproduce = subparsers.add_parser("reproduce", help="run one of the paper's experiments")
     reproduce.add_argument("experiment", choices=["tictactoe", "toolbox"])
-    reproduce.add_argument("--seed", type=int, default=0)
+    reproduce.add_argument("--seed", type=seed, default=0)
     reproduce.add_argument("--out", default="results", help="output directory (results/)")
-    reproduce.add_argument("--iterations", type=int, default=None, help="override 400")
-    reproduce.add_argument("--chains", type=int, default=None, help="override the chain count")
+    reproduce.add_argument("--iterations", type=non_negative_int, default=None, help="override 400")
+    reproduce.add_argument(
+        "--chains", type=positive_int, default=None, help="override the chain count"
+    )
     reproduce.add_argument("--no-progress", action="store_true")
     reproduce.set_defaults(handler=reproduce_command)
 

@@ -34,7 +34,10 @@ def test_demos_command_writes_its_files(tmp_path, capsys):
 def test_bad_count_is_one_line_on_stderr_and_status_2(tmp_path, capsys):
     assert main(["demos", "toolbox", "--n", "0", "--out", str(tmp_path)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert err == ["mpgrammar demos: error: --n must be at least 1, got 0"]
+    assert err == [
+        "mpgrammar demos: error: argument --n: must be a positive integer, got 0 "
+        "(see mpgrammar demos --help)"
+    ]
 
 
 def test_bad_library_files_are_one_line_naming_the_file_and_status_2(tmp_path, capsys):
@@ -75,7 +78,10 @@ def test_bad_library_files_are_one_line_naming_the_file_and_status_2(tmp_path, c
 def test_negative_seed_and_unwritable_out_fail_before_recording(tmp_path, capsys):
     assert main(["demos", "tictactoe", "--n", "1", "--seed", "-1", "--out", str(tmp_path)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert err == ["mpgrammar demos: error: --seed must be a non-negative integer, got -1"]
+    assert err == [
+        "mpgrammar demos: error: argument --seed: must be an integer from 0 to 4294967295, "
+        "got -1 (see mpgrammar demos --help)"
+    ]
     blocker = tmp_path / "file"
     blocker.write_text("")
     assert main(["demos", "toolbox", "--n", "1", "--out", str(blocker)]) == 2

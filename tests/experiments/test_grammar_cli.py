@@ -103,7 +103,7 @@ def test_fit_prints_the_reestimated_grammar(capsys):
             ["next", TICTACTOE, "--prefix", "pick_near nope"],
             "--prefix: symbol 'nope' at position 2",
         ),
-        (["sample", TICTACTOE, "-n", "-1"], "-n must be >= 0"),
+        (["sample", TICTACTOE, "-n", "-1"], "argument -n: must be a non-negative integer, got -1"),
         (["fit", TICTACTOE, "missing.demos"], "missing.demos: cannot read demonstrations"),
     ],
 )

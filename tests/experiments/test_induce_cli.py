@@ -132,9 +132,12 @@ def test_score_unknown_primitive_exits_2(
     [
         (["--temperature", "0", "1"], "temperature initial must be positive"),
         (["--temperature", "-1", "0.1"], "temperature initial must be positive"),
-        (["--search", "beam", "--beam-width", "0"], "beam_width must be >= 1"),
-        (["--min-occurrences", "0"], "min_occurrences must be >= 1"),
-        (["--chains", "0"], "chains must be >= 1"),
+        (
+            ["--search", "beam", "--beam-width", "0"],
+            "--beam-width: must be a positive integer, got 0",
+        ),
+        (["--min-occurrences", "0"], "argument --min-occurrences: must be a positive integer"),
+        (["--chains", "0"], "argument --chains: must be a positive integer, got 0"),
     ],
 )
 def test_bad_induce_options_exit_2(
