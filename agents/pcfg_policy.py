@@ -44,7 +44,7 @@ from numpy.typing import NDArray
 from agents.errors import AgentError
 from agents.next_primitive import NextPrimitiveModel
 from agents.registry import BuildRequest, BuiltAgent
-from agents.saved import read_metadata, write_metadata
+from agents.saved import entry, member_path, read_metadata, write_metadata
 from grammar.model import Grammar
 from grammar.sampling import sample
 from grammar.text import parse_grammar, read_grammar, write_grammar
@@ -246,16 +246,23 @@ class PCFGPolicy:
     def load(cls, path: str | Path, rng: np.random.Generator | None = None) -> PCFGPolicy:
         """Read a policy written by :meth:`save`.
 
+        Every entry of ``agent.json`` is checked for its type, and the grammar it names must be a
+        file inside ``path`` (``agents.saved.member_path``).
+
         Raises:
-            AgentError: ``path/agent.json`` is missing or not a PCFG policy.
+            AgentError: ``path/agent.json`` is missing, not a PCFG policy, or malformed.
+            GrammarError: the grammar file is not a valid grammar.
         """
         directory = Path(path)
         meta = read_metadata(directory, "PCFG policy", FORMAT, FORMAT_VERSION)
+        names = entry(meta, "primitive_names", list, directory)
+        if not all(isinstance(name, str) for name in names):
+            raise AgentError(f"{directory / 'agent.json'}: primitive_names must all be strings")
         return cls(
-            read_grammar(directory / meta["grammar"]),
-            meta["primitive_names"],
-            use_masks=bool(meta["use_masks"]),
-            mode=str(meta["mode"]),
+            read_grammar(member_path(meta, "grammar", directory)),
+            names,
+            use_masks=entry(meta, "use_masks", bool, directory),
+            mode=entry(meta, "mode", str, directory),
             rng=rng,
         )
 
