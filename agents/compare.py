@@ -35,6 +35,7 @@ from agents.registry import (
 )
 from agents.report import write_report
 from envs.registry import ComparisonBudget, TaskSpec, get_task, make_env, task_names
+from grammar.files import write_text_file
 
 
 @dataclass(frozen=True, slots=True)
@@ -191,7 +192,7 @@ def build_jobs(
             progress(f"induced {task.name} grammar, seed {seed}, in {induction_s:.1f} s")
             grammar_dir = out_dir / "grammars"
             grammar_dir.mkdir(parents=True, exist_ok=True)
-            (grammar_dir / f"{task.name}-seed{seed}.pcfg").write_text(grammar_text)
+            write_text_file(grammar_dir / f"{task.name}-seed{seed}.pcfg", grammar_text, "grammar")
             for agent in agents:
                 jobs.append(
                     Job(

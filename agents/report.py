@@ -12,8 +12,11 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from agents.errors import AgentError
 from agents.evaluation import wilson_interval
 from agents.registry import AGENT_KINDS
+from grammar.files import write_text_file
+from mpgrammar.files import atomic_write
 
 TABLE_HEADER = (
     "agent",
@@ -206,7 +209,7 @@ def write_report(
             f"\n**FAILED**: {failure['agent']} on {failure['task']}, seed {failure['seed']}: "
             f"{failure['error']}\n"
         )
-    (out / "comparison.md").write_text(markdown, encoding="utf-8")
+    write_text_file(out / "comparison.md", markdown, "comparison table")
     _write_csv(out / "comparison.csv", CSV_FIELDS, rows)
     run_fields = [k for k in runs[0] if k != "curve"]
     _write_csv(out / "runs.csv", run_fields, runs)
@@ -222,7 +225,7 @@ def write_report(
 
 
 def _write_csv(path: Path, fields: Sequence[str], rows: Sequence[dict[str, Any]]) -> None:
-    with path.open("w", newline="", encoding="utf-8") as handle:
+    with atomic_write(path, AgentError, "table") as handle:
         writer = csv.DictWriter(handle, fieldnames=list(fields), extrasaction="ignore")
         writer.writeheader()
         writer.writerows(rows)
@@ -274,5 +277,8 @@ def plot_learning_curves(runs: Sequence[dict[str, Any]], path: Path) -> None:
         axis.grid(alpha=0.3)
         axis.legend(loc="center right", fontsize=8, framealpha=0.8)
     figure.tight_layout()
-    figure.savefig(path, dpi=120)
-    plt.close(figure)
+    try:
+        with atomic_write(path, AgentError, "plot", binary=True) as handle:
+            figure.savefig(handle, dpi=120, format="png")
+    finally:
+        plt.close(figure)

@@ -133,6 +133,16 @@ class PrimitiveEnv(gym.Env[NDArray[np.float64], np.int64]):
             "height": height,
             "camera": camera,
         }
+        name = type(self).__name__
+        if max_primitives is not None and (
+            not isinstance(max_primitives, int | np.integer) or max_primitives < 1
+        ):
+            raise EnvError(
+                f"{name}: max_primitives must be a positive integer, got {max_primitives!r}"
+            )
+        for label, size in (("width", width), ("height", height)):
+            if not isinstance(size, int | np.integer) or size < 1:
+                raise EnvError(f"{name}: {label} must be a positive integer (pixels), got {size!r}")
         self.render_mode = render_mode
         self.max_primitives = max_primitives or self.default_max_primitives
         path = library_path or str(get_task(self.task).library_path)
@@ -151,6 +161,12 @@ class PrimitiveEnv(gym.Env[NDArray[np.float64], np.int64]):
         self.layout = self._observation_layout()
         self.action_space = gym.spaces.Discrete(len(self.primitive_names))
         self.observation_space = self.layout.space()
+        cameras = [self.model.camera(i).name for i in range(self.model.ncam)]
+        if camera != "closeup" and camera not in cameras:
+            raise EnvError(
+                f"{type(self).__name__}: unknown camera {camera!r} (choose from "
+                f"{', '.join([*cameras, 'closeup'])})"
+            )
         self._width, self._height, self._camera = width, height, camera
         self._renderer: mujoco.Renderer | None = None
         self._n_primitives = 0

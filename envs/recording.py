@@ -22,6 +22,7 @@ from envs.errors import EnvError
 from envs.registry import get_task, make_scene
 from envs.scenes import Scene
 from grammar.demos import write_demos
+from grammar.files import write_text_file
 from primitives.library import PrimitiveLibrary, Segment
 
 _FILE_VERSION = 1
@@ -225,5 +226,5 @@ def record_and_learn(
     library_path = out / f"{task}_library.npz"
     library.save(library_path)
     follow_path = out / f"{task}.follow"
-    follow_path.write_text(library.follow_relation_text(), encoding="utf-8")
+    write_text_file(follow_path, library.follow_relation_text(), "follow relation")
     return DemosOutput(demos_path, trajectories_path, library_path, follow_path, library)

@@ -11,6 +11,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
+from grammar.errors import GrammarError  # noqa: E402
+from mpgrammar.files import atomic_write  # noqa: E402
+
 
 def plot_posteriors(
     series: Mapping[str, Sequence[float]], path: str | Path, title: str = ""
@@ -31,8 +34,11 @@ def plot_posteriors(
     """
     figure = posterior_figure(series, title)
     path = Path(path)
-    figure.savefig(path, dpi=100)
-    plt.close(figure)
+    try:
+        with atomic_write(path, GrammarError, "plot", binary=True) as handle:
+            figure.savefig(handle, dpi=100, format="png")
+    finally:
+        plt.close(figure)
     return path
 
 
