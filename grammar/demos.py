@@ -6,7 +6,8 @@ A primitive name follows the grammar text format's rule for symbols
 
 Limits (:mod:`mpgrammar.limits`), checked while reading: ``MPGRAMMAR_MAX_DEMO_LENGTH``
 primitives per demonstration and ``MPGRAMMAR_MAX_DEMOS_PRIMITIVES`` in all; the induction adds
-``MPGRAMMAR_MAX_INDUCTION_SYMBOLS`` (:func:`check_induction_size`).
+``MPGRAMMAR_MAX_INDUCTION_DEMOS`` and ``MPGRAMMAR_MAX_INDUCTION_SYMBOLS``
+(:func:`check_induction_size`).
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from grammar.text import symbol_problem
 from mpgrammar.limits import (
     MAX_DEMO_LENGTH,
     MAX_DEMOS_PRIMITIVES,
+    MAX_INDUCTION_DEMOS,
     MAX_INDUCTION_SYMBOLS,
     induction_symbols,
 )
@@ -71,25 +73,32 @@ def parse_numbered_demos(text: str, source: str = "<demos>") -> list[tuple[int, 
 def check_induction_size(
     numbered: Sequence[tuple[int, Sequence[str]]], source: str = "<demonstrations>"
 ) -> None:
-    """Check that inducing a grammar from these demonstrations stays within memory.
+    """Check that inducing a grammar from these demonstrations stays within its memory bound.
 
-    The induction's memory grows with the cube of the demonstrations' lengths (see
-    :mod:`mpgrammar.limits`): ``sum L (L - 1) (L + 4) / 6`` symbols must stay within
-    ``MPGRAMMAR_MAX_INDUCTION_SYMBOLS``.
+    The induction's memory grows with the cube of the distinct demonstrations' lengths and with
+    the square of their number (see :mod:`mpgrammar.limits`): at most
+    ``MPGRAMMAR_MAX_INDUCTION_DEMOS`` distinct demonstrations, and ``sum L (L - 1) (L + 4) / 6``
+    over them within ``MPGRAMMAR_MAX_INDUCTION_SYMBOLS``.
 
     Raises:
-        LimitError: naming the longest demonstration's line.
+        LimitError: naming the limit (and the longest demonstration's line).
     """
-    lengths = [len(demo) for _, demo in numbered]
-    needed = induction_symbols(lengths)
+    first: dict[tuple[str, ...], int] = {}
+    for line, demo in numbered:
+        first.setdefault(tuple(demo), line)
+    MAX_INDUCTION_DEMOS.check(
+        len(first), source, "induction", "the merge domain grows with their square"
+    )
+    needed = induction_symbols([len(demo) for demo in first])
     if needed > MAX_INDUCTION_SYMBOLS.value:
-        line, longest = max(numbered, key=lambda item: len(item[1]))
+        longest = max(first, key=len)
         MAX_INDUCTION_SYMBOLS.check(
             needed,
             source,
             "the induction's chunk domain",
             f"it grows with the cube of a demonstration's length, and the longest of the "
-            f"{len(lengths)} demonstration(s), line {line}, has {len(longest)} primitives",
+            f"{len(first)} distinct demonstration(s), line {first[longest]}, has "
+            f"{len(longest)} primitives",
         )
 
 

@@ -17,6 +17,7 @@ variable                            default     what it bounds
 ``MPGRAMMAR_MAX_DEMOS_PRIMITIVES``  1,000,000   primitives of all demonstrations of a file
 ``MPGRAMMAR_MAX_INDUCTION_SYMBOLS`` 30,000,000  the induction's chunk domain: the sum over the
                                                 demonstrations of L (L - 1) (L + 4) / 6
+``MPGRAMMAR_MAX_INDUCTION_DEMOS``   1,000       distinct demonstrations of an induction
 ``MPGRAMMAR_MAX_GRAMMAR_SYMBOLS``   200,000     right-hand-side symbols of a grammar
 ``MPGRAMMAR_MAX_ARRAY_BYTES``       256 MiB     the arrays of an npz file or of a policy's
                                                 weights, uncompressed (from the zip headers,
@@ -28,14 +29,19 @@ The induction's memory. The chunk operator's domain (``grammar.operators.chunk_d
 every distinct contiguous subsequence of length >= 2 of every production; the initial grammar
 has one production per demonstration, so a demonstration of L primitives contributes up to
 L (L - 1) / 2 subsequences of L (L - 1) (L + 4) / 6 symbols in all (:func:`induction_symbols`),
-about 8 to 10 bytes each: memory
-and time per iteration grow with the cube of the longest demonstration (measured by
-``mpgrammar bench induction``: one iteration on one random demonstration of 500 primitives over
-50 terminals peaks near 210 MB, of 1,000 primitives near 1.4 GB, of 2,000 primitives would need
-about 11 GB). ``MPGRAMMAR_MAX_INDUCTION_SYMBOLS`` bounds that sum, so with the defaults the
-induction's chunk domain stays within about 300 MB (a single demonstration of at most 563
-primitives, or e.g. 1,000 demonstrations of 55); the parser's tables for those lengths are far
-smaller. Repetitive demonstrations have fewer distinct subsequences and cost less than the bound.
+about 8.5 bytes each: memory and time per iteration grow with the cube of the longest
+demonstration. Measured by ``mpgrammar bench induction`` (one iteration, one random
+demonstration over 50 terminals, peak above the process's base): 500 primitives 170 MB and 3 s,
+1,000 primitives 1.3 GB and 13 s (with the limit raised), 2,000 primitives would need about
+11 GB. ``MPGRAMMAR_MAX_INDUCTION_SYMBOLS`` bounds that sum, so with the defaults the induction's
+chunk domain stays within about 250 MB (a single demonstration of at most 563 primitives, or
+e.g. 1,000 demonstrations of 55). The merge operator's domain holds every pair of nonterminals,
+and the initial grammar has one nonterminal per distinct demonstration: it grows with the
+square of their number (8,000 distinct demonstrations of 10 primitives exhaust 4 GB in the first
+iteration), hence ``MPGRAMMAR_MAX_INDUCTION_DEMOS``. The worst case within both defaults, 1,000
+distinct random demonstrations of 55 primitives, peaks at about 480 MB above the process's base
+(25 s per iteration), which is the stated bound of the induction's memory at the defaults.
+Repetitive demonstrations have fewer distinct subsequences and cost less than the bound.
 
 A limit is a positive integer; an environment variable that is not one is itself a
 :class:`LimitError`. Standard library only (``grammar`` and ``primitives`` import it).
@@ -109,6 +115,7 @@ MAX_FILE_BYTES = Limit("MPGRAMMAR_MAX_FILE_BYTES", 16 << 20, "bytes")
 MAX_DEMO_LENGTH = Limit("MPGRAMMAR_MAX_DEMO_LENGTH", 1_000, "primitives")
 MAX_DEMOS_PRIMITIVES = Limit("MPGRAMMAR_MAX_DEMOS_PRIMITIVES", 1_000_000, "primitives")
 MAX_INDUCTION_SYMBOLS = Limit("MPGRAMMAR_MAX_INDUCTION_SYMBOLS", 30_000_000, "symbols")
+MAX_INDUCTION_DEMOS = Limit("MPGRAMMAR_MAX_INDUCTION_DEMOS", 1_000, "distinct demonstrations")
 MAX_GRAMMAR_SYMBOLS = Limit("MPGRAMMAR_MAX_GRAMMAR_SYMBOLS", 200_000, "right-hand-side symbols")
 MAX_ARRAY_BYTES = Limit("MPGRAMMAR_MAX_ARRAY_BYTES", 256 << 20, "bytes uncompressed")
 MAX_JSON_DEPTH = Limit("MPGRAMMAR_MAX_JSON_DEPTH", 32, "levels")
@@ -118,6 +125,7 @@ LIMITS: tuple[Limit, ...] = (
     MAX_DEMO_LENGTH,
     MAX_DEMOS_PRIMITIVES,
     MAX_INDUCTION_SYMBOLS,
+    MAX_INDUCTION_DEMOS,
     MAX_GRAMMAR_SYMBOLS,
     MAX_ARRAY_BYTES,
     MAX_JSON_DEPTH,

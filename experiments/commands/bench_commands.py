@@ -23,9 +23,9 @@ def _envs() -> int:
 
 
 def _induction() -> int:
-    from experiments.benchmarks.induction import main
+    from experiments.benchmarks import induction, induction_memory
 
-    return main()
+    return max(induction.main(), induction_memory.main())
 
 
 def _primitives() -> int:

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from experiments.benchmarks import induction, parser
+from experiments.benchmarks import induction, induction_memory, parser
 from grammar.demos import read_demos
 from grammar.text import read_grammar
 
@@ -63,3 +63,10 @@ def test_env_benchmark_vector_envs_do_the_same_physics() -> None:
         "X-v0", 8, 50.0, 350.0, 1.07, dict(zip(labels, (1.1, 1.8, 1.9), strict=True))
     )
     assert "| 1.10x | 1.80x | 1.90x |" in env_bench.format_table([row])
+
+
+def test_induction_memory_table_runs_the_accepted_and_refuses_the_long() -> None:
+    table = induction_memory.memory_table((10, 2000))
+    rows = table.splitlines()[2:]
+    assert rows[0].startswith("| 10 | 210 | accepted |")
+    assert "refused by MPGRAMMAR_MAX_DEMO_LENGTH" in rows[1] and "not run" in rows[1]
