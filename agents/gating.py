@@ -134,21 +134,23 @@ class GatingAgent:
         return self.model.predict(observation, state, episode_start, deterministic)
 
     def check_env(self, env: gym.Env, env_id: str) -> None:
-        """Check that the agent was trained for ``env`` (its spaces, as the agent sees it).
+        """Check that the agent was trained for ``env``: its spaces (the grammar mask of
+        ``grammar-ppo`` changes neither), then, for ``grammar-ppo``, the grammar's primitives.
 
         Raises:
-            AgentError: the observation or action space differs (an agent of another task).
+            AgentError: the observation or action space differs (an agent of another task), or
+                the grammar names a primitive the env lacks.
         """
-        seen = self.wrap_env(env)
         for name, mine, theirs in (
-            ("observation", self.model.observation_space, seen.observation_space),
-            ("action", self.model.action_space, seen.action_space),
+            ("observation", self.model.observation_space, env.observation_space),
+            ("action", self.model.action_space, env.action_space),
         ):
             if mine != theirs:
                 raise AgentError(
                     f"this {self.kind} agent was trained on another env: its {name} space is "
                     f"{describe_space(mine)}, {env_id}'s is {describe_space(theirs)}"
                 )
+        self.wrap_env(env)
 
     def save(self, path: str | Path) -> None:
         """Write ``agent.json``, ``policy.pt``, SB3's ``model.zip`` and the grammar if any.
