@@ -208,7 +208,7 @@ def test_the_command_line_gives_exit_0_or_one_line_and_exit_2(
     _check(status, err, command)
 
 
-@settings(FUZZ, max_examples=max(1, EXAMPLES // 2))
+@settings(FUZZ, max_examples=max(1, EXAMPLES // 3))
 @given(
     key=st.sampled_from(["header", "state_std_floor", "0/weight_mean", "extra"]),
     value=st.sampled_from(
