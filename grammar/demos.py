@@ -58,7 +58,7 @@ def parse_numbered_demos(text: str, source: str = "<demos>") -> list[tuple[int, 
         MAX_DEMO_LENGTH.check(len(names), f"{source}:{number}", "demonstration")
         symbols = tuple(sys.intern(name) for name in names)
         total += len(symbols)
-        MAX_DEMOS_PRIMITIVES.check(total, f"{source}:{number}", "demonstrations with at least")
+        MAX_DEMOS_PRIMITIVES.check(total, f"{source}:{number}", "demonstrations", at_least=True)
         for symbol in set(symbols) - known:
             problem = symbol_problem(symbol)
             if problem is not None:

@@ -72,7 +72,7 @@ class _SymbolCount:
     def add(self, count: int) -> None:
         self.total += count
         if self.total > self.limit:
-            MAX_GRAMMAR_SYMBOLS.check(self.total, self.source, "grammar with at least")
+            MAX_GRAMMAR_SYMBOLS.check(self.total, self.source, "grammar", at_least=True)
 
 
 def parse_grammar(text: str, source: str = "<grammar>") -> Grammar:

@@ -91,7 +91,9 @@ class Limit:
             raise LimitError(f"{self.variable} must be a positive integer, got {raw!r}")
         return value
 
-    def check(self, amount: int, where: str, what: str, detail: str = "") -> None:
+    def check(
+        self, amount: int, where: str, what: str, detail: str = "", at_least: bool = False
+    ) -> None:
         """Raise if ``amount`` exceeds the limit.
 
         Args:
@@ -99,6 +101,7 @@ class Limit:
             where: the file (and line) at fault, the start of the message.
             what: what is too large (``"demonstration"``, ``"grammar"``).
             detail: appended to the message after ``"; "``.
+            at_least: ``amount`` is a count stopped early (``"of at least N"``).
 
         Raises:
             LimitError: ``where: what of N unit exceeds the limit of M (raise it with VAR=N)``.
@@ -106,7 +109,8 @@ class Limit:
         limit = self.value
         if amount > limit:
             raise LimitError(
-                f"{where}: {what} of {amount} {self.unit} exceeds the limit of {limit} "
+                f"{where}: {what} of {'at least ' if at_least else ''}{amount} {self.unit} "
+                f"exceeds the limit of {limit} "
                 f"(raise it with {self.variable}=N)" + (f"; {detail}" if detail else "")
             )
 
