@@ -267,13 +267,13 @@ def _run_on_ray(
         import ray
     except ImportError:
         raise AgentError(
-            'Ray is not installed: pip install "mpgrammar[ray]" (or drop --ray)'
+            'Ray is not installed: pip install "mpgrammar[ray]" (or run the jobs locally)'
         ) from None
     if not ray.is_initialized():
         try:
             ray.init(address=None if address == "local" else address)
         except ConnectionError as error:
-            raise AgentError(f"--ray {address}: no Ray cluster there ({error})") from None
+            raise AgentError(f"Ray address {address!r}: no Ray cluster there ({error})") from None
     remote = ray.remote(num_cpus=1)(runner)
     pending = [remote.remote(job) for job in jobs]
     results: list[tuple[dict[str, Any] | None, BaseException | None]] = []

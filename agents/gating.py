@@ -66,7 +66,7 @@ def wrap_for_kind(env: gym.Env, kind: str, grammar: Grammar | None) -> gym.Env:
     if check_kind(kind) != "grammar-ppo":
         return env
     if grammar is None:
-        raise AgentError("grammar-ppo needs a grammar (--grammar FILE)")
+        raise AgentError("grammar-ppo needs a grammar for its mask")
     return GrammarMaskWrapper(env, grammar)
 
 
