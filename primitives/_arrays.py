@@ -40,3 +40,13 @@ def as_cov(cov: ArrayLike, n_dofs: int, what: str) -> NDArray[np.float64]:
             f"{eigenvalues[0]:.3g})"
         )
     return matrix
+
+
+def is_positive_definite(matrix: NDArray[np.float64]) -> bool:
+    """Whether a symmetric matrix's smallest eigenvalue exceeds 1e-12 times its largest.
+
+    The test used before solving with an innovation covariance: below it the solve would amplify
+    rounding into the result.
+    """
+    eigenvalues = np.linalg.eigvalsh(matrix)
+    return bool(eigenvalues[0] > 1e-12 * max(eigenvalues[-1], 1e-300))

@@ -8,8 +8,14 @@ where the next one begins): ``can_follow(a, b)`` holds iff the follow distance o
 start distributions (``follow_measure``, "nearest" by default) is at most
 ``chi2.ppf(follow_prob, 8)`` (26.12 for the default ``follow_prob = 0.999``).
 
+Contextual primitives: see :mod:`primitives.primitive`; ``can_follow`` compares their
+marginal start and end states.
+
 File: one npz (no pickle) with a JSON header naming the format and its version; the arrays of
-primitive ``i`` are stored under ``"{i}/..."``.
+primitive ``i`` are stored under ``"{i}/..."``. Version 3 adds the optional context of a
+primitive (``"context": {"names": [...]}`` in its header entry, arrays ``{i}/context_samples``,
+``context_mean``, ``context_cov``, ``context_weight_cross_cov``, ``context_end_cross_cov``); a
+library without contextual primitives is still written as version 2, as before.
 """
 
 from __future__ import annotations
@@ -35,72 +41,19 @@ from primitives.continuity import (
 )
 from primitives.errors import PrimitiveError
 from primitives.hand import STATE_DIM, PrimitiveKind, primitive_kind, state_slice
+from primitives.primitive import Primitive, PrimitiveContext
 from primitives.promp import ProMP
 from primitives.segment import Segment
 
-__all__ = ["Primitive", "PrimitiveLibrary", "Segment", "StateDistribution"]
+__all__ = ["Primitive", "PrimitiveContext", "PrimitiveLibrary", "Segment", "StateDistribution"]
 
 FILE_FORMAT = "mpgrammar.primitive_library"
 # Version 2 added the demonstrated start/end states and the follow measure; version-1 files
-# (Gaussians only) are still read, with the "gaussian" measure.
-FILE_VERSION = 2
-READABLE_VERSIONS = (1, 2)
-
-
-@dataclass(frozen=True, slots=True, eq=False)
-class Primitive:
-    """A named movement primitive: a grammar terminal.
-
-    Args:
-        name: the terminal's name, e.g. ``pick_near`` or ``close``.
-        kind: ``"arm"`` (ProMP over the 7 arm joints) or ``"hand"`` (over the gripper opening).
-        promp: the ProMP over the DoFs ``dofs`` of the robot state.
-        start: the robot state distribution at the start.
-        end: the robot state distribution at the end.
-    """
-
-    name: str
-    kind: PrimitiveKind
-    promp: ProMP
-    start: StateDistribution
-    end: StateDistribution
-
-    def __post_init__(self) -> None:
-        if not self.name or any(ch.isspace() for ch in self.name):
-            raise PrimitiveError(f"primitive name {self.name!r} must be non-empty without spaces")
-        if self.kind not in ("arm", "hand"):
-            raise PrimitiveError(f"primitive {self.name!r}: kind {self.kind!r} is not arm or hand")
-        expected = self.dofs.stop - self.dofs.start
-        if self.promp.n_dofs != expected:
-            raise PrimitiveError(
-                f"primitive {self.name!r}: a {self.kind} ProMP needs {expected} DoFs, "
-                f"got {self.promp.n_dofs}"
-            )
-
-    @property
-    def dofs(self) -> slice:
-        """The 8-D robot state DoFs the ProMP moves: ``slice(0, 7)`` or ``slice(7, 8)``."""
-        return state_slice(self.kind)
-
-    @property
-    def start_mean(self) -> NDArray[np.float64]:
-        """(8,) mean robot state at the start."""
-        return self.start.mean
-
-    @property
-    def start_cov(self) -> NDArray[np.float64]:
-        """(8, 8) covariance of the start state."""
-        return self.start.cov
-
-    @property
-    def end_mean(self) -> NDArray[np.float64]:
-        """(8,) mean robot state at the end."""
-        return self.end.mean
-
-    @property
-    def end_cov(self) -> NDArray[np.float64]:
-        """(8, 8) covariance of the end state."""
-        return self.end.cov
+# (Gaussians only) are still read, with the "gaussian" measure. Version 3 = version 2 plus
+# optional contexts; it is written only for a library that has a contextual primitive.
+FILE_VERSION = 3
+READABLE_VERSIONS = (1, 2, 3)
+_CONTEXT_ARRAYS = ("samples", "mean", "cov", "weight_cross_cov", "end_cross_cov")
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -167,8 +120,13 @@ class PrimitiveLibrary:
         follow_prob: float = 0.999,
         state_std_floor: ArrayLike | None = None,
         follow_measure: FollowMeasure = "nearest",
+        context_names: Mapping[str, Sequence[str]] | None = None,
+        context_reg: float = 1e-8,
     ) -> PrimitiveLibrary:
         """Learn every primitive's ProMP and start/end state distributions from labelled segments.
+
+        A primitive whose segments carry a context (all of them, of one size) becomes contextual
+        (see the module docstring).
 
         Args:
             segments: for each primitive name, its demonstrated segments (at least one).
@@ -181,6 +139,10 @@ class PrimitiveLibrary:
             follow_prob: chi-square quantile of ``can_follow``.
             state_std_floor: (8,) floor standard deviations; default 0.02 rad / 0.005 m.
             follow_measure: ``"nearest"`` or ``"gaussian"`` (``primitives.continuity``).
+            context_names: for contextual primitives, the names of their context entries;
+                default ``context_0``, ``context_1``, ...
+            context_reg: added to the diagonal of the context covariances
+                (``primitives.contextual``).
 
         Returns:
             The library, primitives in the order of ``segments``.
@@ -196,7 +158,7 @@ class PrimitiveLibrary:
             dofs = state_slice(kind)
             try:
                 trajectories = [np.column_stack([s.qpos, s.gripper])[:, dofs] for s in demos]
-                promp = ProMP.fit(
+                promp, weights = ProMP.fit_with_weights(
                     trajectories,
                     [s.duration_s for s in demos],
                     n_basis=n_basis,
@@ -204,11 +166,13 @@ class PrimitiveLibrary:
                     cov_reg=cov_reg,
                     width_factor=width_factor,
                 )
+                names = None if context_names is None else context_names.get(name)
+                context = PrimitiveContext.from_segments(demos, weights, names, context_reg)
             except (PrimitiveError, AttributeError) as error:
                 raise PrimitiveError(f"primitive {name!r}: {error}") from error
             start = StateDistribution.from_samples([s.start_state for s in demos], state_cov_reg)
             end = StateDistribution.from_samples([s.end_state for s in demos], state_cov_reg)
-            primitives.append(Primitive(name, kind, promp, start, end))
+            primitives.append(Primitive(name, kind, promp, start, end, context))
         floor = DEFAULT_STATE_STD_FLOOR if state_std_floor is None else state_std_floor
         return cls(tuple(primitives), follow_prob, np.asarray(floor, dtype=float), follow_measure)
 
@@ -295,6 +259,8 @@ class PrimitiveLibrary:
     def save(self, path: str | os.PathLike[str]) -> None:
         """Save as one npz file with a JSON header (format name, version, metadata); no pickle.
 
+        Version 2 when no primitive is contextual, else version 3 (see the module docstring).
+
         Args:
             path: the file to write (exactly this name; no suffix is added).
         """
@@ -302,7 +268,12 @@ class PrimitiveLibrary:
         arrays: dict[str, NDArray[np.float64]] = {"state_std_floor": self.state_std_floor}
         for index, primitive in enumerate(self.primitives):
             meta, promp_arrays = primitive.promp.to_record()
-            entries.append({"name": primitive.name, "kind": primitive.kind, "promp": meta})
+            entry: dict[str, Any] = {"name": primitive.name, "kind": primitive.kind, "promp": meta}
+            if primitive.context is not None:
+                entry["context"] = {"names": list(primitive.context.names)}
+                for key in _CONTEXT_ARRAYS:
+                    arrays[f"{index}/context_{key}"] = getattr(primitive.context, key)
+            entries.append(entry)
             for key, value in promp_arrays.items():
                 arrays[f"{index}/{key}"] = value
             for side in ("start", "end"):
@@ -311,9 +282,10 @@ class PrimitiveLibrary:
                 arrays[f"{index}/{side}_cov"] = state.cov
                 if state.samples is not None:
                     arrays[f"{index}/{side}_samples"] = state.samples
+        contextual = any(primitive.context is not None for primitive in self.primitives)
         header = {
             "format": FILE_FORMAT,
-            "version": FILE_VERSION,
+            "version": FILE_VERSION if contextual else 2,
             "follow_prob": self.follow_prob,
             "follow_measure": self.follow_measure,
             "primitives": entries,
@@ -344,7 +316,18 @@ class PrimitiveLibrary:
                     )
                     for side in ("start", "end")
                 ]
-                primitives.append(Primitive(name, entry["kind"], promp, *states))
+                context = None
+                if "context" in entry:
+                    if header["version"] < 3:
+                        raise PrimitiveError(
+                            f"{where}: a context in a version-{header['version']} file"
+                        )
+                    context = PrimitiveContext(
+                        tuple(entry["context"]["names"]),
+                        *(own[f"context_{key}"] for key in _CONTEXT_ARRAYS),
+                    )
+                start, end = states
+                primitives.append(Primitive(name, entry["kind"], promp, start, end, context))
             measure: FollowMeasure = (
                 "gaussian" if header["version"] == 1 else header["follow_measure"]
             )

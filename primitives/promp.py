@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from primitives._arrays import as_cov, frozen_array
+from primitives._arrays import as_cov, frozen_array, is_positive_definite
 from primitives._npzio import read_npz, write_npz
 from primitives.basis import rbf_basis, rbf_basis_derivative
 from primitives.errors import PrimitiveError
@@ -111,61 +111,43 @@ class ProMP:
         Raises:
             PrimitiveError: on empty input, mismatched DoFs or non-finite values.
         """
-        if len(trajectories) == 0:
-            raise PrimitiveError("ProMP.fit needs at least one demonstration")
-        if len(durations_s) != len(trajectories):
-            raise PrimitiveError(
-                f"ProMP.fit: {len(trajectories)} trajectories but {len(durations_s)} durations"
-            )
-        if n_basis < 1 or ridge < 0 or cov_reg < 0 or width_factor <= 0:
-            raise PrimitiveError(
-                f"ProMP.fit: need n_basis >= 1, ridge >= 0, cov_reg >= 0, width_factor > 0; got "
-                f"{n_basis}, {ridge}, {cov_reg}, {width_factor}"
-            )
-        basis_width = width_factor / max(n_basis - 1, 1)
-        weights = []
-        n_dofs: int | None = None
-        for index, raw in enumerate(trajectories):
-            demo = np.asarray(raw, dtype=float)
-            if demo.ndim == 1:
-                demo = demo[:, None]
-            if demo.ndim != 2 or demo.shape[0] < 2:
-                raise PrimitiveError(
-                    f"ProMP.fit: trajectory {index} must be (n_steps >= 2, n_dofs), "
-                    f"got {demo.shape}"
-                )
-            if n_dofs is None:
-                n_dofs = demo.shape[1]
-            elif demo.shape[1] != n_dofs:
-                raise PrimitiveError(
-                    f"ProMP.fit: trajectory {index} has {demo.shape[1]} DoFs, expected {n_dofs}"
-                )
-            if not np.all(np.isfinite(demo)):
-                raise PrimitiveError(f"ProMP.fit: trajectory {index} has non-finite values")
-            n_steps = demo.shape[0]
-            phi = rbf_basis(np.linspace(0.0, 1.0, n_steps), n_basis, basis_width)
-            gram = phi.T @ phi / n_steps + ridge * np.eye(n_basis)
-            level = demo.mean(axis=0)
-            # (n_basis, n_dofs); shrinks toward the demo's mean level, see the docstring.
-            if ridge == 0 and n_steps < n_basis:
-                raise PrimitiveError(
-                    f"ProMP.fit: trajectory {index} has {n_steps} samples for {n_basis} basis "
-                    "functions; use ridge > 0 or fewer basis functions"
-                )
-            solved = np.linalg.solve(gram, phi.T @ (demo - level) / n_steps) + level
-            weights.append(solved.T.reshape(-1))
-        assert n_dofs is not None
-        stacked = np.stack(weights)
-        mean = stacked.mean(axis=0)
-        if len(weights) > 1:
-            cov = np.atleast_2d(np.cov(stacked, rowvar=False, ddof=1))
-        else:
-            cov = np.zeros((mean.size, mean.size))
-        cov = cov + cov_reg * np.eye(mean.size)
-        durations = np.asarray(durations_s, dtype=float)
-        if not np.all(durations > 0):
-            raise PrimitiveError(f"ProMP.fit: durations must be positive, got {durations}")
-        return cls(mean, cov, n_dofs, n_basis, basis_width, float(durations.mean()))
+        return cls.fit_with_weights(
+            trajectories,
+            durations_s,
+            n_basis=n_basis,
+            ridge=ridge,
+            cov_reg=cov_reg,
+            width_factor=width_factor,
+        )[0]
+
+    @classmethod
+    def fit_with_weights(
+        cls,
+        trajectories: Sequence[ArrayLike],
+        durations_s: Sequence[float],
+        *,
+        n_basis: int = 20,
+        ridge: float = 1e-8,
+        cov_reg: float = 1e-8,
+        width_factor: float = 1.0,
+    ) -> tuple[ProMP, NDArray[np.float64]]:
+        """:meth:`fit`, also returning each demonstration's weights.
+
+        Returns:
+            The learned ProMP and the (n_demos, n_dofs * n_basis) weights it is the Gaussian of
+            (what :mod:`primitives.contextual` pairs with the demonstrations' contexts).
+        """
+        weights, n_dofs, basis_width, durations = _demonstration_weights(
+            trajectories,
+            durations_s,
+            n_basis=n_basis,
+            ridge=ridge,
+            width_factor=width_factor,
+            cov_reg=cov_reg,
+        )
+        mean, cov = weight_gaussian(weights, cov_reg)
+        promp = cls(mean, cov, n_dofs, n_basis, basis_width, float(durations.mean()))
+        return promp, weights
 
     def basis(self, phases: ArrayLike) -> NDArray[np.float64]:
         """Normalised basis values.
@@ -317,8 +299,7 @@ class ProMP:
         cross = self.weight_cov.reshape(size, self.n_dofs, self.n_basis) @ phi
         innovation_cov = cross.T.reshape(self.n_dofs, self.n_dofs, self.n_basis) @ phi
         innovation_cov = innovation_cov + observation_cov
-        eigenvalues = np.linalg.eigvalsh(innovation_cov)
-        if not eigenvalues[0] > 1e-12 * max(eigenvalues[-1], 1e-300):
+        if not is_positive_definite(innovation_cov):
             raise PrimitiveError(
                 f"condition at phase {phase}: the ProMP has (almost) no variance there to move "
                 "(already conditioned, or fitted with cov_reg = 0); pass position_cov > 0"
@@ -421,3 +402,99 @@ class ProMP:
         """
         header, arrays = read_npz(path, FILE_FORMAT, (FILE_VERSION,))
         return cls.from_record(header, arrays, str(path))
+
+
+def _demonstration_weights(
+    trajectories: Sequence[ArrayLike],
+    durations_s: Sequence[float],
+    *,
+    n_basis: int,
+    ridge: float,
+    width_factor: float,
+    cov_reg: float = 0.0,
+) -> tuple[NDArray[np.float64], int, float, NDArray[np.float64]]:
+    """Each demonstration's ridge-regularised basis weights (the first half of :meth:`ProMP.fit`).
+
+    Args:
+        trajectories: demonstrations, each (n_steps_i, n_dofs); a 1-D array is one DoF.
+        durations_s: (n_demos,) each demonstration's duration.
+        n_basis: basis functions per DoF.
+        ridge: ridge regulariser of the per-demonstration weights (see :meth:`ProMP.fit`).
+        width_factor: RBF standard deviation in units of the centre spacing.
+        cov_reg: the weight-covariance regulariser the caller adds afterwards; checked here
+            (>= 0) with the other options, so that one message names them all.
+
+    Returns:
+        (n_demos, n_dofs * n_basis) weights, DoF-major; ``n_dofs``; ``basis_width``;
+        (n_demos,) durations.
+
+    Raises:
+        PrimitiveError: on empty input, mismatched DoFs or non-finite values.
+    """
+    if len(trajectories) == 0:
+        raise PrimitiveError("ProMP.fit needs at least one demonstration")
+    if len(durations_s) != len(trajectories):
+        raise PrimitiveError(
+            f"ProMP.fit: {len(trajectories)} trajectories but {len(durations_s)} durations"
+        )
+    if n_basis < 1 or ridge < 0 or cov_reg < 0 or width_factor <= 0:
+        raise PrimitiveError(
+            f"ProMP.fit: need n_basis >= 1, ridge >= 0, cov_reg >= 0, width_factor > 0; got "
+            f"{n_basis}, {ridge}, {cov_reg}, {width_factor}"
+        )
+    basis_width = width_factor / max(n_basis - 1, 1)
+    weights = []
+    n_dofs: int | None = None
+    for index, raw in enumerate(trajectories):
+        demo = np.asarray(raw, dtype=float)
+        if demo.ndim == 1:
+            demo = demo[:, None]
+        if demo.ndim != 2 or demo.shape[0] < 2:
+            raise PrimitiveError(
+                f"ProMP.fit: trajectory {index} must be (n_steps >= 2, n_dofs), got {demo.shape}"
+            )
+        if n_dofs is None:
+            n_dofs = demo.shape[1]
+        elif demo.shape[1] != n_dofs:
+            raise PrimitiveError(
+                f"ProMP.fit: trajectory {index} has {demo.shape[1]} DoFs, expected {n_dofs}"
+            )
+        if not np.all(np.isfinite(demo)):
+            raise PrimitiveError(f"ProMP.fit: trajectory {index} has non-finite values")
+        n_steps = demo.shape[0]
+        phi = rbf_basis(np.linspace(0.0, 1.0, n_steps), n_basis, basis_width)
+        gram = phi.T @ phi / n_steps + ridge * np.eye(n_basis)
+        level = demo.mean(axis=0)
+        # (n_basis, n_dofs); shrinks toward the demo's mean level, see the docstring.
+        if ridge == 0 and n_steps < n_basis:
+            raise PrimitiveError(
+                f"ProMP.fit: trajectory {index} has {n_steps} samples for {n_basis} basis "
+                "functions; use ridge > 0 or fewer basis functions"
+            )
+        solved = np.linalg.solve(gram, phi.T @ (demo - level) / n_steps) + level
+        weights.append(solved.T.reshape(-1))
+    assert n_dofs is not None
+    durations = np.asarray(durations_s, dtype=float)
+    if not np.all(durations > 0):
+        raise PrimitiveError(f"ProMP.fit: durations must be positive, got {durations}")
+    return np.stack(weights), n_dofs, basis_width, durations
+
+
+def weight_gaussian(
+    weights: NDArray[np.float64], cov_reg: float
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Mean and sample covariance (``ddof=1``; zero for one demonstration) plus ``cov_reg * I``.
+
+    Args:
+        weights: (n_demos, n_weights) per-demonstration weights.
+        cov_reg: added to the diagonal.
+
+    Returns:
+        (n_weights,) mean and (n_weights, n_weights) covariance.
+    """
+    mean = weights.mean(axis=0)
+    if len(weights) > 1:
+        cov = np.atleast_2d(np.cov(weights, rowvar=False, ddof=1))
+    else:
+        cov = np.zeros((mean.size, mean.size))
+    return mean, cov + cov_reg * np.eye(mean.size)

@@ -20,11 +20,14 @@ class Segment:
         qpos: (n_steps, 7) arm joint positions (rad), sampled uniformly in time.
         gripper: (n_steps,) or (n_steps, 1) gripper opening (m); stored as (n_steps,).
         duration_s: time from the first to the last sample, > 0.
+        context: (n_context,) the context observed when the execution started (the pose of the
+            object the primitive acts on, see ``primitives.contextual``), or None.
     """
 
     qpos: NDArray[np.float64]
     gripper: NDArray[np.float64]
     duration_s: float
+    context: NDArray[np.float64] | None = None
 
     def __post_init__(self) -> None:
         qpos = frozen_array(self.qpos)
@@ -45,6 +48,13 @@ class Segment:
             raise PrimitiveError(f"segment duration_s must be positive, got {self.duration_s}")
         object.__setattr__(self, "qpos", qpos)
         object.__setattr__(self, "gripper", gripper)
+        if self.context is not None:
+            context = frozen_array(self.context)
+            if context.ndim != 1 or not context.size or not np.all(np.isfinite(context)):
+                raise PrimitiveError(
+                    f"segment context must be a non-empty finite vector, got {context.shape}"
+                )
+            object.__setattr__(self, "context", context)
 
     def state(self, step: int) -> NDArray[np.float64]:
         """The (8,) robot state ``[qpos[step], gripper[step]]``."""

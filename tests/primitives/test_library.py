@@ -211,7 +211,7 @@ def test_truncated_library_file_is_named(
         PrimitiveLibrary.load(path)
 
 
-@pytest.mark.parametrize("version", [0, 3, "2", None])
+@pytest.mark.parametrize("version", [0, 4, "2", None])
 def test_wrong_version_library_file_is_named(
     library: PrimitiveLibrary, tmp_path: Path, version: object
 ) -> None:

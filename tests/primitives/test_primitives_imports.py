@@ -9,7 +9,8 @@ FORBIDDEN = ("mujoco", "gymnasium", "gymnasium_robotics", "torch", "stable_basel
 def test_primitives_imports_only_numpy_and_scipy() -> None:
     code = (
         "import sys, primitives, primitives.library, primitives.promp, primitives.hand, "
-        "primitives.continuity, primitives.segment, primitives.basis\n"
+        "primitives.continuity, primitives.segment, primitives.basis, primitives.contextual, "
+        "primitives.primitive\n"
         f"print(sorted(m for m in {FORBIDDEN!r} if m in sys.modules))"
     )
     result = subprocess.run(
