@@ -4,15 +4,23 @@ A primitive is run as a precomputed array of actuator targets, one row per contr
 ``data.ctrl[:] = row`` then ``mujoco.mj_step(model, data, nstep=CONTROL_STEPS)``. The Python work
 per control update is one row copy, so executing a primitive costs little more than its physics
 steps (see ``experiments/benchmarks/primitives.py``).
+
+A contextual primitive (``primitives.contextual``) is planned in a context passed explicitly
+(``context=``, e.g. the pose of the object it acts on, from ``envs.contexts``): its ProMP and
+the end state it aims at are conditioned on that context before the start and end conditioning.
+Without a context (``None``, the default) a contextual primitive runs its marginal ProMP, and a
+non-contextual primitive runs exactly as before; a context for a primitive that takes none is an
+error.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import mujoco
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from envs.errors import EnvError
 from envs.scenes import CONTROL_STEPS, Scene
@@ -108,21 +116,27 @@ class ExecutionResult:
     physics_steps: int
 
 
-def plan_primitive_exact(scene: Scene, primitive: Primitive) -> NDArray[np.float64]:
+def plan_primitive_exact(
+    scene: Scene, primitive: Primitive, context: ArrayLike | None = None
+) -> NDArray[np.float64]:
     """(n_updates, 9) control rows of ``primitive`` from the scene's current robot state.
 
-    The ProMP is conditioned on the current state at phase 0 and on the primitive's demonstrated
-    end state distribution at phase 1, and its mean is sampled at the control rate over the
-    ProMP's duration; the first sample (the current state) is dropped.
+    The ProMP (conditioned on ``context`` first, for a contextual primitive) is conditioned on
+    the current state at phase 0 and on the primitive's demonstrated end state distribution
+    (likewise conditioned on ``context``) at phase 1, and its mean is sampled at the control rate
+    over the ProMP's duration; the first sample (the current state) is dropped.
     Arm primitives hold the gripper command; hand primitives hold the arm at its current target.
     This is the reference computation; :func:`plan_primitive` gives the same rows faster.
     """
     state = scene.robot_state()
-    return _rows_from_start(scene, primitive, state[primitive.dofs], state)
+    return _rows_from_start(scene, primitive, state[primitive.dofs], state, context)
 
 
 def _targets_from_start(
-    scene: Scene, primitive: Primitive, start: NDArray[np.float64]
+    scene: Scene,
+    primitive: Primitive,
+    start: NDArray[np.float64],
+    context: ArrayLike | None = None,
 ) -> NDArray[np.float64]:
     """(n_updates, n_dofs) mean positions of the ProMP conditioned on ``start`` and its end.
 
@@ -132,19 +146,27 @@ def _targets_from_start(
     learned start-goal correlations), and repeated primitives drift away. The end is observed
     with its demonstrated covariance rather than exactly: an exact end lost 1 of 20 replays in
     two of the three toolbox orders (measured with the shipped library, seeds 0-19).
+    In a context, both the ProMP and the end distribution are the context-conditioned ones.
     """
     dofs = primitive.dofs
-    promp = primitive.promp.condition_on_start(start).condition(
-        1.0, primitive.end_mean[dofs], primitive.end_cov[dofs, dofs]
+    end = primitive.end_given(context)
+    promp = (
+        primitive.promp_given(context)
+        .condition_on_start(start)
+        .condition(1.0, end.mean[dofs], end.cov[dofs, dofs])
     )
     n_steps = max(2, round(promp.duration_s / scene.control_dt) + 1)
     return promp.trajectory(n_steps)[1:]
 
 
 def _rows_from_start(
-    scene: Scene, primitive: Primitive, start: NDArray[np.float64], state: NDArray[np.float64]
+    scene: Scene,
+    primitive: Primitive,
+    start: NDArray[np.float64],
+    state: NDArray[np.float64],
+    context: ArrayLike | None = None,
 ) -> NDArray[np.float64]:
-    targets = _targets_from_start(scene, primitive, start)
+    targets = _targets_from_start(scene, primitive, start, context)
     if primitive.kind == "arm":
         return arm_controls(start, targets, state[7], scene.arm_lead_s, scene.control_dt)
     return gripper_controls(targets[:, 0], scene.data.ctrl[:7].copy())
@@ -152,58 +174,83 @@ def _rows_from_start(
 
 @dataclass(frozen=True, slots=True)
 class _AffinePlan:
-    """Control rows as an affine function of the start state: ``base + gains @ (start - origin)``.
+    """Control rows as an affine function of the start state and the context:
+    ``base + gains @ (start - origin) + context_gains @ (context - context_origin)``.
 
     Gaussian conditioning of a ProMP's mean on its phase-0 position is linear in that position
     (the phase-1 observation of the end is the same for every start), and so are sampling the
     mean, differencing it and adding the servo lead; only the columns that a primitive holds
     (the gripper for arm primitives, the arm for hand primitives) and the gripper's range clip
-    are applied per execution.
+    are applied per execution. In a context, the conditioned weight mean and end mean are affine
+    in the context and the covariances do not depend on it, so the rows are affine in both.
     """
 
     primitive: Primitive
     origin: NDArray[np.float64]  # (d,)
     base: NDArray[np.float64]  # (n_updates, k) the primitive's own columns
     gains: NDArray[np.float64]  # (n_updates, k, d)
+    context_origin: NDArray[np.float64]  # (c,); (0,) for a plan without context
+    context_gains: NDArray[np.float64]  # (n_updates, k, c)
 
 
-_PLANS: dict[tuple[int, float, bytes], _AffinePlan] = {}
+_PLANS: dict[tuple[int, bool, float, bytes], _AffinePlan] = {}
 
 
-def _affine_plan(scene: Scene, primitive: Primitive) -> _AffinePlan:
-    key = (id(primitive), scene.control_dt, scene.arm_lead_s.tobytes())
+def _affine_plan(scene: Scene, primitive: Primitive, in_context: bool) -> _AffinePlan:
+    key = (id(primitive), in_context, scene.control_dt, scene.arm_lead_s.tobytes())
     plan = _PLANS.get(key)
     if plan is not None and plan.primitive is primitive:
         return plan
     origin = primitive.start_mean[primitive.dofs].copy()
+    context_origin = (
+        primitive.context.mean.copy()
+        if in_context and primitive.context is not None
+        else np.zeros(0)
+    )
     state = np.zeros(8)
 
-    def own_columns(start: NDArray[np.float64]) -> NDArray[np.float64]:
+    def own_columns(
+        start: NDArray[np.float64], context: NDArray[np.float64]
+    ) -> NDArray[np.float64]:
+        given = context if in_context else None
         if primitive.kind == "arm":
-            return _rows_from_start(scene, primitive, start, state)[:, :7]
+            return _rows_from_start(scene, primitive, start, state, given)[:, :7]
         # The raw (unclipped) gripper targets: the range clip is applied per execution.
-        return _targets_from_start(scene, primitive, start)
+        return _targets_from_start(scene, primitive, start, given)
 
-    base = own_columns(origin)
-    gains = np.stack(
-        [own_columns(origin + np.eye(len(origin))[i]) - base for i in range(len(origin))], axis=-1
-    )
-    plan = _AffinePlan(primitive, origin, base, gains)
+    def differences(
+        point: NDArray[np.float64], at: Callable[[NDArray[np.float64]], NDArray[np.float64]]
+    ) -> NDArray[np.float64]:
+        steps = [at(point + np.eye(len(point))[i]) - base for i in range(len(point))]
+        return np.stack(steps, axis=-1) if steps else np.zeros((*base.shape, 0))
+
+    base = own_columns(origin, context_origin)
+    gains = differences(origin, lambda start: own_columns(start, context_origin))
+    context_gains = differences(context_origin, lambda context: own_columns(origin, context))
+    plan = _AffinePlan(primitive, origin, base, gains, context_origin, context_gains)
     if len(_PLANS) > 256:  # libraries are loaded once per process; this bounds stale entries
         _PLANS.clear()
     _PLANS[key] = plan
     return plan
 
 
-def plan_primitive(scene: Scene, primitive: Primitive) -> NDArray[np.float64]:
+def plan_primitive(
+    scene: Scene, primitive: Primitive, context: ArrayLike | None = None
+) -> NDArray[np.float64]:
     """(n_updates, 9) control rows of ``primitive`` from the scene's current robot state.
 
     Equal (to rounding) to :func:`plan_primitive_exact`, but evaluated as a precomputed affine
-    function of the start state, so planning costs microseconds instead of a conditioning.
+    function of the start state (and of the context), so planning costs microseconds instead of
+    a conditioning.
+
+    Raises:
+        PrimitiveError: a context for a primitive that takes none, or of the wrong size.
     """
     state = scene.robot_state()
-    plan = _affine_plan(scene, primitive)
+    plan = _affine_plan(scene, primitive, context is not None)
     own = plan.base + plan.gains @ (state[primitive.dofs] - plan.origin)
+    if context is not None:
+        own = own + plan.context_gains @ (primitive.checked_context(context) - plan.context_origin)
     controls = np.empty((len(own), N_CONTROLS))
     if primitive.kind == "arm":
         controls[:, :7] = own
@@ -214,12 +261,14 @@ def plan_primitive(scene: Scene, primitive: Primitive) -> NDArray[np.float64]:
     return controls
 
 
-def execute_primitive(scene: Scene, primitive: Primitive) -> ExecutionResult:
-    """Run ``primitive`` in physics from the current state, then the scene's task hook.
+def execute_primitive(
+    scene: Scene, primitive: Primitive, context: ArrayLike | None = None
+) -> ExecutionResult:
+    """Run ``primitive`` (in ``context``) in physics from the current state, then the task hook.
 
     Deterministic: no randomness is involved. The caller checks ``data.warning`` / NaNs.
     """
-    steps = track(scene.model, scene.data, plan_primitive(scene, primitive))
+    steps = track(scene.model, scene.data, plan_primitive(scene, primitive, context))
     scene.after_primitive(primitive.name)
     return ExecutionResult(steps)
 
@@ -249,14 +298,19 @@ class PrimitiveExecutor:
             )
         return self.library[name]
 
-    def plan(self, name: str) -> NDArray[np.float64]:
-        """(n_updates, 9) control rows of primitive ``name`` from the current state."""
-        return plan_primitive(self.scene, self.primitive(name))
+    def plan(self, name: str, context: ArrayLike | None = None) -> NDArray[np.float64]:
+        """(n_updates, 9) control rows of primitive ``name`` (in ``context``) from the current
+        state."""
+        return plan_primitive(self.scene, self.primitive(name), context)
 
-    def execute(self, name: str) -> int:
+    def execute(self, name: str, context: ArrayLike | None = None) -> int:
         """Run primitive ``name`` in physics, then the scene's ``after_primitive`` hook.
+
+        Args:
+            name: the primitive.
+            context: its context (for a contextual primitive; see the module docstring).
 
         Returns:
             The number of physics steps taken.
         """
-        return execute_primitive(self.scene, self.primitive(name)).physics_steps
+        return execute_primitive(self.scene, self.primitive(name), context).physics_steps

@@ -53,27 +53,43 @@ class Demonstration:
         boundaries: (len(labels) + 1,) sample indices; primitive ``i`` spans samples
             ``boundaries[i]`` to ``boundaries[i + 1]`` inclusive (neighbours share a sample).
         control_dt: seconds between samples.
+        contexts: per primitive, its context when it started (``envs.contexts``; None for a
+            primitive without one), or None when no contexts were recorded.
     """
 
     labels: tuple[str, ...]
     states: NDArray[np.float64]
     boundaries: NDArray[np.int64]
     control_dt: float
+    contexts: tuple[NDArray[np.float64] | None, ...] | None = None
 
     def segments(self) -> list[tuple[str, Segment]]:
-        """The labelled primitive segments."""
+        """The labelled primitive segments (with their contexts, if recorded)."""
         out = []
         for i, label in enumerate(self.labels):
             part = self.states[self.boundaries[i] : self.boundaries[i + 1] + 1]
             duration = (len(part) - 1) * self.control_dt
-            out.append((label, Segment(qpos=part[:, :7], gripper=part[:, 7], duration_s=duration)))
+            context = None if self.contexts is None else self.contexts[i]
+            segment = Segment(part[:, :7], part[:, 7], duration, context)
+            out.append((label, segment))
         return out
 
 
+#: A primitive's context in a scene's current state (``envs.contexts.scene_context``).
+ContextFunction = Callable[[Scene, str], NDArray[np.float64] | None]
+
+
 def record_demonstration(
-    scene: Scene, sequence: tuple[str, ...], rng: np.random.Generator
+    scene: Scene,
+    sequence: tuple[str, ...],
+    rng: np.random.Generator,
+    context: ContextFunction | None = None,
 ) -> tuple[Demonstration, bool]:
     """Reset ``scene`` and demonstrate ``sequence`` in physics.
+
+    Args:
+        context: if given, each primitive's context is read with it just before the primitive
+            starts, and kept in ``Demonstration.contexts``.
 
     Returns:
         The recording and whether the task succeeded in physics.
@@ -82,12 +98,19 @@ def record_demonstration(
     demonstrator = ScriptedDemonstrator(scene, rng)
     parts = [scene.robot_state()[None]]
     boundaries = [0]
+    contexts = []
     for name in sequence:
+        if context is not None:
+            contexts.append(context(scene, name))
         states = demonstrator.demonstrate(name)
         parts.append(states[1:])
         boundaries.append(boundaries[-1] + len(states) - 1)
     demo = Demonstration(
-        tuple(sequence), np.concatenate(parts), np.array(boundaries), scene.control_dt
+        tuple(sequence),
+        np.concatenate(parts),
+        np.array(boundaries),
+        scene.control_dt,
+        None if context is None else tuple(contexts),
     )
     warnings = sum(w.number for w in scene.data.warning)
     return demo, bool(scene.is_success()) and warnings == 0
@@ -99,11 +122,15 @@ def record_demonstrations(
     seed: int,
     progress: Callable[[int, int, tuple[str, ...]], None] | None = None,
     max_attempts_per_demo: int = 5,
+    *,
+    object_jitter_m: float = 0.01,
+    context: ContextFunction | None = None,
 ) -> list[Demonstration]:
     """Record ``n_demos`` successful demonstrations of ``task``, cycling through its sequences.
 
     A demonstration that fails in physics (a slipped grasp) is discarded and redone with fresh
-    noise, as a teacher would redo it.
+    noise, as a teacher would redo it. ``object_jitter_m`` is the scene's reset jitter;
+    ``context`` records each primitive's context (see :func:`record_demonstration`).
 
     Raises:
         EnvError: unknown task, bad ``n_demos`` or ``seed``, or a demonstration keeps failing.
@@ -115,13 +142,13 @@ def record_demonstrations(
     if seed < 0:
         raise EnvError(f"--seed must be a non-negative integer, got {seed}")
     rng = np.random.default_rng(seed)
-    scene = make_scene(task)
+    scene = make_scene(task, object_jitter_m)
     sequences = TASK_SEQUENCES[task]
     demos = []
     for i in range(n_demos):
         sequence = sequences[i % len(sequences)]
         for _ in range(max_attempts_per_demo):
-            demo, success = record_demonstration(scene, sequence, rng)
+            demo, success = record_demonstration(scene, sequence, rng, context)
             if success:
                 break
         else:
@@ -157,7 +184,11 @@ def fit_library(demos: list[Demonstration], **fit_options: Any) -> PrimitiveLibr
 
 
 def save_trajectories(path: str | Path, task: str, demos: list[Demonstration]) -> None:
-    """Write the recordings to one ``.npz`` (no pickle; a JSON header holds labels and format)."""
+    """Write the recordings to one ``.npz`` (no pickle; a JSON header holds labels and format).
+
+    Recorded contexts are kept as optional arrays ``context_{demo}_{primitive}`` (readers that
+    do not know them ignore them; the format version is unchanged).
+    """
     header = {
         "format": "mpgrammar.demonstrations",
         "version": _FILE_VERSION,
@@ -170,6 +201,11 @@ def save_trajectories(path: str | Path, task: str, demos: list[Demonstration]) -
     for i, demo in enumerate(demos):
         arrays[f"states_{i}"] = demo.states
         arrays[f"boundaries_{i}"] = demo.boundaries
+        if demo.contexts is not None:
+            arrays[f"contexts_recorded_{i}"] = np.array(True)
+            for j, context in enumerate(demo.contexts):
+                if context is not None:
+                    arrays[f"context_{i}_{j}"] = context
     np.savez_compressed(path, **arrays)
 
 
@@ -192,6 +228,7 @@ def load_trajectories(path: str | Path) -> tuple[str, list[Demonstration]]:
                     data[f"states_{i}"],
                     data[f"boundaries_{i}"],
                     float(header["control_dt"]),
+                    _saved_contexts(data, i, len(labels)),
                 )
                 for i, labels in enumerate(header["labels"])
             ]
@@ -200,6 +237,16 @@ def load_trajectories(path: str | Path) -> tuple[str, list[Demonstration]]:
             raise
         raise EnvError(f"{path}: cannot read demonstrations ({error})") from None
     return header["task"], demos
+
+
+def _saved_contexts(
+    data: Any, index: int, n_primitives: int
+) -> tuple[NDArray[np.float64] | None, ...] | None:
+    """The contexts :func:`save_trajectories` kept for demonstration ``index``, if any."""
+    if f"contexts_recorded_{index}" not in data.files:
+        return None
+    keys = [f"context_{index}_{j}" for j in range(n_primitives)]
+    return tuple(data[key] if key in data.files else None for key in keys)
 
 
 @dataclass(frozen=True)

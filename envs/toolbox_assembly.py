@@ -117,7 +117,13 @@ class ToolboxAssemblyEnv(PrimitiveEnv):
     default_max_primitives = 60
     closeup_lookat = (0.6, 0.0, 0.2)
     task_state_attributes = ("_handed_before", "_outcome")
-    scene_state_attributes = ("handed", "handed_items", "presented")
+    scene_state_attributes = (
+        "handed",
+        "handed_items",
+        "presented",
+        "presented_xy",
+        "dispenser_from_presented",
+    )
 
     def _observation_layout(self) -> ObservationLayout:
         n_kinds = len(TOOLBOX_KINDS)

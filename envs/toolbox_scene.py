@@ -5,8 +5,13 @@ Two pieces of simulated bookkeeping run between primitives (``after_primitive``)
 - The person: an item that rests in the handover zone (over the green tray, below 10 cm) and that
   no finger touches is taken: it is moved to the next free place of the person's bin at the far
   end of the table (out of the arm's reach, at rest) and its kind is appended to ``handed``.
-- The dispenser: when the item presented at a kind's slot has left the slot, the next item of that
-  kind (from the stock rows at the table's sides) is put at the slot, with the reset's jitter.
+- The dispenser: when the item presented at a kind's slot has left the slot (is farther than
+  ``SLOT_RADIUS_M`` from it), the next item of that kind (from the stock rows at the table's
+  sides) is put at the slot, with the reset's jitter. With a jitter wider than the v0 scenes'
+  1 cm, or objects displaced on purpose (``envs.contexts.ObjectOffsets``), an item may be put
+  farther than that from the slot; then ``dispenser_from_presented`` is set and "left" is
+  measured from where the item was put (the v0 rule is kept otherwise, so v0 episodes do not
+  change).
   So every ``take_*`` finds its item at the same place, as a person teaching the task would set
   it up, and a single ProMP per primitive suffices.
 
@@ -39,8 +44,11 @@ HALF_HEIGHT_M = {"board": 0.012, "screw": 0.035}
 HANDOVER_CENTER = np.array([0.68, 0.0])
 HANDOVER_HALF_WIDTH_M = 0.1
 HANDOVER_TOP_M = 0.008
-#: An item farther than this (xy) from its slot has left it.
+#: An item farther than this (xy) from its slot (or from where it was put) has left it.
 SLOT_RADIUS_M = 0.04
+#: The reset jitter of the v0 scenes; a wider one measures "left its slot" from where an item
+#: was put.
+V0_OBJECT_JITTER_M = 0.01
 BIN_X_M = 1.06
 BIN_Y_M = np.linspace(-0.35, 0.35, 2 * ITEMS_PER_KIND)
 
@@ -52,6 +60,9 @@ class ToolboxScene(Scene):
         handed: kinds ("board" / "screw") of the items the person has taken, in order.
         handed_items: body names of those items.
         presented: per kind, the index of the item currently presented at its slot.
+        presented_xy: per kind, where (xy) that item was put.
+        dispenser_from_presented: the dispenser measures "left its slot" from ``presented_xy``
+            instead of the slot (set for a jitter above ``V0_OBJECT_JITTER_M``).
     """
 
     task = "toolbox"
@@ -63,6 +74,8 @@ class ToolboxScene(Scene):
         self.handed_items: list[str] = []
         self.presented = dict.fromkeys(KINDS, 0)
         self._slots = {kind: self.model.site(f"{kind}_slot").pos[:2].copy() for kind in KINDS}
+        self.presented_xy = {kind: self._slots[kind].copy() for kind in KINDS}
+        self.dispenser_from_presented = object_jitter_m > V0_OBJECT_JITTER_M
         model = self.model
         self._body_ids = {item: model.body(item).id for item in self.objects}
         self._geom_ids = {
@@ -90,6 +103,7 @@ class ToolboxScene(Scene):
         item = ITEMS[kind][self.presented[kind]]
         self.set_in_play(item, True)
         xy = self._slots[kind] + self.rng.uniform(-self.object_jitter_m, self.object_jitter_m, 2)
+        self.presented_xy[kind] = xy
         self.place_free_body(item, np.array([*xy, HALF_HEIGHT_M[kind]]))
 
     def half_height(self, kind: str) -> float:
@@ -125,7 +139,8 @@ class ToolboxScene(Scene):
         for kind in KINDS:
             index = self.presented[kind]
             item = ITEMS[kind][index]
-            gone = np.linalg.norm(self.body_position(item)[:2] - self._slots[kind]) > SLOT_RADIUS_M
+            home = self.presented_xy[kind] if self.dispenser_from_presented else self._slots[kind]
+            gone = np.linalg.norm(self.body_position(item)[:2] - home) > SLOT_RADIUS_M
             if gone and index + 1 < ITEMS_PER_KIND:
                 self.presented[kind] = index + 1
                 self._present(kind)

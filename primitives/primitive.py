@@ -189,7 +189,12 @@ class Primitive:
             raise PrimitiveError(f"primitive {self.name!r} takes no context")
         return self.context
 
-    def _checked_context(self, context: ArrayLike) -> NDArray[np.float64]:
+    def checked_context(self, context: ArrayLike) -> NDArray[np.float64]:
+        """``context`` as a (n_context,) float array.
+
+        Raises:
+            PrimitiveError: the primitive takes no context, or ``context`` is not its size.
+        """
         expected = self._context()
         values = np.asarray(context, dtype=float).reshape(-1)
         if values.shape != (expected.size,) or not np.all(np.isfinite(values)):
@@ -220,7 +225,7 @@ class Primitive:
         """
         if context is None:
             return self.promp
-        return self.contextual_promp.condition_on_context(self._checked_context(context))
+        return self.contextual_promp.condition_on_context(self.checked_context(context))
 
     def end_given(self, context: ArrayLike | None) -> StateDistribution:
         """The end state distribution in ``context`` (Gaussian only), or ``end`` for None.
@@ -233,7 +238,7 @@ class Primitive:
         """
         if context is None:
             return self.end
-        observed = self._checked_context(context)
+        observed = self.checked_context(context)
         stats = self._context()
         mean, cov = condition_on_context(
             self.end.mean, self.end.cov, stats.end_cross_cov, stats.mean, stats.cov, observed

@@ -1,0 +1,287 @@
+"""Contexts of the primitives in a scene: where the object a primitive acts on is.
+
+A contextual primitive (``primitives.contextual``) is learned from demonstrations recorded across
+randomised object poses, each paired with its context, and executed in the context observed now.
+This module says, per task, what the contexts are, reads them from a scene, records
+demonstrations with them, fits the contextual library, executes primitives in them, and displaces
+objects by a chosen offset from their nominal places (to measure success against offset,
+``experiments/benchmarks/object_offset.py``).
+
+| task        | primitive    | context (m, world)                                   |
+|-------------|--------------|------------------------------------------------------|
+| `tictactoe` | `pick_near`  | `stone_near.x`, `stone_near.y`: the near stone       |
+| `tictactoe` | `pick_far`   | `stone_far.x`, `stone_far.y`: the far stone          |
+| `toolbox`   | `take_board` | `board.x`, `board.y`: the board presented at its slot |
+| `toolbox`   | `take_screw` | `screw.x`, `screw.y`: the screw presented at its slot |
+
+The other primitives take no context: their targets (the board cells, the handover tray, home)
+do not move in these scenes, and the start-state conditioning of the executor already adapts
+them to wherever the primitive before them ended. Orientation is not part of a context here: the
+stones are symmetric cylinders and the v0 scenes do not turn the boards.
+
+Each task's entry of :data:`SUPPLIES` belongs with the task; it moves into the task's folder
+when the tasks get one.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import Any, cast
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from envs.errors import EnvError
+from envs.executor import PrimitiveExecutor
+from envs.recording import Demonstration, fit_library, record_demonstrations
+from envs.scenes import Scene
+from primitives.library import Primitive, PrimitiveLibrary
+
+#: Half-width of the uniform object jitter (each axis) of the recorded demonstrations: wider
+#: than the 8 cm offsets measured, so that those are interpolated, not extrapolated.
+RECORDING_JITTER_M = 0.08
+#: Demonstrations recorded for a contextual library: every contextual primitive gets 16
+#: (tic-tac-toe: 2 of the 4 turns pick each stone) or 24 (toolbox: 4 of each kind per assembly).
+RECORDING_DEMOS = {"tictactoe": 32, "toolbox": 6}
+
+
+@dataclass(frozen=True)
+class Supply:
+    """A place where an object waits for the contextual primitive that acts on it.
+
+    Attributes:
+        name: names the context entries (``{name}.x``, ``{name}.y``).
+        primitive: the primitive that acts on the object there.
+        nominal_xy: the place (xy, m) without jitter, in a scene.
+        body: the body waiting there now, in a scene.
+    """
+
+    name: str
+    primitive: str
+    nominal_xy: Callable[[Any], NDArray[np.float64]]
+    body: Callable[[Any], str]
+
+    @property
+    def context_names(self) -> tuple[str, str]:
+        """The names of the context entries."""
+        return (f"{self.name}.x", f"{self.name}.y")
+
+
+def _stone(name: str) -> Supply:
+    site = name.removeprefix("stone_")
+    return Supply(name, f"pick_{site}", lambda scene: scene.site_position(site)[:2], lambda _: name)
+
+
+def _item(kind: str) -> Supply:
+    return Supply(
+        kind,
+        f"take_{kind}",
+        lambda scene: scene.slot_position(kind),
+        lambda scene: f"{kind}_{scene.presented[kind]}",
+    )
+
+
+SUPPLIES: dict[str, tuple[Supply, ...]] = {
+    "tictactoe": (_stone("stone_near"), _stone("stone_far")),
+    "toolbox": (_item("board"), _item("screw")),
+}
+
+
+def _supplies(task: str) -> tuple[Supply, ...]:
+    if task not in SUPPLIES:
+        raise EnvError(f"no contexts for task {task!r} (known: {', '.join(SUPPLIES)})")
+    return SUPPLIES[task]
+
+
+def context_names(task: str) -> dict[str, tuple[str, ...]]:
+    """Primitive -> the names of its context entries, for the contextual primitives of ``task``."""
+    return {supply.primitive: supply.context_names for supply in _supplies(task)}
+
+
+def scene_context(scene: Scene, name: str) -> NDArray[np.float64] | None:
+    """The context of primitive ``name`` in the scene's current state, or None if it has none.
+
+    Args:
+        scene: a scene of one of the tasks of :data:`SUPPLIES`.
+        name: the primitive.
+
+    Returns:
+        (2,) the xy (m, world) of the object the primitive acts on, or None.
+    """
+    for supply in _supplies(scene.task):
+        if supply.primitive == name:
+            return scene.body_position(supply.body(scene))[:2]
+    return None
+
+
+def primitive_context(scene: Scene, primitive: Primitive) -> NDArray[np.float64] | None:
+    """The context to execute ``primitive`` in: the scene's, if the primitive is contextual.
+
+    Raises:
+        EnvError: the primitive was learned with a context the scene does not supply.
+    """
+    if primitive.context is None:
+        return None
+    supplied = context_names(scene.task).get(primitive.name)
+    if supplied != primitive.context.names:
+        raise EnvError(
+            f"primitive {primitive.name!r} was learned in the context "
+            f"({', '.join(primitive.context.names)}), but the {scene.task} scene supplies "
+            f"{'none' if supplied is None else '(' + ', '.join(supplied) + ')'}"
+        )
+    return scene_context(scene, primitive.name)
+
+
+def execute_in_context(executor: PrimitiveExecutor, name: str) -> int:
+    """Execute primitive ``name`` in the context the scene supplies for it (none for a
+    non-contextual primitive).
+
+    Returns:
+        The number of physics steps taken.
+    """
+    context = primitive_context(executor.scene, executor.primitive(name))
+    return executor.execute(name, context)
+
+
+def record_contextual_demonstrations(
+    task: str,
+    n_demos: int | None = None,
+    seed: int = 0,
+    object_jitter_m: float = RECORDING_JITTER_M,
+    progress: Callable[[int, int, tuple[str, ...]], None] | None = None,
+) -> list[Demonstration]:
+    """Record demonstrations of ``task`` across randomised object poses, with their contexts.
+
+    Args:
+        task: the task.
+        n_demos: how many (default :data:`RECORDING_DEMOS`), cycling through its sequences.
+        seed: seeds the scene's jitter and the demonstrator's noise.
+        object_jitter_m: half-width of the uniform object jitter per axis.
+        progress: called after each demonstration (see ``record_demonstrations``).
+    """
+    count = RECORDING_DEMOS[task] if n_demos is None else n_demos
+    return record_demonstrations(
+        task, count, seed, progress, object_jitter_m=object_jitter_m, context=scene_context
+    )
+
+
+def fit_contextual_library(
+    task: str, demos: list[Demonstration], **fit_options: Any
+) -> PrimitiveLibrary:
+    """The library of ``demos`` (``envs.recording.fit_library``), its contextual primitives
+    named by :func:`context_names`."""
+    return fit_library(demos, context_names=context_names(task), **fit_options)
+
+
+class ObjectOffsets:
+    """Displaces each object waiting at a supply by ``offset_m`` in a random direction.
+
+    Call :meth:`apply` after ``scene.reset`` and after every primitive: each object that has
+    newly appeared at a supply (the toolbox's dispenser presents items as others leave) is moved
+    to its supply's nominal place plus ``offset_m`` along a direction drawn uniformly from
+    ``rng``; its height and orientation are kept and it is at rest.
+
+    Args:
+        scene: the scene (reset with ``object_jitter_m=0`` for exact offsets).
+        offset_m: the distance from the nominal place.
+        rng: the source of the directions.
+    """
+
+    def __init__(self, scene: Scene, offset_m: float, rng: np.random.Generator) -> None:
+        self.scene = scene
+        self.offset_m = offset_m
+        self.rng = rng
+        self._placed: dict[str, str] = {}
+
+    def apply(self) -> None:
+        """Displace the objects that appeared at a supply since the last call."""
+        scene = self.scene
+        moved = False
+        for supply in _supplies(scene.task):
+            body = supply.body(scene)
+            if self._placed.get(supply.name) == body:
+                continue
+            angle = self.rng.uniform(0.0, 2 * np.pi)
+            xy = supply.nominal_xy(scene) + self.offset_m * np.array([np.cos(angle), np.sin(angle)])
+            joint = scene.model.body(body).jntadr[0]
+            adr, dof = scene.model.jnt_qposadr[joint], scene.model.jnt_dofadr[joint]
+            scene.data.qpos[adr : adr + 2] = xy
+            scene.data.qvel[dof : dof + 6] = 0.0
+            if scene.task == "toolbox":  # the dispenser measures "left its slot" from here
+                cast(Any, scene).dispenser_from_presented = True
+                cast(Any, scene).presented_xy[supply.name] = xy.copy()
+            self._placed[supply.name] = body
+            moved = True
+        if moved:
+            mujoco.mj_forward(scene.model, scene.data)
+
+
+def replay_succeeded(scene: Scene, sequence: tuple[str, ...]) -> bool:
+    """Whether a demonstrated ``sequence`` just executed in ``scene`` did what it shows.
+
+    Tic-tac-toe: the picked stone, and only it, rests in the cell placed on, released. Toolbox:
+    the person took the items in the order given. Both: no MuJoCo warning.
+    """
+    if sum(warning.number for warning in scene.data.warning):
+        return False
+    if scene.task == "tictactoe":
+        stone = "stone_" + sequence[0].removeprefix("pick_")
+        cell = sequence[2].removeprefix("place_")
+        tictactoe = cast(Any, scene)
+        return bool(tictactoe.stones_in_cell(cell) == [stone] and not scene.is_grasped(stone))
+    order = [name.removeprefix("give_") for name in sequence if name.startswith("give_")]
+    return bool(cast(Any, scene).handed == order)
+
+
+def success_against_offset(
+    task: str,
+    libraries: Mapping[str, tuple[PrimitiveLibrary, bool]],
+    offsets_m: tuple[float, ...],
+    episodes: int,
+    seed: int = 0,
+) -> dict[str, list[int]]:
+    """Successful replays of the demonstrated sequences with objects displaced by each offset.
+
+    Episode ``e`` replays ``TASK_SEQUENCES[task][e % n]`` from ``scene.reset`` with no jitter,
+    objects displaced by :class:`ObjectOffsets` with directions from ``default_rng((seed, e))``:
+    every library meets the same situations (a paired comparison).
+
+    Args:
+        task: the task.
+        libraries: label -> (library, whether to execute its primitives in their contexts).
+        offsets_m: the offsets.
+        episodes: episodes per offset and library.
+        seed: seeds the directions.
+
+    Returns:
+        label -> successes per offset (out of ``episodes``).
+    """
+    from envs.recording import TASK_SEQUENCES
+    from envs.scenes import make_scene
+
+    scene = make_scene(task, object_jitter_m=0.0)
+    sequences = TASK_SEQUENCES[task]
+    results: dict[str, list[int]] = {}
+    for label, (library, in_context) in libraries.items():
+        executor = PrimitiveExecutor(scene, library)
+        counts = []
+        for offset in offsets_m:
+            successes = 0
+            for episode in range(episodes):
+                rng = np.random.default_rng((seed, episode))
+                scene.reset(rng)
+                offsets = ObjectOffsets(scene, offset, rng)
+                offsets.apply()
+                sequence = sequences[episode % len(sequences)]
+                for name in sequence:
+                    if in_context:
+                        execute_in_context(executor, name)
+                    else:
+                        executor.execute(name)
+                    offsets.apply()
+                successes += replay_succeeded(scene, sequence)
+            counts.append(successes)
+        results[label] = counts
+    return results
