@@ -29,9 +29,11 @@ def _induction() -> int:
 
 
 def _primitives() -> int:
-    from experiments.benchmarks.primitives import main
+    from experiments.benchmarks import object_offset, primitives
 
-    return main()
+    status = primitives.main()
+    print()
+    return max(status, object_offset.main())
 
 
 BENCHMARKS: dict[str, Callable[[], int]] = {

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import pytest
+
 from experiments.benchmarks import induction, parser
 from grammar.demos import read_demos
 from grammar.text import read_grammar
@@ -63,3 +65,17 @@ def test_env_benchmark_vector_envs_do_the_same_physics() -> None:
         "X-v0", 8, 50.0, 350.0, 1.07, dict(zip(labels, (1.1, 1.8, 1.9), strict=True))
     )
     assert "| 1.10x | 1.80x | 1.90x |" in env_bench.format_table([row])
+
+
+@pytest.mark.slow
+def test_object_offset_benchmark_rows() -> None:
+    """One episode per offset on tic-tac-toe, from 8 demonstrations (a few seconds)."""
+    from experiments.benchmarks import object_offset
+
+    results = object_offset.measure("tictactoe", episodes=1, offsets_cm=(0, 6), n_demos=8)
+    assert set(results) == {"v0", "contextual", "marginal"}
+    assert all(len(counts) == 2 and set(counts) <= {0, 1} for counts in results.values())
+    table = object_offset.format_table({"tictactoe": results}, 1, (0, 6))
+    lines = table.splitlines()
+    assert lines[0] == "| task | library | 0 cm | 6 cm |"
+    assert len(lines) == 5 and lines[3].startswith("| tictactoe | contextual | ")
