@@ -284,10 +284,17 @@ class PrimitiveEnv(gym.Env[NDArray[np.float64], np.int64]):
     # --- physics -----------------------------------------------------------------------------
 
     def _execute(self, action: int) -> tuple[int, str]:
-        """Run primitive ``action`` in physics; returns (physics steps, sim error or "")."""
+        """Run primitive ``action`` in physics; returns (physics steps, sim error or "").
+
+        A contextual primitive (a library learned with contexts, ``envs.contexts``) runs in the
+        context observed in the scene now; the shipped v0 libraries have none.
+        """
+        from envs.contexts import primitive_context
         from envs.executor import execute_primitive
 
-        result = execute_primitive(self.scene, self._primitives[action])
+        primitive = self._primitives[action]
+        context = primitive_context(self.scene, primitive)
+        result = execute_primitive(self.scene, primitive, context)
         return int(result.physics_steps), self._sim_error()
 
     def _sim_error(self) -> str:

@@ -248,9 +248,11 @@ class PrimitiveLibrary:
             f"follow_prob {self.follow_prob})"
         ]
         for primitive in self.primitives:
+            context = primitive.context
             lines.append(
                 f"# {primitive.name}: {primitive.kind}, {primitive.promp.duration_s:.2f} s, "
                 f"{primitive.promp.n_basis} basis functions"
+                + ("" if context is None else f", context ({', '.join(context.names)})")
             )
         relation = self.follow_relation()
         lines += [f"{a} {b}" for a in self.names for b in self.names if (a, b) in relation]

@@ -222,3 +222,19 @@ def test_the_end_aimed_at_is_conditioned_on_the_context(library):
     expected = blind.end_given(mean + offset).mean[:7] - blind.end_given(mean).mean[:7]
     assert np.abs(expected).max() > 0.05
     np.testing.assert_allclose(moved - still, expected, atol=0.1 * np.abs(expected).max())
+
+
+def test_env_executes_a_contextual_library_in_the_observed_context(library, tmp_path):
+    from envs.tictactoe_turn import TicTacToeTurnEnv
+
+    path = tmp_path / "contextual_library.npz"
+    library.save(path)
+    env = TicTacToeTurnEnv(library_path=str(path))
+    env.reset(seed=3)
+    pick = env.library["pick_near"]
+    expected = plan_primitive(env.scene, pick, scene_context(env.scene, "pick_near"))
+    marginal = plan_primitive(env.scene, pick)
+    env.step(env.primitive_names.index("pick_near"))
+    np.testing.assert_allclose(env.data.ctrl, expected[-1], atol=1e-12)
+    assert np.abs(expected[-1] - marginal[-1]).max() > 1e-3
+    assert "context (stone_near.x, stone_near.y)" in env.library.follow_relation_text()
