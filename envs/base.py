@@ -24,7 +24,9 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
+from envs.contexts import primitive_context
 from envs.errors import EnvError
+from envs.executor import execute_primitive
 from envs.logic import Outcome
 from envs.registry import get_task, make_scene
 from primitives.hand import GRIPPER_OPEN_M
@@ -285,10 +287,14 @@ class PrimitiveEnv(gym.Env[NDArray[np.float64], np.int64]):
     # --- physics -----------------------------------------------------------------------------
 
     def _execute(self, action: int) -> tuple[int, str]:
-        """Run primitive ``action`` in physics; returns (physics steps, sim error or "")."""
-        from envs.executor import execute_primitive
+        """Run primitive ``action`` in physics; returns (physics steps, sim error or "").
 
-        result = execute_primitive(self.scene, self._primitives[action])
+        A contextual primitive (a library learned with contexts, ``envs.contexts``) runs in the
+        context observed in the scene now; the shipped v0 libraries have none.
+        """
+        primitive = self._primitives[action]
+        context = primitive_context(self.scene, primitive)
+        result = execute_primitive(self.scene, primitive, context)
         return int(result.physics_steps), self._sim_error()
 
     def _sim_error(self) -> str:
