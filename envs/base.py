@@ -260,6 +260,11 @@ class PrimitiveEnv(gym.Env[NDArray[np.float64], np.int64]):
         obs = np.nan_to_num(self._get_obs(), nan=0.0, posinf=0.0, neginf=0.0)
         return np.clip(obs, self.layout.low, self.layout.high, out=obs)
 
+    def valid_sequences(self) -> tuple[tuple[str, ...], ...]:
+        """Every primitive sequence that succeeds from at least one situation this task can
+        reset to, by the task's rule (``TaskSpec.language``; the sequences are finite)."""
+        return get_task(self.task).language
+
     def action_masks(self) -> NDArray[np.bool_]:
         """(n_actions,) bool: the primitives that are physically feasible now (MaskablePPO)."""
         return self._feasible()

@@ -19,7 +19,7 @@ from numpy.typing import NDArray
 
 from envs.demonstrator import ScriptedDemonstrator
 from envs.errors import EnvError
-from envs.registry import get_task, make_scene
+from envs.registry import get_task, load_entry_point, make_scene
 from envs.scenes import Scene
 from grammar.demos import write_demos
 from primitives.library import PrimitiveLibrary, Segment
@@ -61,17 +61,21 @@ class Demonstration:
 
 #: A primitive's context in a scene's current state (``envs.contexts.scene_context``).
 ContextFunction = Callable[[Scene, str], NDArray[np.float64] | None]
+#: ``(scene, rng) -> primitives``: a sequence valid in the scene's situation (after a reset).
+SequenceChooser = Callable[[Scene, np.random.Generator], tuple[str, ...]]
 
 
 def record_demonstration(
     scene: Scene,
-    sequence: tuple[str, ...],
+    sequence: tuple[str, ...] | SequenceChooser,
     rng: np.random.Generator,
     context: ContextFunction | None = None,
 ) -> tuple[Demonstration, bool]:
     """Reset ``scene`` and demonstrate ``sequence`` in physics.
 
     Args:
+        sequence: the primitives, or a chooser ``(scene, rng) -> primitives`` called after the
+            reset (a task whose situation decides what is valid).
         context: if given, each primitive's context is read with it just before the primitive
             starts, and kept in ``Demonstration.contexts``.
 
@@ -79,6 +83,8 @@ def record_demonstration(
         The recording and whether the task succeeded in physics.
     """
     scene.reset(rng)
+    if callable(sequence):
+        sequence = tuple(sequence(scene, rng))
     demonstrator = ScriptedDemonstrator(scene, rng)
     parts = [scene.robot_state()[None]]
     boundaries = [0]
@@ -110,8 +116,9 @@ def record_demonstrations(
     object_jitter_m: float = 0.01,
     context: ContextFunction | None = None,
 ) -> list[Demonstration]:
-    """Record ``n_demos`` successful demonstrations of ``task``, cycling through its
-    demonstrated sequences (``TaskSpec.demonstrations``).
+    """Record ``n_demos`` successful demonstrations of ``task``: cycling through its
+    demonstrated sequences (``TaskSpec.demonstrations``), or, for a task with a
+    ``demonstration_chooser``, one sequence valid in each reset's situation.
 
     A demonstration that fails in physics (a slipped grasp) is discarded and redone with fresh
     noise, as a teacher would redo it. ``object_jitter_m`` is the scene's reset jitter;
@@ -127,17 +134,22 @@ def record_demonstrations(
         raise EnvError(f"the seed must be a non-negative integer, got {seed}")
     rng = np.random.default_rng(seed)
     scene = make_scene(task, object_jitter_m=object_jitter_m)
+    plans: list[tuple[str, ...] | SequenceChooser]
+    if spec.demonstration_chooser:
+        plans = [load_entry_point(spec.demonstration_chooser)] * n_demos
+    else:
+        plans = list(spec.demonstration_sequences(n_demos))
     demos = []
-    for i, sequence in enumerate(spec.demonstration_sequences(n_demos)):
+    for i, plan in enumerate(plans):
         for _ in range(max_attempts_per_demo):
-            demo, success = record_demonstration(scene, sequence, rng, context)
+            demo, success = record_demonstration(scene, plan, rng, context)
             if success:
                 break
         else:
             raise EnvError(f"{task}: demonstration {i} failed {max_attempts_per_demo} times")
         demos.append(demo)
         if progress is not None:
-            progress(i + 1, n_demos, sequence)
+            progress(i + 1, n_demos, demo.labels)
     return demos
 
 

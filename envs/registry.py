@@ -53,7 +53,13 @@ class TaskSpec:
         scene_entry_point: ``module:Class`` of the task's MuJoCo scene (recording, rendering),
             or ``""`` for a task without a scene of ours.
         demonstrations: the primitive sequences the scripted demonstrator executes, cycled in
-            this order (``envs.recording``).
+            this order (``envs.recording``), for a task whose situations admit them all.
+        demonstration_chooser: ``module:function`` of ``(scene, rng) -> sequence``, for a task
+            whose situations decide what can be demonstrated: called after each reset, it picks
+            one of the sequences valid in that situation (``""``: cycle ``demonstrations``).
+        language_entry_point: ``module:function`` of ``() -> tuple of sequences``: every
+            primitive sequence that succeeds from at least one situation the task can reset to
+            (the task's rule, without wasted primitives); ``""``: the ``demonstrations``.
         n_demos: the default number of demonstrations (the paper's count where it has one).
         comparison: ``compare``'s budget per budget name (``ci``, ``full``).
         env_kwargs: default keyword arguments of ``gym.make``.
@@ -65,6 +71,8 @@ class TaskSpec:
     folder: Path
     scene_entry_point: str = ""
     demonstrations: tuple[tuple[str, ...], ...] = ()
+    demonstration_chooser: str = ""
+    language_entry_point: str = ""
     n_demos: int = 1
     comparison: Mapping[str, ComparisonBudget] = field(default_factory=dict)
     env_kwargs: Mapping[str, Any] = field(default_factory=dict)
@@ -76,15 +84,23 @@ class TaskSpec:
 
     @property
     def language(self) -> tuple[tuple[str, ...], ...]:
-        """The task's valid primitive sequences (today: the demonstrated ones)."""
-        return self.demonstrations
+        """The task's valid primitive sequences (see ``language_entry_point``)."""
+        if not self.language_entry_point:
+            return self.demonstrations
+        return tuple(tuple(s) for s in load_entry_point(self.language_entry_point)())
 
     def demonstration_sequences(self, n_demos: int) -> list[tuple[str, ...]]:
-        """The labelled sequences of ``n_demos`` scripted demonstrations, in recording order.
+        """The labelled sequences of ``n_demos`` scripted demonstrations, in recording order,
+        for a task without a ``demonstration_chooser``.
 
         The demonstrator cycles through :attr:`demonstrations`, so 16 tic-tac-toe
         demonstrations hold each turn 4 times and 3 toolbox ones each order once.
+
+        Raises:
+            EnvError: the task chooses its demonstrations per situation.
         """
+        if self.demonstration_chooser or not self.demonstrations:
+            raise EnvError(f"task {self.name!r} chooses its demonstrations per situation")
         return [self.demonstrations[i % len(self.demonstrations)] for i in range(n_demos)]
 
     def budget(self, name: str) -> ComparisonBudget:

@@ -280,3 +280,36 @@ def test_a_task_package_without_tasks_is_refused(tmp_path, monkeypatch) -> None:
         registry.register_task_package("mpg_empty")
     with pytest.raises(EnvError, match="cannot be imported"):
         registry.register_task_package("mpg_no_such_package")
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_each_env_states_its_language(env_id: str) -> None:
+    env = gym.make(env_id)
+    language = env.unwrapped.valid_sequences()
+    env.close()
+    assert language and all(isinstance(s, tuple) and s for s in language)
+    names = set(PRIMITIVES[env_id])
+    assert {name for sequence in language for name in sequence} <= names
+
+
+def test_the_v0_languages_are_the_papers_turns_and_orders() -> None:
+    # Written out independently of the task modules: 4 turns, 3 orders of 8 handovers.
+    turns = {
+        (pick, "close", place, "open", "home")
+        for pick in ("pick_near", "pick_far")
+        for place in ("place_left", "place_right")
+    }
+    item = {
+        letter: (f"take_{kind}", f"close_{kind}", f"give_{kind}", f"open_{kind}", "home")
+        for letter, kind in (("B", "board"), ("S", "screw"))
+    }
+    orders = {
+        tuple(p for c in order for p in item[c]) for order in ("BSBSBSBS", "SBSBSBSB", "BBSBSBSS")
+    }
+    for env_id, expected in (
+        ("MPGrammar/TicTacToeTurn-v0", turns),
+        ("MPGrammar/ToolboxAssembly-v0", orders),
+    ):
+        env = gym.make(env_id)
+        assert set(env.unwrapped.valid_sequences()) == expected, env_id
+        env.close()
