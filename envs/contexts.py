@@ -19,15 +19,15 @@ do not move in these scenes, and the start-state conditioning of the executor al
 them to wherever the primitive before them ended. Orientation is not part of a context here: the
 stones are symmetric cylinders and the v0 scenes do not turn the boards.
 
-Each task's entry of :data:`SUPPLIES` belongs with the task; it moves into the task's folder
-when the tasks get one.
+Each task's scene names its contexts (``Scene.supplies``, ``envs.supply``), says when a replay
+succeeded (``Scene.replay_succeeded``) and hears of displaced objects
+(``Scene.object_displaced``); this module holds no task of its own.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
-from typing import Any, cast
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -36,8 +36,9 @@ from numpy.typing import NDArray
 from envs.errors import EnvError
 from envs.executor import PrimitiveExecutor
 from envs.recording import Demonstration, fit_library, record_demonstrations
-from envs.registry import get_task, make_scene
+from envs.registry import get_task, load_entry_point, make_scene
 from envs.scenes import Scene
+from envs.supply import Supply
 from primitives.library import Primitive, PrimitiveLibrary
 
 #: Half-width of the uniform object jitter (each axis) of the recorded demonstrations: wider
@@ -48,52 +49,12 @@ RECORDING_JITTER_M = 0.08
 RECORDING_DEMOS = {"tictactoe": 32, "toolbox": 6}
 
 
-@dataclass(frozen=True)
-class Supply:
-    """A place where an object waits for the contextual primitive that acts on it.
-
-    Attributes:
-        name: names the context entries (``{name}.x``, ``{name}.y``).
-        primitive: the primitive that acts on the object there.
-        nominal_xy: the place (xy, m) without jitter, in a scene.
-        body: the body waiting there now, in a scene.
-    """
-
-    name: str
-    primitive: str
-    nominal_xy: Callable[[Any], NDArray[np.float64]]
-    body: Callable[[Any], str]
-
-    @property
-    def context_names(self) -> tuple[str, str]:
-        """The names of the context entries."""
-        return (f"{self.name}.x", f"{self.name}.y")
-
-
-def _stone(name: str) -> Supply:
-    site = name.removeprefix("stone_")
-    return Supply(name, f"pick_{site}", lambda scene: scene.site_position(site)[:2], lambda _: name)
-
-
-def _item(kind: str) -> Supply:
-    return Supply(
-        kind,
-        f"take_{kind}",
-        lambda scene: scene.slot_position(kind),
-        lambda scene: f"{kind}_{scene.presented[kind]}",
-    )
-
-
-SUPPLIES: dict[str, tuple[Supply, ...]] = {
-    "tictactoe": (_stone("stone_near"), _stone("stone_far")),
-    "toolbox": (_item("board"), _item("screw")),
-}
-
-
 def _supplies(task: str) -> tuple[Supply, ...]:
-    if task not in SUPPLIES:
-        raise EnvError(f"no contexts for task {task!r} (known: {', '.join(SUPPLIES)})")
-    return SUPPLIES[task]
+    scene_class = load_entry_point(get_task(task).scene_entry_point) if task else None
+    supplies = getattr(scene_class, "supplies", ())
+    if not supplies:
+        raise EnvError(f"task {task!r}: its scene names no contexts (Scene.supplies)")
+    return tuple(supplies)
 
 
 def context_names(task: str) -> dict[str, tuple[str, ...]]:
@@ -105,13 +66,13 @@ def scene_context(scene: Scene, name: str) -> NDArray[np.float64] | None:
     """The context of primitive ``name`` in the scene's current state, or None if it has none.
 
     Args:
-        scene: a scene of one of the tasks of :data:`SUPPLIES`.
+        scene: a scene whose ``supplies`` name its contexts.
         name: the primitive.
 
     Returns:
         (2,) the xy (m, world) of the object the primitive acts on, or None.
     """
-    for supply in _supplies(scene.task):
+    for supply in scene.supplies:
         if supply.primitive == name:
             return scene.body_position(supply.body(scene))[:2]
     return None
@@ -200,7 +161,7 @@ class ObjectOffsets:
         """Displace the objects that appeared at a supply since the last call."""
         scene = self.scene
         moved = False
-        for supply in _supplies(scene.task):
+        for supply in scene.supplies:
             body = supply.body(scene)
             if self._placed.get(supply.name) == body:
                 continue
@@ -210,9 +171,7 @@ class ObjectOffsets:
             adr, dof = scene.model.jnt_qposadr[joint], scene.model.jnt_dofadr[joint]
             scene.data.qpos[adr : adr + 2] = xy
             scene.data.qvel[dof : dof + 6] = 0.0
-            if scene.task == "toolbox":  # the dispenser measures "left its slot" from here
-                cast(Any, scene).dispenser_from_presented = True
-                cast(Any, scene).presented_xy[supply.name] = xy.copy()
+            scene.object_displaced(supply, xy.copy())
             self._placed[supply.name] = body
             moved = True
         if moved:
@@ -220,20 +179,11 @@ class ObjectOffsets:
 
 
 def replay_succeeded(scene: Scene, sequence: tuple[str, ...]) -> bool:
-    """Whether a demonstrated ``sequence`` just executed in ``scene`` did what it shows.
-
-    Tic-tac-toe: the picked stone, and only it, rests in the cell placed on, released. Toolbox:
-    the person took the items in the order given. Both: no MuJoCo warning.
-    """
+    """Whether a demonstrated ``sequence`` just executed in ``scene`` did what it shows (the
+    scene's ``replay_succeeded``), with no MuJoCo warning."""
     if sum(warning.number for warning in scene.data.warning):
         return False
-    if scene.task == "tictactoe":
-        stone = "stone_" + sequence[0].removeprefix("pick_")
-        cell = sequence[2].removeprefix("place_")
-        tictactoe = cast(Any, scene)
-        return bool(tictactoe.stones_in_cell(cell) == [stone] and not scene.is_grasped(stone))
-    order = [name.removeprefix("give_") for name in sequence if name.startswith("give_")]
-    return bool(cast(Any, scene).handed == order)
+    return scene.replay_succeeded(sequence)
 
 
 def success_against_offset(

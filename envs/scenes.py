@@ -45,6 +45,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from envs.errors import EnvError
+from envs.supply import Supply
 
 ASSETS_DIR = Path(__file__).parent / "assets"
 
@@ -156,6 +157,8 @@ class Scene:
     #: ``module:function`` of the task's scripted demonstration: ``(scene, demonstrator) ->
     #: {primitive name: () -> control rows}`` (``envs/<task>/demonstration.py``).
     demonstration = ""
+    #: Where the objects of the contextual primitives wait (``envs.supply``); () for none.
+    supplies: tuple[Supply, ...] = ()
     objects: tuple[str, ...] = ()
 
     def __init__(self, object_jitter_m: float = 0.01) -> None:
@@ -266,6 +269,14 @@ class Scene:
 
     def is_success(self) -> bool:
         raise NotImplementedError
+
+    def replay_succeeded(self, sequence: tuple[str, ...]) -> bool:
+        """Whether the demonstrated ``sequence`` just executed did what it shows (a replay
+        check of ``envs.contexts``; stricter than ``is_success``, which any valid end meets)."""
+        raise NotImplementedError
+
+    def object_displaced(self, supply: Supply, xy: NDArray[np.float64]) -> None:
+        """Hook: the object waiting at ``supply`` was moved to ``xy`` (``ObjectOffsets``)."""
 
     def half_height(self, kind: str) -> float:
         """Half the height of an object of ``kind`` (for grasp poses)."""

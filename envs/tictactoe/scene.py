@@ -9,6 +9,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from envs.scenes import Scene
+from envs.supply import Supply
 
 STONES = ("stone_near", "stone_far")
 SUPPLY = ("near", "far")
@@ -19,6 +20,11 @@ STONE_HALF_HEIGHT_M = 0.02
 BOARD_TOP_M = 0.008
 
 
+def _stone(name: str) -> Supply:
+    site = name.removeprefix("stone_")
+    return Supply(name, f"pick_{site}", lambda scene: scene.site_position(site)[:2], lambda _: name)
+
+
 class TicTacToeScene(Scene):
     """The tic-tac-toe scene. ``reset`` jitters both stones uniformly by ``object_jitter_m``."""
 
@@ -26,6 +32,7 @@ class TicTacToeScene(Scene):
     mjcf = Path(__file__).parent / "tictactoe.xml"
     demonstration = "envs.tictactoe.demonstration:scripted_motions"
     objects = STONES
+    supplies = (_stone("stone_near"), _stone("stone_far"))
 
     def _reset_objects(self) -> None:
         for stone, supply in zip(STONES, SUPPLY, strict=True):
@@ -62,3 +69,9 @@ class TicTacToeScene(Scene):
     def half_height(self, kind: str) -> float:
         """Half the height of an object of ``kind`` (only "stone" here)."""
         return STONE_HALF_HEIGHT_M
+
+    def replay_succeeded(self, sequence: tuple[str, ...]) -> bool:
+        """The picked stone, and only it, rests in the cell placed on, released."""
+        stone = "stone_" + sequence[0].removeprefix("pick_")
+        cell = sequence[2].removeprefix("place_")
+        return bool(self.stones_in_cell(cell) == [stone] and not self.is_grasped(stone))

@@ -29,6 +29,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from envs.scenes import Scene
+from envs.supply import Supply
 
 KINDS = ("board", "screw")
 ITEMS_PER_KIND = 4
@@ -48,6 +49,15 @@ BIN_X_M = 1.06
 BIN_Y_M = np.linspace(-0.35, 0.35, 2 * ITEMS_PER_KIND)
 
 
+def _item(kind: str) -> Supply:
+    return Supply(
+        kind,
+        f"take_{kind}",
+        lambda scene: scene.slot_position(kind),
+        lambda scene: f"{kind}_{scene.presented[kind]}",
+    )
+
+
 class ToolboxScene(Scene):
     """The toolbox scene (see the module docstring for the person and the dispenser).
 
@@ -63,6 +73,7 @@ class ToolboxScene(Scene):
     task = "toolbox"
     mjcf = Path(__file__).parent / "toolbox.xml"
     demonstration = "envs.toolbox.demonstration:scripted_motions"
+    supplies = (_item("board"), _item("screw"))
 
     def __init__(self, object_jitter_m: float = 0.01) -> None:
         super().__init__(object_jitter_m)
@@ -148,3 +159,13 @@ class ToolboxScene(Scene):
     def is_success(self) -> bool:
         """All eight items have been handed over."""
         return len(self.handed) == len(self.objects)
+
+    def replay_succeeded(self, sequence: tuple[str, ...]) -> bool:
+        """The person took the items in the order given."""
+        order = [name.removeprefix("give_") for name in sequence if name.startswith("give_")]
+        return self.handed == order
+
+    def object_displaced(self, supply: Supply, xy: NDArray[np.float64]) -> None:
+        """The dispenser measures "left its slot" from where the item was put."""
+        self.dispenser_from_presented = True
+        self.presented_xy[supply.name] = xy
