@@ -21,8 +21,9 @@ from dataclasses import dataclass
 from grammar.errors import GrammarError
 from grammar.forest import ParseForest
 from grammar.model import Grammar, Production
-from grammar.packing import pack_forest
+from grammar.packing import Chart, pack_forest
 from grammar.prefix import END, ImpossiblePrefixError, PrefixState, PrefixTables
+from grammar.tables import ParserTables
 
 __all__ = [
     "END",
@@ -30,6 +31,7 @@ __all__ = [
     "EarleyParser",
     "ImpossiblePrefixError",
     "ParseForest",
+    "ParserTables",
     "PrefixState",
 ]
 
@@ -59,10 +61,11 @@ class EarleyItem:
 
 
 class EarleyParser:
-    """Parser tables for one grammar, reusable for any number of sequences.
+    """The Earley parser of one grammar, reusable for any number of sequences.
 
-    Nonterminals are coded ``0..N-1`` (the start symbol is 0), terminals ``N..N+T-1``. A dotted
-    rule is a production with a dot position; an Earley item is a dotted rule and a start.
+    The grammar's integer-coded structure is :attr:`tables`, a :class:`ParserTables` built once;
+    the parser owns the caches filled from it (prediction per nonterminal and lookahead, and the
+    probabilistic prefix tables, built on the first prefix query).
 
     Args:
         grammar: the PCFG.
@@ -70,81 +73,10 @@ class EarleyParser:
 
     def __init__(self, grammar: Grammar) -> None:
         self.grammar = grammar
-        self.productions = grammar.productions
-        nonterminals = grammar.nonterminals
-        terminals = grammar.terminals
-        n_nt = len(nonterminals)
-        self.n_nonterminals = n_nt
-        self.symbol_code = {s: i for i, s in enumerate(nonterminals)}
-        self.symbol_code.update({s: n_nt + i for i, s in enumerate(terminals)})
-        self.terminal_code = {s: n_nt + i for i, s in enumerate(terminals)}
-        self.symbol_name = [*nonterminals, *terminals]
-        code = self.symbol_code
-
-        self.prod_lhs: list[int] = []
-        self.prod_rhs: list[tuple[int, ...]] = []
-        self.prod_first_dr: list[int] = []
-        self.dr_next: list[int] = []  # code of the symbol after the dot, -1 when complete
-        self.dr_prod: list[int] = []
-        self.dr_dot: list[int] = []
-        self.dr_lhs: list[int] = []
-        for index, production in enumerate(self.productions):
-            rhs = tuple(code[s] for s in production.rhs)
-            lhs = code[production.lhs]
-            self.prod_lhs.append(lhs)
-            self.prod_rhs.append(rhs)
-            self.prod_first_dr.append(len(self.dr_next))
-            for dot in range(len(rhs) + 1):
-                self.dr_next.append(rhs[dot] if dot < len(rhs) else -1)
-                self.dr_prod.append(index)
-                self.dr_dot.append(dot)
-                self.dr_lhs.append(lhs)
-        self.n_dotted = len(self.dr_next)
-
-        self.prods_of: list[list[int]] = [[] for _ in range(n_nt)]
-        for index, lhs in enumerate(self.prod_lhs):
-            self.prods_of[lhs].append(index)
-        # FIRST sets (no epsilon: FIRST of a right-hand side is FIRST of its first symbol) and the
-        # reflexive-transitive left-corner closure over nonterminals.
-        first: list[set[int]] = [set() for _ in range(n_nt)]
-        changed = True
-        while changed:
-            changed = False
-            for index, lhs in enumerate(self.prod_lhs):
-                head = self.prod_rhs[index][0]
-                new = first[head] if head < n_nt else {head}
-                if not new <= first[lhs]:
-                    first[lhs] |= new
-                    changed = True
-        self.first = [frozenset(f) for f in first]
-        left_corner = [[self.prod_rhs[p][0] for p in self.prods_of[z]] for z in range(n_nt)]
-        closure: list[list[int]] = []
-        for z in range(n_nt):
-            seen = {z}
-            frontier = [z]
-            while frontier:
-                for y in left_corner[frontier.pop()]:
-                    if y < n_nt and y not in seen:
-                        seen.add(y)
-                        frontier.append(y)
-            closure.append(sorted(seen))
-        self.left_corner_closure = closure
-        # Unit depth: 1 + the deepest unit production below a nonterminal (0 without any).
-        unit_children = [
-            [self.prod_rhs[p][0] for p in self.prods_of[z] if len(self.prod_rhs[p]) == 1]
-            for z in range(n_nt)
-        ]
-        depth = [-1] * n_nt
-
-        def unit_depth(z: int) -> int:  # no unit cycles: terminates; depth <= N
-            if depth[z] < 0:
-                below = [unit_depth(y) for y in unit_children[z] if y < n_nt]
-                depth[z] = 1 + max(below) if below else 0
-            return depth[z]
-
-        self.unit_depth = [unit_depth(z) for z in range(n_nt)]
-        self.max_unit_depth = max(self.unit_depth)
-        self._predict_cache: dict[int, tuple[int, ...]] = {}
+        self.tables = ParserTables.from_grammar(grammar)
+        # token -> nonterminal -> first dotted rules predicted from the nonterminal that can scan
+        # the token (depends on the tables only).
+        self._predict_cache: dict[int, dict[int, tuple[int, ...]]] = {}
         self._prefix_tables: PrefixTables | None = None
 
     # -- helpers -----------------------------------------------------------------------------
@@ -155,38 +87,53 @@ class EarleyParser:
         Raises:
             GrammarError: a symbol is not a terminal of the grammar (named, with its position).
         """
-        table = self.terminal_code
+        table = self.tables.terminal_code
         try:
             return [table[s] for s in sequence]
         except KeyError:
             pass
         for position, symbol in enumerate(sequence):
             if symbol not in table:
-                kind = (
-                    "a nonterminal, not a terminal"
-                    if symbol in self.symbol_code
-                    else "not a terminal"
-                )
-                raise GrammarError(
-                    f"symbol {symbol!r} at position {position + 1} is {kind} of the grammar"
-                ) from None
+                raise GrammarError(self.tables.not_a_terminal(symbol, position + 1)) from None
         raise AssertionError("unreachable")  # pragma: no cover
 
+    def _predictions(self, token: int) -> dict[int, tuple[int, ...]]:
+        """The prediction cache of one lookahead token (nonterminal -> dotted rules)."""
+        cache = self._predict_cache.get(token)
+        if cache is None:
+            cache = self._predict_cache[token] = {}
+        return cache
+
     def _predicted(self, nonterminal: int, token: int) -> tuple[int, ...]:
-        """First dotted rules predicted (transitively) by ``nonterminal`` able to scan ``token``."""
-        key = nonterminal * len(self.symbol_name) + token
-        cached = self._predict_cache.get(key)
-        if cached is None:
-            n_nt = self.n_nonterminals
-            rules = []
-            for y in self.left_corner_closure[nonterminal]:
-                for p in self.prods_of[y]:
-                    head = self.prod_rhs[p][0]
-                    if head == token or (head < n_nt and token in self.first[head]):
-                        rules.append(self.prod_first_dr[p])
-            cached = tuple(rules)
-            self._predict_cache[key] = cached
-        return cached
+        """First dotted rules predicted (transitively) by ``nonterminal`` able to scan ``token``.
+
+        A walk down the left corners that enters only nonterminals whose FIRST set holds the
+        token (every rule that can scan it lies below such a path), so it costs what it finds,
+        not the size of the left-corner closure. Sorted: the order of the productions.
+        """
+        tables = self.tables
+        first = tables.first
+        if token not in first[nonterminal]:
+            return ()
+        n_nt = tables.n_nonterminals
+        productions_of = tables.productions_of
+        production_rhs = tables.production_rhs
+        first_rule = tables.production_first_rule
+        rules = []
+        seen = {nonterminal}
+        frontier = [nonterminal]
+        while frontier:
+            for p in productions_of[frontier.pop()]:
+                head = production_rhs[p][0]
+                if head == token:
+                    rules.append(first_rule[p])
+                elif head < n_nt and token in first[head]:
+                    rules.append(first_rule[p])
+                    if head not in seen:
+                        seen.add(head)
+                        frontier.append(head)
+        rules.sort()
+        return tuple(rules)
 
     # -- parsing -----------------------------------------------------------------------------
 
@@ -207,7 +154,7 @@ class EarleyParser:
         chart = self._recognize(codes)
         if chart is None:
             return ParseForest.empty(self.grammar, tuple(sequence))
-        return pack_forest(self, tuple(sequence), codes, *chart)
+        return pack_forest(self.tables, tuple(sequence), codes, chart)
 
     def chart(self, sequence: Sequence[str]) -> list[list[EarleyItem]]:
         """The non-predicted Earley items of each column, for inspection and debugging.
@@ -215,36 +162,32 @@ class EarleyParser:
         Items are those the (lookahead-filtered) recogniser keeps; a column past a dead end is
         empty.
         """
+        tables = self.tables
         codes = self.encode(sequence)
         columns: list[list[EarleyItem]] = [[] for _ in range(len(codes) + 1)]
         chart = self._recognize(codes, keep_dead_ends=True)
         if chart is None:  # pragma: no cover - keep_dead_ends always returns a chart
             return columns
-        items = chart[0]
-        for i, column in enumerate(items):
+        productions = self.grammar.productions
+        for i, column in enumerate(chart.items):
             for key in column:
-                start, dr = divmod(key, self.n_dotted)
-                production = self.productions[self.dr_prod[dr]]
-                columns[i].append(EarleyItem(production, self.dr_dot[dr], start))
+                start, rule = tables.split_item(key)
+                production = productions[tables.rule_production[rule]]
+                columns[i].append(EarleyItem(production, tables.rule_dot[rule], start))
         return columns
 
-    def _recognize(
-        self, codes: list[int], keep_dead_ends: bool = False
-    ) -> tuple[list[dict[int, list[int]]], list[dict[int, list[int]]]] | None:
-        """Structural Earley recognition.
-
-        Returns:
-            ``(items, constituents)`` per column: ``items[i]`` maps ``start * D + dotted_rule``
-            (dot >= 1) to the split points of its last symbol; ``constituents[i]`` maps
-            ``start * N + lhs`` to the complete dotted rules for that span. None when the
-            sequence is not in the language.
-        """
+    def _recognize(self, codes: list[int], keep_dead_ends: bool = False) -> Chart | None:
+        """Structural Earley recognition: the chart, or None when the sequence is not in the
+        language (unless ``keep_dead_ends``)."""
         n = len(codes)
-        n_nt = self.n_nonterminals
-        n_dr = self.n_dotted
-        dr_next = self.dr_next
-        dr_lhs = self.dr_lhs
-        first = self.first
+        tables = self.tables
+        n_nt = tables.n_nonterminals
+        rule_next = tables.rule_next
+        item_rule = tables.item_rule
+        item_key = tables.item_key
+        completed = tables.completed
+        split_constituent = tables.split_constituent
+        first = tables.first
         predicted = self._predicted
         items: list[dict[int, list[int]]] = []
         constituents: list[dict[int, list[int]]] = []
@@ -261,21 +204,21 @@ class EarleyParser:
             constituents.append(col_cons)
             waits.append(col_waits)
             new_keys = []
-            for key in scan:  # scanning into this column
+            for key in scan:  # scanning into this column: the dot moves over the token
                 col_items[key + 1] = [i - 1]
                 new_keys.append(key + 1)
             while True:
                 for new in new_keys:
-                    dr = new % n_dr
-                    symbol = dr_next[dr]
+                    rule = item_rule(new)
+                    symbol = rule_next[rule]
                     if symbol < 0:
-                        ck = (new // n_dr) * n_nt + dr_lhs[dr]
+                        ck = completed(new)
                         rules = col_cons.get(ck)
                         if rules is None:
-                            col_cons[ck] = [dr]
+                            col_cons[ck] = [rule]
                             worklist.append(ck)
                         else:
-                            rules.append(dr)
+                            rules.append(rule)
                     elif symbol < n_nt:
                         if token in first[symbol]:
                             waiting = col_waits.get(symbol)
@@ -288,8 +231,7 @@ class EarleyParser:
                 if not worklist:
                     break
                 new_keys = []
-                ck = worklist.pop()  # complete the constituent (lhs over start..i)
-                start, lhs = divmod(ck, n_nt)
+                start, lhs = split_constituent(worklist.pop())  # complete lhs over start..i
                 for key in waits[start].get(lhs, ()):
                     advanced = key + 1
                     splits = col_items.get(advanced)
@@ -301,33 +243,35 @@ class EarleyParser:
             if i == n:
                 break
             # Prediction with the left-corner closure, filtered by the lookahead token.
-            heads = list(col_waits) if i > 0 else [0]
+            cache = self._predictions(token)
             rules_here: set[int] = set()
-            for head in heads:
-                rules_here.update(predicted(head, token))
-            base = i * n_dr
-            for dr in rules_here:
-                symbol = dr_next[dr]
+            for head in list(col_waits) if i > 0 else [0]:
+                found = cache.get(head)
+                if found is None:
+                    found = cache[head] = predicted(head, token)
+                rules_here.update(found)
+            for rule in rules_here:
+                symbol = rule_next[rule]
                 if symbol < n_nt:
                     waiting = col_waits.get(symbol)
                     if waiting is None:
-                        col_waits[symbol] = [base + dr]
+                        col_waits[symbol] = [item_key(i, rule)]
                     else:
-                        waiting.append(base + dr)
+                        waiting.append(item_key(i, rule))
                 else:
-                    next_scan.append(base + dr)
+                    next_scan.append(item_key(i, rule))
             if not next_scan and not keep_dead_ends:
                 return None
             scan = next_scan
         if 0 not in constituents[n] and not keep_dead_ends:
             return None
-        return items, constituents
+        return Chart(items, constituents)
 
     # -- prefixes ----------------------------------------------------------------------------
 
     def _tables(self) -> PrefixTables:
         if self._prefix_tables is None:
-            self._prefix_tables = PrefixTables(self)
+            self._prefix_tables = PrefixTables(self.tables)
         return self._prefix_tables
 
     def prefix_state(self, prefix: Sequence[str] = ()) -> PrefixState:

@@ -1,21 +1,32 @@
-"""Packing an Earley chart into a :class:`grammar.forest.ParseForest` (bottom-up)."""
+"""The recogniser's chart, and packing it into a :class:`grammar.forest.ParseForest` (bottom-up)."""
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from dataclasses import dataclass
 
 from grammar.forest import ParseForest
+from grammar.tables import ParserTables
 
-if TYPE_CHECKING:
-    from grammar.earley import EarleyParser
+
+@dataclass(frozen=True, slots=True)
+class Chart:
+    """What :meth:`grammar.earley.EarleyParser.parse` recognised, per column ``0..n``.
+
+    Keys are the packed keys of :class:`grammar.tables.ParserTables`.
+
+    Args:
+        items: ``items[i]`` maps each item key (dot >= 1) ending in column ``i`` to the split
+            points of its last symbol: where that symbol's recognition began.
+        constituents: ``constituents[i]`` maps each constituent key ending in column ``i`` to
+            the complete dotted rules recognised for it.
+    """
+
+    items: list[dict[int, list[int]]]
+    constituents: list[dict[int, list[int]]]
 
 
 def pack_forest(
-    parser: EarleyParser,
-    sequence: tuple[str, ...],
-    codes: list[int],
-    items: list[dict[int, list[int]]],
-    constituents: list[dict[int, list[int]]],
+    tables: ParserTables, sequence: tuple[str, ...], codes: list[int], chart: Chart
 ) -> ParseForest:
     """Pack the chart's trees into a DAG, numbering nodes bottom-up (children first).
 
@@ -29,15 +40,18 @@ def pack_forest(
     dropped (they cannot be below it).
     """
     n = len(codes)
-    n_nt = parser.n_nonterminals
-    n_dr = parser.n_dotted
-    dr_dot = parser.dr_dot
-    dr_prod = parser.dr_prod
-    dr_next = parser.dr_next
-    depth = parser.unit_depth
-    item_level = parser.max_unit_depth + 1
-    stride = parser.max_unit_depth + 2
-    item_ids: list[dict[int, int]] = [{} for _ in range(n + 1)]
+    n_nt = tables.n_nonterminals
+    rule_dot = tables.rule_dot
+    rule_production = tables.rule_production
+    rule_next = tables.rule_next
+    item_key = tables.item_key
+    split_item = tables.split_item
+    split_constituent = tables.split_constituent
+    constituent_order = tables.constituent_order
+    depth = tables.unit_depth
+    item_level = tables.max_unit_depth + 1
+    stride = tables.max_unit_depth + 2
+    item_ids: dict[int, dict[int, int]] = {}  # item key -> column it ends in -> node
     alt_start = [0]
     left: list[int] = []
     right: list[int] = []
@@ -45,66 +59,74 @@ def pack_forest(
     level: list[int] = []
     root = -1
     for i in range(1, n + 1):
-        col_items = items[i]
-        col_cons = constituents[i]
-        cons_ids: dict[int, int] = {}
-        order = sorted(col_cons, key=lambda ck: (-(ck // n_nt), depth[ck % n_nt]))
+        col_items = chart.items[i]
+        col_cons = chart.constituents[i]
+        cons_ids: dict[int, dict[int, int]] = {}  # nonterminal -> start -> node (ending at i)
+        order = sorted(col_cons, key=constituent_order) if len(col_cons) > 1 else col_cons
         for ck in order:
-            start, lhs = divmod(ck, n_nt)
+            start, lhs = split_constituent(ck)
             node = len(level)
-            cons_ids[ck] = node
+            by_start = cons_ids.get(lhs)
+            if by_start is None:
+                cons_ids[lhs] = {start: node}
+            else:
+                by_start[start] = node
             level.append((i - start) * stride + depth[lhs])
-            base = start * n_dr
-            for dr in col_cons[ck]:
-                p = dr_prod[dr]
-                last = dr - 1
-                symbol = dr_next[last]
-                if dr_dot[last] > 0:
-                    key = base + last
-                    splits = col_items[base + dr]
-                    left.extend([item_ids[k][key] for k in splits])
+            for rule in col_cons[ck]:
+                p = rule_production[rule]
+                last = rule - 1  # the dot before the last symbol
+                symbol = rule_next[last]
+                if rule_dot[last] > 0:
+                    before = item_key(start, last)
+                    splits = col_items[before + 1]  # the dot moved over the last symbol
+                    ids = item_ids[before]
+                    left.extend([ids[k] for k in splits])
                     if symbol < n_nt:
-                        right.extend([cons_ids[k * n_nt + symbol] for k in splits])
+                        ids = cons_ids[symbol]
+                        right.extend([ids[k] for k in splits])
                     else:
                         right.extend([-1] * len(splits))
                     prod.extend([p] * len(splits))
                 else:  # a one-symbol production: one alternative
                     left.append(-1)
-                    right.append(cons_ids[ck - lhs + symbol] if symbol < n_nt else -1)
+                    right.append(cons_ids[symbol][start] if symbol < n_nt else -1)
                     prod.append(p)
             alt_start.append(len(left))
         if i == n:
-            root = cons_ids.get(0, -1)
+            root = cons_ids.get(0, {}).get(0, -1)
             break
-        ids = item_ids[i]
         for key, splits in col_items.items():
-            dr = key % n_dr
-            if dr_next[dr] < 0:
+            start, rule = split_item(key)
+            if rule_next[rule] < 0:
                 continue  # complete: an alternative of its constituent
-            start = key // n_dr
             node = len(level)
-            ids[key] = node
+            columns = item_ids.get(key)
+            if columns is None:
+                item_ids[key] = {i: node}
+            else:
+                columns[i] = node
             level.append((i - start) * stride + item_level)
-            last = dr - 1
-            symbol = dr_next[last]
-            if dr_dot[last] > 0:
-                before = start * n_dr + last
-                left.extend([item_ids[k][before] for k in splits])
+            last = rule - 1
+            symbol = rule_next[last]
+            if rule_dot[last] > 0:
+                ids = item_ids[item_key(start, last)]
+                left.extend([ids[k] for k in splits])
                 if symbol < n_nt:
-                    right.extend([cons_ids[k * n_nt + symbol] for k in splits])
+                    ids = cons_ids[symbol]
+                    right.extend([ids[k] for k in splits])
                 else:
                     right.extend([-1] * len(splits))
                 prod.extend([-1] * len(splits))
             else:
                 left.append(-1)
-                right.append(cons_ids[start * n_nt + symbol] if symbol < n_nt else -1)
+                right.append(cons_ids[symbol][start] if symbol < n_nt else -1)
                 prod.append(-1)
             alt_start.append(len(left))
     if root < 0:  # pragma: no cover - _recognize returns None then
-        return ParseForest.empty(parser.grammar, sequence)
+        return ParseForest.empty(tables.grammar, sequence)
     n_alt = alt_start[root + 1]
     return ParseForest(
-        parser.grammar,
+        tables.grammar,
         sequence,
         alt_start[: root + 2],
         left[:n_alt],

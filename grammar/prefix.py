@@ -4,10 +4,11 @@ Stolcke's probabilistic Earley recursion in log space. Every Earley item carries
 probability ``alpha`` (the total probability of the partial leftmost derivations that produced
 the prefix and end in the item) and an inner probability ``gamma`` (that of the item's
 recognised part, rule probability included). Prediction uses the closure of the probabilistic
-left-corner relation ``R_L = (I - P_L)^-1``, which sums over left recursion. Completion needs
-no unit closure ``R_U``: unit cycles are forbidden, so completing constituents by decreasing
-start and, within one start, in unit-production order (``B`` before ``A`` when ``A -> B``) sees
-every constituent's inner probability final before it is used.
+left-corner relation ``R_L = (I - P_L)^-1``, which sums over left recursion (applied sparsely:
+:mod:`grammar.left_corner`). Completion needs no unit closure ``R_U``: unit cycles are
+forbidden, so completing constituents by decreasing start and, within one start, in the tables'
+unit-production order (``B`` before ``A`` when ``A -> B``) sees every constituent's inner
+probability final before it is used.
 
 Then for a prefix ``w`` of length ``i``: P(w...) is the sum of ``alpha`` over the items that
 scanned ``w[i-1]``; P(w a ...) the sum of ``alpha`` over the items of column ``i`` that expect
@@ -19,15 +20,10 @@ from __future__ import annotations
 
 import heapq
 import math
-from typing import TYPE_CHECKING
-
-import numpy as np
-from numpy.typing import NDArray
 
 from grammar.errors import GrammarError
-
-if TYPE_CHECKING:
-    from grammar.earley import EarleyParser
+from grammar.left_corner import LeftCornerClosure
+from grammar.tables import ParserTables
 
 END = "<end>"
 _NEG_INF = -math.inf
@@ -56,66 +52,27 @@ class PrefixTables:
     """Per-grammar probabilistic tables for :class:`PrefixState` (built lazily by the parser).
 
     Args:
-        parser: the parser whose integer coding is used.
+        structure: the grammar's parser tables (its integer coding).
 
     Raises:
         GrammarError: the left-corner relation has a probability-1 cycle (prefix probabilities
             are then undefined).
     """
 
-    def __init__(self, parser: EarleyParser) -> None:
-        self.parser = parser
-        n_nt = parser.n_nonterminals
-        log_probs = [p.log_prob for p in parser.productions]
-        left_corner = np.zeros((n_nt, n_nt))
-        for p, lhs in enumerate(parser.prod_lhs):
-            head = parser.prod_rhs[p][0]
-            if head < n_nt:
-                left_corner[lhs, head] += parser.productions[p].prob
-        try:
-            closure = np.linalg.inv(np.eye(n_nt) - left_corner)
-        except np.linalg.LinAlgError:
-            closure = np.full((n_nt, n_nt), np.nan)
-        if not np.all(np.isfinite(closure)) or np.min(closure) < -1e-9:
-            raise GrammarError(
-                "the grammar's left-corner relation has a cycle of probability 1 (a nonterminal "
-                "that never derives a terminal first): prefix probabilities are undefined"
-            )
-        self.left_corner_closure: NDArray[np.float64] = np.maximum(closure, 0.0)
+    def __init__(self, structure: ParserTables) -> None:
+        self.structure = structure
+        productions = structure.grammar.productions
+        log_probs = [p.log_prob for p in productions]
+        self.left_corner_closure = LeftCornerClosure(structure, [p.prob for p in productions])
         # Productions of probability > 0 per nonterminal: (first dotted rule, log prob).
         self.predict: list[list[tuple[int, float]]] = [
             [
-                (parser.prod_first_dr[p], log_probs[p])
-                for p in parser.prods_of[z]
+                (structure.production_first_rule[p], log_probs[p])
+                for p in prods
                 if log_probs[p] > _NEG_INF
             ]
-            for z in range(n_nt)
+            for prods in structure.productions_of
         ]
-        # Unit order: B before A whenever A -> B (a topological order; unit cycles are absent).
-        units: list[list[int]] = [[] for _ in range(n_nt)]
-        for p, lhs in enumerate(parser.prod_lhs):
-            rhs = parser.prod_rhs[p]
-            if len(rhs) == 1 and rhs[0] < n_nt:
-                units[lhs].append(rhs[0])
-        rank = [-1] * n_nt
-        order: list[int] = []
-        for root in range(n_nt):
-            if rank[root] >= 0:
-                continue
-            stack = [(root, 0)]
-            rank[root] = -2
-            while stack:
-                node, index = stack.pop()
-                if index < len(units[node]):
-                    stack.append((node, index + 1))
-                    child = units[node][index]
-                    if rank[child] == -1:
-                        rank[child] = -2
-                        stack.append((child, 0))
-                else:
-                    rank[node] = len(order)
-                    order.append(node)
-        self.unit_rank = rank
 
 
 class _Column:
@@ -150,11 +107,8 @@ class PrefixState:
     @classmethod
     def initial(cls, tables: PrefixTables) -> PrefixState:
         """The state of the empty prefix."""
-        n_nt = tables.parser.n_nonterminals
         column = _Column()
-        forward = np.full(n_nt, _NEG_INF)
-        forward[0] = 0.0  # the dummy item  -> . START
-        _predict(tables, column, 0, forward)
+        _predict(tables, column, 0, {0: 0.0})  # the dummy item  -> . START
         return cls(tables, (), (column,))
 
     @property
@@ -177,26 +131,18 @@ class PrefixState:
         Raises:
             GrammarError: ``symbol`` is not a terminal of the grammar.
         """
-        parser = self.tables.parser
-        code = parser.terminal_code.get(symbol)
+        structure = self.tables.structure
+        code = structure.terminal_code.get(symbol)
         if code is None:
-            kind = (
-                "a nonterminal, not a terminal"
-                if symbol in parser.symbol_code
-                else "not a terminal"
-            )
-            raise GrammarError(
-                f"symbol {symbol!r} at position {len(self.prefix) + 1} is {kind} of the grammar"
-            )
+            raise GrammarError(structure.not_a_terminal(symbol, len(self.prefix) + 1))
         column = _extend(self.tables, self._columns, code)
         return PrefixState(self.tables, (*self.prefix, symbol), (*self._columns, column))
 
     def log_next(self) -> dict[str, float]:
         """Unnormalised log P(prefix, next = a) per terminal and log P(sentence == prefix)."""
-        parser = self.tables.parser
         column = self._columns[-1]
         out = {}
-        for name, code in parser.terminal_code.items():
+        for name, code in self.tables.structure.terminal_code.items():
             keys = column.scans.get(code)
             out[name] = _log_sum([column.items[k][0] for k in keys]) if keys else _NEG_INF
         out[END] = column.log_sentence
@@ -222,25 +168,21 @@ class PrefixState:
 
 
 def _predict(
-    tables: PrefixTables, column: _Column, position: int, forward: NDArray[np.float64]
+    tables: PrefixTables, column: _Column, position: int, forward: dict[int, float]
 ) -> None:
     """Add the predicted items of ``column`` given per-nonterminal forward sums (log)."""
-    top = float(np.max(forward))
-    if top == _NEG_INF:
-        return
-    with np.errstate(divide="ignore"):
-        predicted = np.log(np.exp(forward - top) @ tables.left_corner_closure) + top
-    parser = tables.parser
-    n_nt = parser.n_nonterminals
-    dr_next = parser.dr_next
-    base = position * parser.n_dotted
+    structure = tables.structure
+    n_nt = structure.n_nonterminals
+    rule_next = structure.rule_next
+    item_key = structure.item_key
     items, waits, scans = column.items, column.waits, column.scans
-    for y in np.flatnonzero(predicted > _NEG_INF).tolist():
-        alpha_y = float(predicted[y])
-        for dr, log_prob in tables.predict[y]:
-            key = base + dr
+    predicted = tables.left_corner_closure.apply(forward)
+    for y in sorted(predicted):
+        alpha_y = predicted[y]
+        for rule, log_prob in tables.predict[y]:
+            key = item_key(position, rule)
             items[key] = [alpha_y + log_prob, log_prob]
-            symbol = dr_next[dr]
+            symbol = rule_next[rule]
             table = waits if symbol < n_nt else scans
             keys = table.get(symbol)
             if keys is None:
@@ -251,11 +193,11 @@ def _predict(
 
 def _extend(tables: PrefixTables, columns: tuple[_Column, ...], token: int) -> _Column:
     """Scan ``token`` from the last column, complete, predict: the next column."""
-    parser = tables.parser
-    n_nt = parser.n_nonterminals
-    n_dr = parser.n_dotted
-    dr_next, dr_lhs = parser.dr_next, parser.dr_lhs
-    rank = tables.unit_rank
+    structure = tables.structure
+    n_nt = structure.n_nonterminals
+    rule_next, rule_lhs = structure.rule_next, structure.rule_lhs
+    split_item = structure.split_item
+    rank = structure.unit_depth
     previous = columns[-1]
     position = len(columns)
     column = _Column()
@@ -265,11 +207,10 @@ def _extend(tables: PrefixTables, columns: tuple[_Column, ...], token: int) -> _
     starts: list[int] = []  # max-heap (negated) of starts with pending constituents
 
     def add(key: int, alpha: float, gamma: float) -> None:
-        dr = key % n_dr
-        symbol = dr_next[dr]
+        start, rule = split_item(key)
+        symbol = rule_next[rule]
         if symbol < 0:
-            start = key // n_dr
-            lhs = dr_lhs[dr]
+            lhs = rule_lhs[rule]
             bucket = gammas.get(start)
             if bucket is None:
                 gammas[start] = {lhs: gamma}
@@ -319,8 +260,6 @@ def _extend(tables: PrefixTables, columns: tuple[_Column, ...], token: int) -> _
                 alpha, gamma = origin.items[key]
                 add(key + 1, alpha + inner, gamma + inner)
 
-    forward = np.full(n_nt, _NEG_INF)
-    for symbol, keys in waits.items():
-        forward[symbol] = _log_sum([items[k][0] for k in keys])
+    forward = {symbol: _log_sum([items[k][0] for k in keys]) for symbol, keys in waits.items()}
     _predict(tables, column, position, forward)
     return column

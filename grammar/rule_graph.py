@@ -1,6 +1,7 @@
 """Graph questions about rules, shared by :func:`grammar.model.validate`, the structures of the
-induction (:mod:`grammar.structure`) and the naming: which nonterminals are reachable, which
-derive a terminal string, and whether unit productions form a cycle.
+induction (:mod:`grammar.structure`), the naming and the parser's tables: which nonterminals are
+reachable, which derive a terminal string, whether unit productions form a cycle, and the
+strongly connected components of an integer-coded graph (left corners, recursion).
 
 ``rules`` maps every nonterminal to the right-hand sides of its productions (tuples of
 symbols); a symbol is a nonterminal iff it is a key.
@@ -9,7 +10,7 @@ symbols); a symbol is a nonterminal iff it is a key.
 from __future__ import annotations
 
 from collections import deque
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Mapping, Sequence
 
 
 def reachable(start: str, rules: Mapping[str, Iterable[tuple[str, ...]]]) -> list[str]:
@@ -89,3 +90,62 @@ def unit_cycle(rules: Mapping[str, Iterable[tuple[str, ...]]]) -> list[str]:
                 state[node] = 2
                 path.pop()
     return []
+
+
+def strongly_connected_components(successors: Sequence[Sequence[int]]) -> list[list[int]]:
+    """The strongly connected components of a graph on the nodes ``0..n-1``.
+
+    Tarjan's algorithm, iterative (no recursion limit), linear in nodes plus edges.
+
+    Args:
+        successors: ``successors[v]`` lists the nodes that ``v`` has an edge to.
+
+    Returns:
+        The components, each listed after every component it has an edge to (children first:
+        the reverse of a topological order of the condensation).
+    """
+    n = len(successors)
+    index = [-1] * n
+    low = [0] * n
+    on_stack = [False] * n
+    stack: list[int] = []
+    components: list[list[int]] = []
+    counter = 0
+    for root in range(n):
+        if index[root] >= 0:
+            continue
+        index[root] = low[root] = counter
+        counter += 1
+        stack.append(root)
+        on_stack[root] = True
+        work = [(root, 0)]
+        while work:
+            node, position = work[-1]
+            edges = successors[node]
+            if position < len(edges):
+                work[-1] = (node, position + 1)
+                child = edges[position]
+                if index[child] < 0:
+                    index[child] = low[child] = counter
+                    counter += 1
+                    stack.append(child)
+                    on_stack[child] = True
+                    work.append((child, 0))
+                elif on_stack[child] and index[child] < low[node]:
+                    low[node] = index[child]
+                continue
+            work.pop()
+            if work:
+                parent = work[-1][0]
+                if low[node] < low[parent]:
+                    low[parent] = low[node]
+            if low[node] == index[node]:
+                component = []
+                while True:
+                    member = stack.pop()
+                    on_stack[member] = False
+                    component.append(member)
+                    if member == node:
+                        break
+                components.append(component)
+    return components
