@@ -288,7 +288,8 @@ class EarleyParser:
     def log_prefix_probability(self, prefix: Sequence[str]) -> float:
         """log of the total probability of the sentences that start with ``prefix``.
 
-        0.0 for the empty prefix, -inf for a prefix no sentence starts with.
+        0.0 for the empty prefix (the log termination probability for an inconsistent grammar:
+        see :class:`grammar.prefix.PrefixTables`), -inf for a prefix no sentence starts with.
 
         Raises:
             GrammarError: a symbol is not a terminal of the grammar.

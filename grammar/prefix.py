@@ -21,6 +21,7 @@ from __future__ import annotations
 import heapq
 import math
 
+from grammar.consistency import conditioned_on_termination, termination_probabilities
 from grammar.errors import GrammarError
 from grammar.left_corner import LeftCornerClosure
 from grammar.tables import ParserTables
@@ -51,17 +52,35 @@ def _log_sum(values: list[float]) -> float:
 class PrefixTables:
     """Per-grammar probabilistic tables for :class:`PrefixState` (built lazily by the parser).
 
+    An inconsistent grammar (finite sentences carry probability ``q < 1``, see
+    :mod:`grammar.consistency`) is run conditioned on termination, with an
+    :class:`~grammar.consistency.InconsistentGrammarWarning`: Stolcke's recursion on the
+    grammar itself would count infinite derivations in every prefix probability. Reported log
+    probabilities add ``log q`` back, so they stay probabilities of finite sentences of the
+    grammar as given (the empty prefix: ``log q``; a whole sentence: its inside probability).
+
     Args:
         structure: the grammar's parser tables (its integer coding).
 
     Raises:
-        GrammarError: the left-corner relation has a probability-1 cycle (prefix probabilities
-            are then undefined).
+        GrammarError: no finite sentence has probability > 0, for example because the
+            left-corner relation has a probability-1 cycle (prefix probabilities are then
+            undefined).
     """
 
     def __init__(self, structure: ParserTables) -> None:
         self.structure = structure
-        productions = structure.grammar.productions
+        grammar = structure.grammar
+        termination = termination_probabilities(grammar)
+        try:
+            conditioned = conditioned_on_termination(grammar, termination)
+        except GrammarError:
+            # Say "left-corner cycle" when that is why (it raises), else the general reason.
+            LeftCornerClosure(structure, [p.prob for p in grammar.productions])
+            raise
+        #: log of the start symbol's termination probability (0.0 for a consistent grammar).
+        self.log_termination = math.log(termination[grammar.start])
+        productions = conditioned.productions
         log_probs = [p.log_prob for p in productions]
         self.left_corner_closure = LeftCornerClosure(structure, [p.prob for p in productions])
         # Productions of probability > 0 per nonterminal: (first dotted rule, log prob).
@@ -113,13 +132,14 @@ class PrefixState:
 
     @property
     def log_prefix_probability(self) -> float:
-        """log P(some sentence starts with the prefix); 0.0 for the empty prefix."""
-        return self._columns[-1].log_prefix
+        """log P(some finite sentence starts with the prefix); for the empty prefix 0.0, or the
+        log termination probability of an inconsistent grammar."""
+        return self._columns[-1].log_prefix + self.tables.log_termination
 
     @property
     def log_sentence_probability(self) -> float:
-        """log P(the sentence is exactly the prefix)."""
-        return self._columns[-1].log_sentence
+        """log P(the sentence is exactly the prefix): its inside probability."""
+        return self._columns[-1].log_sentence + self.tables.log_termination
 
     @property
     def is_possible(self) -> bool:
@@ -139,7 +159,8 @@ class PrefixState:
         return PrefixState(self.tables, (*self.prefix, symbol), (*self._columns, column))
 
     def log_next(self) -> dict[str, float]:
-        """Unnormalised log P(prefix, next = a) per terminal and log P(sentence == prefix)."""
+        """Unnormalised log P(prefix, next = a) per terminal and log P(sentence == prefix), under
+        the grammar conditioned on termination (so up to the constant ``log_termination``)."""
         column = self._columns[-1]
         out = {}
         for name, code in self.tables.structure.terminal_code.items():
@@ -151,7 +172,8 @@ class PrefixState:
     def next_distribution(self) -> dict[str, float]:
         """P(next = terminal | prefix) for every terminal and ``"<end>"``, summing to 1.
 
-        Normalised over these outcomes (equal to the exact conditional for a consistent PCFG).
+        Exact: the conditional given that the sentence is finite (for a consistent PCFG, the
+        plain conditional).
 
         Raises:
             ImpossiblePrefixError: no sentence of probability > 0 starts with the prefix.

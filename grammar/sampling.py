@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from grammar.consistency import conditioned_on_termination
 from grammar.errors import GrammarError
 from grammar.model import Grammar
 
@@ -14,6 +15,9 @@ def sample(
     grammar: Grammar, rng: np.random.Generator, max_length: int = DEFAULT_MAX_LENGTH
 ) -> tuple[str, ...]:
     """One sentence drawn from the grammar by leftmost expansion.
+
+    On an inconsistent grammar a draw runs into ``max_length`` with the probability of an
+    infinite derivation; :func:`sample_many` conditions on termination instead.
 
     Args:
         grammar: the PCFG.
@@ -50,5 +54,16 @@ def sample(
 def sample_many(
     grammar: Grammar, n: int, rng: np.random.Generator, max_length: int = DEFAULT_MAX_LENGTH
 ) -> list[tuple[str, ...]]:
-    """``n`` sentences from :func:`sample`."""
-    return [sample(grammar, rng, max_length) for _ in range(n)]
+    """``n`` sentences from :func:`sample`, conditioned on termination.
+
+    An inconsistent grammar (see :mod:`grammar.consistency`) is sampled through its
+    conditioned grammar, with an :class:`~grammar.consistency.InconsistentGrammarWarning`:
+    the sentences have the grammar's distribution over finite sentences, and no draw runs away
+    (a consistent grammar is sampled as it is, draw for draw as :func:`sample`).
+
+    Raises:
+        GrammarError: a derivation grew past ``max_length`` symbols, or no finite sentence has
+            probability > 0.
+    """
+    finite = conditioned_on_termination(grammar)
+    return [sample(finite, rng, max_length) for _ in range(n)]

@@ -6,10 +6,14 @@ import argparse
 import json
 import math
 import sys
+import warnings
+from collections.abc import Iterator
+from contextlib import contextmanager
 from typing import Any
 
 import numpy as np
 
+from grammar.consistency import InconsistentGrammarWarning
 from grammar.demos import read_numbered_demos
 from grammar.earley import EarleyParser, ImpossiblePrefixError
 from grammar.errors import GrammarError
@@ -57,6 +61,21 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
     fit.set_defaults(handler=fit_command)
 
 
+@contextmanager
+def _warnings_as_lines(command: str) -> Iterator[None]:
+    """The library's warnings about the grammar as one line each on stderr (no source lines)."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", InconsistentGrammarWarning)
+        yield
+    for warning in caught:
+        if issubclass(warning.category, InconsistentGrammarWarning):
+            print(f"mpgrammar {command}: warning: {warning.message}", file=sys.stderr)
+        else:
+            warnings.showwarning(
+                warning.message, warning.category, warning.filename, warning.lineno
+            )
+
+
 def _finite(value: float) -> float | None:
     return value if math.isfinite(value) else None
 
@@ -102,7 +121,8 @@ def next_command(args: argparse.Namespace) -> int:
     parser = EarleyParser(grammar)
     prefix = _symbols(args.prefix, "--prefix", parser)
     try:
-        distribution = parser.next_distribution(prefix)
+        with _warnings_as_lines("next"):
+            distribution = parser.next_distribution(prefix)
     except ImpossiblePrefixError as error:
         print(f"mpgrammar next: {error}", file=sys.stderr)
         return 1
@@ -120,7 +140,9 @@ def sample_command(args: argparse.Namespace) -> int:
         raise GrammarError(f"-n must be >= 0, got {args.n}")
     grammar = read_grammar(args.grammar)
     rng = np.random.default_rng(args.seed)
-    for sentence in sample_many(grammar, args.n, rng, args.max_length):
+    with _warnings_as_lines("sample"):
+        sentences = sample_many(grammar, args.n, rng, args.max_length)
+    for sentence in sentences:
         print(" ".join(sentence))
     return 0
 

@@ -77,6 +77,23 @@ def test_next_impossible_prefix_exits_1(capsys):
     assert err.count("\n") == 1 and "no sentence of the language starts with 'home'" in err
 
 
+def test_an_inconsistent_grammar_gets_one_warning_line(capsys, tmp_path):
+    grammar = tmp_path / "catalan.pcfg"
+    grammar.write_text("S -> S S [0.6] | a [0.4]\n", encoding="utf-8")
+    status, out, err = run(capsys, "next", str(grammar), "--prefix", "a", "--json")
+    assert status == 0
+    # P(a) / P(finite sentence starting with a) = 0.4 / (2/3)
+    assert json.loads(out)["distribution"]["<end>"] == pytest.approx(0.6)
+    assert err.count("\n") == 1
+    assert err.startswith("mpgrammar next: warning: inconsistent grammar")
+    assert "probability 0.666667 of 1" in err
+    status, out, err = run(capsys, "sample", str(grammar), "-n", "50", "--seed", "1")
+    assert status == 0 and len(out.splitlines()) == 50
+    assert err.count("\n") == 1 and err.startswith("mpgrammar sample: warning:")
+    status, _, err = run(capsys, "next", TICTACTOE, "--prefix", "")
+    assert status == 0 and err == ""
+
+
 def test_sample_is_reproducible(capsys):
     _, first, _ = run(capsys, "sample", TICTACTOE, "-n", "5", "--seed", "3")
     _, again, _ = run(capsys, "sample", TICTACTOE, "-n", "5", "--seed", "3")

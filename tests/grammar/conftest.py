@@ -1,4 +1,5 @@
-"""Shared grammars and the brute-force oracle: exhaustive enumeration of leftmost derivations.
+"""Shared grammars, random grammars (hypothesis) and the brute-force oracle: exhaustive
+enumeration of leftmost derivations.
 
 The oracle knows nothing of Earley: it rewrites the leftmost nonterminal of a sentential form in
 every possible way, pruning forms with more symbols than the length bound (no epsilon: every
@@ -13,8 +14,11 @@ from dataclasses import dataclass, field
 from types import SimpleNamespace
 
 import pytest
+from hypothesis import assume
+from hypothesis import strategies as st
 
-from grammar.model import Grammar
+from grammar.errors import GrammarError
+from grammar.model import Grammar, Production
 from grammar.text import parse_grammar
 
 
@@ -126,3 +130,37 @@ def oracle() -> SimpleNamespace:
         grammars={name: parse_grammar(text, name) for name, text in GRAMMARS.items()},
         finite=FINITE,
     )
+
+
+def grammar_strategy(
+    nonterminals: tuple[str, ...], terminals: tuple[str, ...], max_rhs: int, max_weight: int
+) -> st.SearchStrategy[Grammar]:
+    """Valid grammars over the first 1..len(nonterminals) nonterminals: each has 1 to 4 distinct
+    productions of 1 to ``max_rhs`` symbols, with probabilities from integer weights in
+    ``0..max_weight`` (0: a probability-0 production)."""
+
+    @st.composite
+    def draw_grammar(draw: st.DrawFn) -> Grammar:
+        lhss = nonterminals[: draw(st.integers(1, len(nonterminals)))]
+        rhs = st.lists(st.sampled_from(lhss + terminals), min_size=1, max_size=max_rhs)
+        productions = []
+        for lhs in lhss:
+            rhss = draw(st.lists(rhs.map(tuple), min_size=1, max_size=4, unique=True))
+            weights = [draw(st.integers(0, max_weight)) for _ in rhss]
+            assume(sum(weights) > 0)
+            productions += [
+                Production(lhs, r, w / sum(weights)) for r, w in zip(rhss, weights, strict=True)
+            ]
+        try:
+            return Grammar(tuple(productions))
+        except GrammarError:
+            assume(False)
+            raise
+
+    return draw_grammar()
+
+
+@pytest.fixture(scope="session")
+def random_grammars():  # type: ignore[no-untyped-def]
+    """:func:`grammar_strategy`, for tests that draw with ``st.data()``."""
+    return grammar_strategy

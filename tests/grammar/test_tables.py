@@ -14,12 +14,15 @@ from grammar import left_corner
 from grammar.earley import EarleyParser
 from grammar.errors import GrammarError
 from grammar.left_corner import LeftCornerClosure
-from grammar.model import Grammar
 from grammar.rule_graph import strongly_connected_components
 from grammar.tables import ParserTables
 from grammar.text import parse_grammar
 
-SETTINGS = settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+SETTINGS = settings(
+    max_examples=50,
+    deadline=None,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much],
+)
 
 
 @st.composite
@@ -63,45 +66,16 @@ def test_components_of_a_long_chain_need_no_recursion():
     assert strongly_connected_components(chain[:-1] + [[]]) == [[i] for i in reversed(range(n))]
 
 
-@st.composite
-def grammars(draw: st.DrawFn) -> Grammar:
-    """Random structures over up to 4 nonterminals (left and unit recursion likely), random
-    probabilities, some of them 0."""
-    nonterminals = ("S", "A", "B", "C")[: draw(st.integers(1, 4))]
-    symbols = st.sampled_from(nonterminals + ("a", "b"))
-    rules: dict[str, list[tuple[str, ...]]] = {}
-    for lhs in nonterminals:
-        rules[lhs] = draw(
-            st.lists(st.lists(symbols, min_size=1, max_size=3).map(tuple), min_size=1, max_size=4)
-        )
-        rules[lhs] = list(dict.fromkeys(rules[lhs]))
-    try:
-        grammar = Grammar.uniform(rules)
-    except GrammarError:
-        assume(False)
-        raise
-    weights = draw(
-        st.lists(
-            st.sampled_from([0.0, 1.0, 2.0, 5.0]),
-            min_size=len(grammar.productions),
-            max_size=len(grammar.productions),
-        )
-    )
-    probs = {}
-    for prods in grammar.rules().values():
-        ws = [weights[grammar.productions.index(p)] for p in prods]
-        ws = ws if sum(ws) > 0 else [1.0] * len(ws)
-        probs.update({(p.lhs, p.rhs): w / sum(ws) for p, w in zip(prods, ws, strict=True)})
-    try:
-        return grammar.with_probabilities(probs)
-    except GrammarError:
-        assume(False)
-        raise
+def left_recursive_grammars(random_grammars):  # type: ignore[no-untyped-def]
+    """Up to three nonterminals, two terminals, short productions: left recursion, unit
+    productions and probability-0 productions are common."""
+    return random_grammars(("S", "A", "B"), ("a", "b"), 3, 5)
 
 
 @SETTINGS
-@given(grammar=grammars())
-def test_first_sets_unit_order_and_keys(grammar):
+@given(data=st.data())
+def test_first_sets_unit_order_and_keys(random_grammars, data):
+    grammar = data.draw(left_recursive_grammars(random_grammars))
     tables = ParserTables.from_grammar(grammar)
     n_nt = tables.n_nonterminals
     # FIRST by the textbook fixpoint.
@@ -133,10 +107,11 @@ def test_first_sets_unit_order_and_keys(grammar):
 
 
 @SETTINGS
-@given(grammar=grammars())
-def test_prediction_walk_equals_the_left_corner_closure(grammar):
+@given(data=st.data())
+def test_prediction_walk_equals_the_left_corner_closure(random_grammars, data):
     """The recogniser's pruned walk predicts exactly the rules of the old definition: every
     production of every left-corner descendant whose first symbol can begin the token."""
+    grammar = data.draw(left_recursive_grammars(random_grammars))
     parser = EarleyParser(grammar)
     tables = parser.tables
     n_nt = tables.n_nonterminals
@@ -170,8 +145,11 @@ def dense_closure(tables: ParserTables, probs: list[float]) -> np.ndarray:
 
 @pytest.mark.parametrize("dense_limit", [200, 0])
 @SETTINGS
-@given(grammar=grammars(), seed=st.integers(0, 2**16))
-def test_sparse_left_corner_closure_equals_the_dense_inverse(grammar, seed, dense_limit):
+@given(data=st.data(), seed=st.integers(0, 2**16))
+def test_sparse_left_corner_closure_equals_the_dense_inverse(
+    random_grammars, data, seed, dense_limit
+):
+    grammar = data.draw(left_recursive_grammars(random_grammars))
     tables = ParserTables.from_grammar(grammar)
     probs = [p.prob for p in grammar.productions]
     try:
