@@ -108,18 +108,25 @@ class ParseForest:
     @cached_property
     def parse_count(self) -> int:
         """The exact number of parse trees (probability-0 productions included)."""
+        return self._count_trees(None)
+
+    def _count_trees(self, allowed: list[bool] | None) -> int:
+        """Trees whose productions are all ``allowed`` (indexed by production; None: all)."""
         size = self.size
         if size == 0:
             return 0
         if self._plan is not None:
-            return self._plan.parse_count(size - 1)
+            return self._plan.parse_count(size - 1, allowed)
         starts, left, right = self._alt_start, self._left, self._right
+        keep = None if allowed is None else [*allowed, True]  # index -1: no production
+        prod = self._prod
         count = [0] * (size + 1)
         count[size] = 1  # index -1: "nothing"
         for v in range(size):
             total = 0
             for a in range(starts[v], starts[v + 1]):
-                total += count[left[a]] * count[right[a]]
+                if keep is None or keep[prod[a]]:
+                    total += count[left[a]] * count[right[a]]
             count[v] = total
         return count[size - 1]
 
@@ -137,11 +144,42 @@ class ParseForest:
 
     @property
     def log_average(self) -> float:
-        """The paper's likelihood (Sec. IV-A.1): log of the inside probability / parse count."""
-        count = self.parse_count
+        """The paper's likelihood (Sec. IV-A.1, eq. 4): log of the inside probability over the
+        number of parse trees, counting the trees of probability > 0 only; -inf when there is
+        none. See :meth:`log_average_with`."""
+        return self.log_average_with(self.grammar_log_probs)
+
+    @cached_property
+    def positive_parse_count(self) -> int:
+        """The number of parse trees of probability > 0 under the parsed grammar."""
+        return self.positive_parse_count_with(self.grammar_log_probs)
+
+    def positive_parse_count_with(self, log_probs: NDArray[np.float64]) -> int:
+        """The number of parse trees that use no production of probability 0.
+
+        Args:
+            log_probs: (n_productions,) natural logs aligned with ``grammar.productions``.
+        """
+        allowed = np.asarray(self._check(log_probs)[:-1]) > _NEG_INF
+        if bool(np.all(allowed)):
+            return self.parse_count
+        return self._count_trees(allowed.tolist())
+
+    def log_average_with(self, log_probs: NDArray[np.float64]) -> float:
+        """Eq. (4)'s average under other probabilities of the same productions.
+
+        ``|parse(d, G)|`` counts the trees of probability > 0: a tree through a probability-0
+        production is not a derivation of the PCFG, so a production that EM or the user set to
+        0 does not dilute the average (and the average does not change when such a production
+        is added or removed). The exact tree count is :attr:`parse_count`.
+
+        Args:
+            log_probs: (n_productions,) natural logs aligned with ``grammar.productions``.
+        """
+        count = self.positive_parse_count_with(log_probs)
         if count == 0:
             return _NEG_INF
-        return self.log_inside - math.log(count)
+        return self.log_inside_with(log_probs) - math.log(count)
 
     def _check(self, log_probs: NDArray[np.float64]) -> list[float]:
         values = np.asarray(log_probs, dtype=np.float64)

@@ -135,19 +135,31 @@ class LevelPlan:
             choice[nodes] = self.alt_order[first]
         return best, choice.tolist()
 
-    def parse_count(self, root: int) -> int:
-        """Exact number of trees of ``root``: int64 when it cannot overflow, else Python ints."""
-        with np.errstate(over="ignore", invalid="ignore"):
-            estimate = self._count(np.float64, np.ones(1))
-        if float(np.max(estimate)) < _INT64_SAFE:
-            return int(self._count(np.int64, np.ones(1, dtype=np.int64))[root])
-        return int(self._count(object, np.array([1], dtype=object))[root])
+    def parse_count(self, root: int, allowed: list[bool] | None = None) -> int:
+        """Exact number of trees of ``root``: int64 when it cannot overflow, else Python ints.
 
-    def _count(self, dtype: type, one: NDArray[np.generic]) -> NDArray[np.generic]:
+        Args:
+            root: the node.
+            allowed: per production, whether trees may use it (None: every production).
+        """
+        keep = None
+        if allowed is not None:
+            keep = np.append(np.asarray(allowed, dtype=bool), True)[self.production]
+        with np.errstate(over="ignore", invalid="ignore"):
+            estimate = self._count(np.float64, np.ones(1), keep)
+        if float(np.max(estimate)) < _INT64_SAFE:
+            return int(self._count(np.int64, np.ones(1, dtype=np.int64), keep)[root])
+        return int(self._count(object, np.array([1], dtype=object), keep)[root])
+
+    def _count(
+        self, dtype: type, one: NDArray[np.generic], keep: NDArray[np.bool_] | None
+    ) -> NDArray[np.generic]:
         count: NDArray[Any] = np.zeros(self.size + 1, dtype=dtype)
         count[self.size] = one[0]
         left, right = self.left, self.right
         for nodes, a0, a1, segments in self.levels:
             vals = count[left[a0:a1]] * count[right[a0:a1]]
+            if keep is not None:
+                vals = np.where(keep[a0:a1], vals, 0)
             count[nodes] = vals if segments is None else np.add.reduceat(vals, segments)
         return count

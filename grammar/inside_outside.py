@@ -120,7 +120,9 @@ def log_likelihood(
         grammar: the PCFG (its probabilities are used, also with reused ``forests``).
         demos: the demonstrations; duplicates count.
         average: False: sum of inside log-probabilities (log Σ_τ Π ρ). True: the paper's
-            Section IV-A.1 likelihood, the average over parse trees, log((1/|parse|) Σ_τ Π ρ).
+            Section IV-A.1 likelihood, the average over parse trees, log((1/|parse|) Σ_τ Π ρ),
+            where ``|parse|`` counts the trees of probability > 0
+            (:meth:`grammar.forest.ParseForest.log_average_with`).
         forests: forests already parsed under this grammar's structure, keyed by sequence.
         parser: a parser of ``grammar`` to use for sequences without a forest.
 
@@ -135,9 +137,7 @@ def log_likelihood(
         forest = parsed[sequence]
         if forest.parse_count == 0:
             return _NEG_INF
-        value = forest.log_inside_with(log_probs)
-        if average:
-            value -= math.log(forest.parse_count)
+        value = forest.log_average_with(log_probs) if average else forest.log_inside_with(log_probs)
         total += multiplicity * value
     return total
 

@@ -106,7 +106,9 @@ def parse_command(args: argparse.Namespace) -> int:
         print(json.dumps(report))
         return 0
     print(f"sequence:    {len(forest.sequence)} symbols")
-    print(f"parses:      {forest.parse_count}")
+    positive = forest.positive_parse_count
+    shown = "" if positive == forest.parse_count else f"  ({positive} of probability > 0)"
+    print(f"parses:      {forest.parse_count}{shown}")
     if best is None:
         print(f"not in the language of {args.grammar}")
         return 0

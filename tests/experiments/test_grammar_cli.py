@@ -57,6 +57,14 @@ def test_parse_readable_report(capsys):
     assert status == 0 and "parses:      1" in out and "(START (MOVE" in out
 
 
+def test_parse_says_how_many_parses_have_probability_above_zero(capsys, tmp_path):
+    grammar = tmp_path / "zero.pcfg"
+    grammar.write_text("S -> A b [1.0] | B b [0.0]\nA -> a\nB -> a\n", encoding="utf-8")
+    status, out, _ = run(capsys, "parse", str(grammar), "--seq", "a b")
+    assert status == 0 and "parses:      2  (1 of probability > 0)" in out
+    assert "log average: 0" in out  # log(1 / 1): the probability-0 tree is not counted
+
+
 def test_next_json_and_empty_prefix(capsys):
     status, out, _ = run(capsys, "next", TICTACTOE, "--prefix", "pick_near close", "--json")
     distribution = json.loads(out)["distribution"]

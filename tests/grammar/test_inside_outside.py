@@ -1,4 +1,5 @@
-"""Inside-outside EM: relative frequencies, monotonicity, forest reuse, zero counts."""
+"""Inside-outside EM: relative frequencies, monotonicity, forest reuse, zero counts; the
+likelihoods, eq. (4)'s average included."""
 
 from __future__ import annotations
 
@@ -7,9 +8,12 @@ from collections import Counter
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from grammar.earley import EarleyParser
 from grammar.errors import GrammarError
+from grammar.forest import ParseForest
 from grammar.inside_outside import EMProblem, inside_outside, log_likelihood, parse_numbered_demos
 from grammar.sampling import sample_many
 from grammar.text import parse_grammar
@@ -119,6 +123,44 @@ def test_average_and_plain_likelihood(oracle):
     assert log_likelihood(grammar, demos) == pytest.approx(plain, abs=1e-12)
     assert log_likelihood(grammar, demos, average=True) == pytest.approx(average, abs=1e-12)
     assert log_likelihood(parse_grammar("S -> a b"), [("a",)]) == -math.inf
+
+
+def test_the_average_counts_only_parses_of_positive_probability():
+    """Eq. (4)'s |parse(d, G)| counts the trees of probability > 0: a probability-0 production
+    neither dilutes the average nor changes it when added or removed."""
+    without = parse_grammar("S -> A b [1.0]\nA -> a [1.0]")
+    with_zero = parse_grammar("S -> A b [1.0] | B b [0.0]\nA -> a [1.0]\nB -> a [1.0]")
+    forest = EarleyParser(with_zero).parse(["a", "b"])
+    assert forest.parse_count == 2 and forest.positive_parse_count == 1
+    assert forest.log_average == 0.0 == forest.log_inside
+    demos = [("a", "b"), ("a", "b")]
+    assert log_likelihood(with_zero, demos, average=True) == 0.0
+    assert log_likelihood(without, demos, average=True) == 0.0
+    # Under other probabilities of the same productions both trees count again.
+    half = np.log([0.5, 0.5, 1.0, 1.0])
+    assert forest.positive_parse_count_with(half) == 2
+    assert forest.log_average_with(half) == pytest.approx(math.log((0.5 + 0.5) / 2))
+
+
+@pytest.mark.parametrize("vectorise_above", [10**9, -1])
+@settings(max_examples=40, deadline=None, suppress_health_check=list(HealthCheck))
+@given(data=st.data())
+def test_positive_parse_counts_match_enumeration(oracle, random_grammars, data, vectorise_above):
+    """Random grammars with probability-0 productions; both count recursions (loops, levels)."""
+    grammar = data.draw(random_grammars(("S", "A"), ("a", "b"), 3, 2))
+    parser = EarleyParser(grammar)
+    original = ParseForest.VECTORISE_ABOVE
+    ParseForest.VECTORISE_ABOVE = vectorise_above
+    try:
+        for sentence, trees in oracle.derivations(grammar, 5).items():
+            forest = parser.parse(sentence)
+            positive = sum(prob > 0.0 for prob in trees.probs)
+            assert forest.parse_count == trees.count
+            assert forest.positive_parse_count == positive
+            expected = math.log(trees.inside / positive) if positive else -math.inf
+            assert forest.log_average == pytest.approx(expected, abs=1e-9)
+    finally:
+        ParseForest.VECTORISE_ABOVE = original
 
 
 def test_zero_rounds_only_evaluates(oracle):
