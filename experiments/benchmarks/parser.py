@@ -7,7 +7,12 @@ In one run, on the same grammars and sequences:
   demonstrations (40 primitives) under the Fig. 8 grammar, and for a dense ambiguous grammar
   (every binary production over two nonterminals plus two terminals, 12 productions, so
   ``a``/``b`` strings of length n have Catalan-many trees) at lengths 5, 10, 20, 40;
-* one inside-outside round on forests that are reused, against parsing the sequences afresh.
+* one inside-outside round on forests that are reused, against parsing the sequences afresh;
+* ``next`` on large grammars (1,000 and 4,000 rules): a fresh parser and one next-terminal
+  distribution, against the dense left-corner closure ``(I - P_L)^-1`` alone, the core of the
+  previous prefix code (an N x N inverse; it also tabulated the closure and ran a quadratic FIRST
+  fixpoint, so the previous cost was higher still). Peak memory of both by ``tracemalloc``, in
+  separate runs from the timings.
 
 Times are the best of ``repeats`` runs (wall clock, ``time.perf_counter``), which is the most
 stable figure on a shared machine. The Viterbi log-probabilities of both parsers are checked
@@ -18,6 +23,7 @@ from __future__ import annotations
 
 import math
 import time
+import tracemalloc
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -27,7 +33,8 @@ import numpy as np
 from grammar.demos import read_demos
 from grammar.earley import EarleyParser
 from grammar.inside_outside import EMProblem, inside_outside
-from grammar.model import Grammar
+from grammar.model import Grammar, Production
+from grammar.tables import ParserTables
 from grammar.text import read_grammar
 
 DATA = Path(__file__).resolve().parents[1] / "data"
@@ -136,6 +143,75 @@ def em_row(case: str, grammar: Grammar, demos: list[tuple[str, ...]], repeats: i
     )
 
 
+def left_corner_chain(n: int) -> Grammar:
+    """N_i -> N_{i+1} t_i [0.5] | u_i [0.5] (50 terminals of each kind): a left-corner chain, so
+    every N_i's left-corner closure holds all the N_j below it."""
+    productions = []
+    for i in range(n):
+        below = (f"N{i + 1}",) if i + 1 < n else ()
+        productions.append(Production(f"N{i}", (*below, f"t{i % 50}") if below else ("t0",), 0.5))
+        productions.append(Production(f"N{i}", (f"u{i % 50}",), 0.5))
+    return Grammar(tuple(productions))
+
+
+def wide_grammar(n: int) -> Grammar:
+    """START -> X_i for n nonterminals X_i -> t_j t_k: n + 1 rules, one wide choice."""
+    productions = [Production("START", (f"X{i}",), 1.0 / n) for i in range(n)]
+    productions += [Production(f"X{i}", (f"t{i % 50}", f"t{i * 7 % 50}"), 1.0) for i in range(n)]
+    return Grammar(tuple(productions))
+
+
+def dense_left_corner_closure(grammar: Grammar) -> np.ndarray:
+    """(I - P_L)^-1 as the previous prefix code built it: dense, N x N."""
+    tables = ParserTables.from_grammar(grammar)
+    n_nt = tables.n_nonterminals
+    left_corner = np.zeros((n_nt, n_nt))
+    for p, lhs in enumerate(tables.production_lhs):
+        head = tables.production_rhs[p][0]
+        if head < n_nt:
+            left_corner[lhs, head] += grammar.productions[p].prob
+    return np.linalg.inv(np.eye(n_nt) - left_corner)
+
+
+def peak_mb(function: Callable[[], object]) -> float:
+    """Peak memory allocated (Python and numpy) while ``function`` runs, in MB."""
+    tracemalloc.start()
+    try:
+        function()
+        return tracemalloc.get_traced_memory()[1] / 1e6
+    finally:
+        tracemalloc.stop()
+
+
+def next_row(
+    case: str, grammar: Grammar, prefix: tuple[str, ...], repeats: int, dense_repeats: int
+) -> Row:
+    """A fresh parser and ``next`` after ``prefix``, beside the dense closure alone."""
+
+    def ours() -> dict[str, float]:
+        return EarleyParser(grammar).next_distribution(prefix)
+
+    # The start symbol's row of the closure, both ways.
+    closure = EarleyParser(grammar)._tables().left_corner_closure.apply({0: 0.0})
+    dense = dense_left_corner_closure(grammar)[0]
+    agree = all(
+        math.isclose(closure.get(y, -math.inf), math.log(v) if v > 0 else -math.inf, abs_tol=1e-9)
+        for y, v in enumerate(dense)
+        if v > 1e-300 or y in closure
+    )
+    note = (
+        f"{len(grammar.nonterminals)} rules; memory {peak_mb(ours):.1f} MB vs "
+        f"{peak_mb(lambda: dense_left_corner_closure(grammar)):.0f} MB; "
+        f"closure {'agrees' if agree else 'DIFFERS'}"
+    )
+    return Row(
+        case,
+        best_time_ms(ours, repeats),
+        best_time_ms(lambda: dense_left_corner_closure(grammar), dense_repeats),
+        note,
+    )
+
+
 def run(repeats: int = 7) -> list[Row]:
     toolbox = read_grammar(DATA / "toolbox_fig8.pcfg")
     demos = read_demos(DATA / "toolbox.demos")
@@ -157,12 +233,18 @@ def run(repeats: int = 7) -> list[Row]:
             repeats,
         ),
     ]
-    return rows + em_rows
+    next_rows = [
+        next_row("next, left-corner chain, 1,000 rules", left_corner_chain(1000), ("u3",), 5, 3),
+        next_row("next, left-corner chain, 4,000 rules", left_corner_chain(4000), ("u3",), 5, 1),
+        next_row("next, START -> X_i, 4,001 rules", wide_grammar(4000), ("t3",), 5, 1),
+    ]
+    return rows + em_rows + next_rows
 
 
 def format_table(rows: list[Row]) -> str:
-    parse_rows = [r for r in rows if not r.case.startswith("EM")]
+    parse_rows = [r for r in rows if not r.case.startswith(("EM", "next"))]
     em_rows = [r for r in rows if r.case.startswith("EM")]
+    next_rows = [r for r in rows if r.case.startswith("next")]
     lines = [
         "| case | ours: parse + count + inside + Viterbi (ms) | NLTK ViterbiParser (ms) "
         "| NLTK / ours | notes |",
@@ -181,6 +263,16 @@ def format_table(rows: list[Row]) -> str:
     lines += [
         f"| {r.case} | {r.ours_ms:.3f} | {r.baseline_ms:.3f} | {r.ratio:.1f}x | {r.note} |"
         for r in em_rows
+    ]
+    lines += [
+        "",
+        "| case | ours: fresh parser + next (ms) | dense (I - P_L)^-1 alone, the previous "
+        "method (ms) | dense / ours | notes |",
+        "|---|---:|---:|---:|---|",
+    ]
+    lines += [
+        f"| {r.case} | {r.ours_ms:.3f} | {r.baseline_ms:.3f} | {r.ratio:.1f}x | {r.note} |"
+        for r in next_rows
     ]
     return "\n".join(lines)
 

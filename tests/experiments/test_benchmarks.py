@@ -26,6 +26,21 @@ def test_parser_benchmark_rows() -> None:
     assert sum(line.startswith("| EM round") for line in lines) == 1
 
 
+def test_parser_benchmark_next_rows() -> None:
+    """The large-grammar rows on small grammars: the sparse and dense closures agree."""
+    chain = parser.next_row("next, chain", parser.left_corner_chain(60), ("u3",), 1, 1)
+    wide = parser.next_row("next, wide", parser.wide_grammar(60), ("t3",), 1, 1)
+    assert chain.note.startswith("60 rules;") and chain.note.endswith("closure agrees")
+    assert wide.note.startswith("61 rules;") and wide.note.endswith("closure agrees")
+    assert chain.ours_ms > 0 and chain.baseline_ms > 0
+    table = parser.format_table([chain, wide]).splitlines()
+    assert [line.split(" | ")[0] for line in table if "closure agrees" in line] == [
+        "| next, chain",
+        "| next, wide",
+    ]
+    assert any("dense (I - P_L)^-1 alone" in line for line in table)
+
+
 def test_induction_benchmark_tables() -> None:
     table = induction.length_table(iterations=2)
     assert [line.split(" | ")[1] for line in table.splitlines()[2:]] == ["10", "20", "40", "80"]
