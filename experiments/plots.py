@@ -1,15 +1,21 @@
-"""Plots of induction runs (matplotlib, Agg backend): the analogues of the paper's Figs. 5 and 7."""
+"""Plots (matplotlib, Agg backend): induction runs, the analogues of the paper's Figs. 5 and 7,
+and parse trees (``mpgrammar draw``)."""
 
 from __future__ import annotations
 
+import os
+import tempfile
 from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
+
+from grammar.tree import Tree, layout  # noqa: E402
 
 
 def plot_posteriors(
@@ -61,3 +67,103 @@ def posterior_figure(series: Mapping[str, Sequence[float]], title: str = "") -> 
         figure.suptitle(title)
     figure.tight_layout()
     return figure
+
+
+#: Inches per character of the longest label (the leaf spacing), per row, and the largest side
+#: of a tree drawing (beyond it the drawing and its text are scaled down).
+_TREE_INCH_PER_CHAR = 0.085
+_TREE_INCH_PER_ROW = 0.65
+_TREE_MAX_INCHES = 150.0
+_TREE_FONT_SIZE = 9.0
+
+
+def tree_figure(tree: Tree, title: str = "") -> Figure:
+    """A parse tree drawn from :func:`grammar.tree.layout`: nonterminals boxed, terminals in
+    italics on the bottom row in sentence order (the caller closes the figure).
+
+    The leaf spacing fits the longest label, so labels of one row never overlap; a drawing
+    larger than 150 inches on a side is scaled down, text included.
+    """
+    nodes = layout(tree)
+    longest = max(len(node.label) for node in nodes)
+    leaves = sum(node.is_terminal for node in nodes)
+    rows = 1 + max(node.row for node in nodes)
+    spacing = max(0.5, _TREE_INCH_PER_CHAR * longest + 0.25)
+    width = spacing * leaves + 0.5
+    height = _TREE_INCH_PER_ROW * rows + (0.9 if title else 0.5)
+    scale = min(1.0, _TREE_MAX_INCHES / max(width, height))
+    figure = plt.figure(figsize=(width * scale, height * scale))
+    axis = figure.add_axes((0.0, 0.0, 1.0, 1.0 - (0.4 / height if title else 0.0)))
+    axis.set_axis_off()
+    axis.set_xlim(-0.5, leaves - 0.5)
+    axis.set_ylim(rows - 0.5, -0.5)  # row 0 at the top
+    font = max(1.0, _TREE_FONT_SIZE * scale)
+    for node in nodes:
+        if node.parent >= 0:
+            parent = nodes[node.parent]
+            axis.plot([parent.x, node.x], [parent.row, node.row], color="0.55", lw=0.8 * scale)
+    for node in nodes:
+        style: dict[str, Any] = {}
+        if node.is_terminal:  # a white box hides the edge's end behind the name
+            style = {"style": "italic", "color": "#1f3b73"}
+            box: dict[str, Any] = {
+                "boxstyle": "square,pad=0.1",
+                "facecolor": "white",
+                "edgecolor": "none",
+            }
+        else:
+            box = {"boxstyle": "round,pad=0.3", "facecolor": "#eef2f7", "edgecolor": "0.4"}
+            box["linewidth"] = 0.8 * scale
+        axis.text(
+            node.x, node.row, node.label, ha="center", va="center", fontsize=font, bbox=box, **style
+        )
+    if title:
+        figure.suptitle(title, fontsize=font + 1, y=1.0 - 0.15 / height)
+    return figure
+
+
+def plot_tree(tree: Tree, path: str | Path, title: str = "") -> Path:
+    """Draw ``tree`` to ``path``, atomically: a temporary file in the same folder, then a rename.
+
+    Args:
+        tree: the parse tree.
+        path: the image; its suffix picks the format (``.png``, ``.svg``, ``.pdf``, ...).
+        title: a line above the tree.
+
+    Returns:
+        ``path``.
+
+    Raises:
+        ValueError: matplotlib cannot write images of ``path``'s suffix.
+        OSError: ``path`` cannot be written (naming it); no temporary file is left behind.
+    """
+    path = Path(path)
+    figure = tree_figure(tree, title)
+    try:
+        kind = path.suffix.lstrip(".").lower()
+        supported = figure.canvas.get_supported_filetypes()
+        if kind not in supported:
+            raise ValueError(
+                f"{path}: cannot draw to a {path.suffix or 'suffix-less'} file "
+                f"(supported: {', '.join('.' + k for k in sorted(supported))})"
+            )
+        try:
+            handle, temporary = tempfile.mkstemp(
+                dir=path.parent, prefix=f".{path.name}.", suffix=".tmp"
+            )
+        except OSError as error:  # the message names the image, not the temporary file
+            raise type(error)(f"cannot write {path} ({error.strerror or error})") from None
+        try:
+            with os.fdopen(handle, "wb") as stream:
+                figure.savefig(stream, format=kind, dpi=100)
+            umask = os.umask(0)
+            os.umask(umask)
+            os.chmod(temporary, 0o666 & ~umask)  # mkstemp makes 0600; be what open() makes
+            os.replace(temporary, path)
+        except BaseException:
+            if os.path.exists(temporary):
+                os.unlink(temporary)
+            raise
+    finally:
+        plt.close(figure)
+    return path

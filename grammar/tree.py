@@ -1,4 +1,5 @@
-"""Parse trees: immutable, printable as brackets ``(START (MOVE pick_near (TO ...)))``."""
+"""Parse trees: immutable, printable as brackets ``(START (MOVE pick_near (TO ...)))``, and
+laid out for drawing (:func:`layout`)."""
 
 from __future__ import annotations
 
@@ -54,3 +55,72 @@ class Tree:
             else:
                 out.append((item, None))
         return out
+
+
+@dataclass(frozen=True, slots=True)
+class PlacedNode:
+    """One node of a tree's drawing, from :func:`layout`.
+
+    Args:
+        label: the nonterminal, or the terminal's name.
+        x: horizontal position, in leaf spacings (the sentence's terminals are at 0, 1, ...).
+        row: vertical position, rows from the top (the root is row 0).
+        parent: index of the parent in the layout, -1 for the root.
+        is_terminal: whether the node is a terminal (a leaf).
+    """
+
+    label: str
+    x: float
+    row: int
+    parent: int
+    is_terminal: bool
+
+
+def layout(tree: Tree) -> tuple[PlacedNode, ...]:
+    """Where to draw each node of ``tree``: the terminals in sentence order on the bottom row,
+    one leaf spacing apart; each nonterminal one row below its parent, centred over its first
+    and last child.
+
+    Nodes on one row cover disjoint runs of leaves, and a nonterminal lies over its own run, so
+    two nodes of a row are at least one leaf spacing apart (labels narrower than that never
+    overlap). Iterative: trees hundreds of levels deep are fine.
+
+    Returns:
+        The nodes in pre-order (a parent before its children, children left to right).
+    """
+    labels: list[str] = []
+    parents: list[int] = []
+    rows: list[int] = []
+    terminal: list[bool] = []
+    children: list[list[int]] = []
+    stack: list[tuple[Tree | str, int, int]] = [(tree, -1, 0)]
+    while stack:
+        item, parent, row = stack.pop()
+        index = len(labels)
+        if parent >= 0:
+            children[parent].append(index)
+        parents.append(parent)
+        rows.append(row)
+        children.append([])
+        if isinstance(item, Tree):
+            labels.append(item.label)
+            terminal.append(False)
+            stack.extend((child, index, row + 1) for child in reversed(item.children))
+        else:
+            labels.append(item)
+            terminal.append(True)
+    bottom = 1 + max(row for row, leaf in zip(rows, terminal, strict=True) if not leaf)
+    x = [0.0] * len(labels)
+    leaves = 0
+    for index, leaf in enumerate(terminal):  # pre-order meets the leaves left to right
+        if leaf:
+            x[index] = float(leaves)
+            rows[index] = bottom
+            leaves += 1
+    for index in reversed(range(len(labels))):  # children before parents
+        if not terminal[index]:
+            below = children[index]
+            x[index] = (x[below[0]] + x[below[-1]]) / 2.0
+    return tuple(
+        PlacedNode(labels[i], x[i], rows[i], parents[i], terminal[i]) for i in range(len(labels))
+    )

@@ -1,4 +1,4 @@
-"""``mpgrammar parse | next | sample | fit``: the PCFG engine on the command line."""
+"""``mpgrammar parse | next | sample | fit | draw``: the PCFG engine on the command line."""
 
 from __future__ import annotations
 
@@ -60,6 +60,16 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
     fit.add_argument("--tolerance", type=float, default=1e-6, help="stop below this gain")
     fit.set_defaults(handler=fit_command)
 
+    draw = subparsers.add_parser(
+        "draw", help="draw a sequence's Viterbi parse tree to an image (matplotlib)"
+    )
+    draw.add_argument("grammar", help="grammar file (text format, or .json)")
+    draw.add_argument("--seq", required=True, help='the sequence, e.g. "pick_near close ..."')
+    draw.add_argument(
+        "--out", required=True, type=_image_path, help="the image: .png (or .svg, .pdf, ...)"
+    )
+    draw.set_defaults(handler=draw_command)
+
 
 @contextmanager
 def _warnings_as_lines(command: str) -> Iterator[None]:
@@ -74,6 +84,18 @@ def _warnings_as_lines(command: str) -> Iterator[None]:
             warnings.showwarning(
                 warning.message, warning.category, warning.filename, warning.lineno
             )
+
+
+def _image_path(text: str) -> str:
+    """An ``--out`` path whose suffix matplotlib can write (checked before any work)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    kind = text.rsplit(".", 1)[-1].lower() if "." in text.rsplit("/", 1)[-1] else ""
+    supported = FigureCanvasAgg.get_supported_filetypes()
+    if kind not in supported:
+        choices = ", ".join("." + k for k in sorted(supported))
+        raise argparse.ArgumentTypeError(f"{text!r} is not an image file name ({choices})")
+    return text
 
 
 def _finite(value: float) -> float | None:
@@ -173,4 +195,26 @@ def fit_command(args: argparse.Namespace) -> int:
         f"{result.history[0]:.6g} -> {result.log_likelihood:.6g}",
         file=sys.stderr,
     )
+    return 0
+
+
+def draw_command(args: argparse.Namespace) -> int:
+    from experiments.plots import plot_tree
+
+    grammar = read_grammar(args.grammar)
+    parser = EarleyParser(grammar)
+    forest = parser.parse(_symbols(args.seq, "--seq", parser))
+    best = forest.viterbi()
+    shown = " ".join(forest.sequence) or "(empty)"
+    if best is None:
+        raise GrammarError(f"--seq: '{shown}' is not in the language of {args.grammar}")
+    log_prob, tree = best
+    if log_prob == -math.inf:
+        raise GrammarError(
+            f"--seq: '{shown}' has only parse trees of probability 0 under {args.grammar}"
+        )
+    parses = forest.positive_parse_count
+    title = f"Viterbi tree, log p = {log_prob:.4g} ({parses} parse{'s' * (parses != 1)} of p > 0)"
+    path = plot_tree(tree, args.out, title)
+    print(f"{path}: {tree}")
     return 0

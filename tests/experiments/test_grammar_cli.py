@@ -155,6 +155,48 @@ def test_malformed_files_name_file_and_line(capsys, tmp_path):
     assert status == 2 and f"{demos}:3: not in the language" in err
 
 
+def test_draw_writes_the_viterbi_tree(capsys, tmp_path):
+    out_path = tmp_path / "tree.png"
+    status, out, err = run(capsys, "draw", TICTACTOE, "--seq", SENTENCE, "--out", str(out_path))
+    assert status == 0 and err == ""
+    assert out.strip() == (
+        f"{out_path}: (START (MOVE pick_near (TO (LEFT close place_left open) home)))"
+    )
+    assert out_path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert [p.name for p in tmp_path.iterdir()] == ["tree.png"]
+
+
+@pytest.mark.parametrize(
+    ("grammar_text", "seq", "folder", "message"),
+    [
+        (None, "pick_near home", "", "--seq: 'pick_near home' is not in the language of"),
+        (None, "pik_near close", "", "--seq: symbol 'pik_near' at position 1 is not a terminal"),
+        (None, "", "", "--seq: '(empty)' is not in the language"),
+        ("", SENTENCE, "", "g.pcfg: cannot read grammar"),
+        ("S -> a b [0.0] | c [1.0]\n", "a b", "", "only parse trees of probability 0"),
+        (None, SENTENCE, "missing", "cannot write"),
+    ],
+)
+def test_draw_mistakes_exit_2_with_one_line(capsys, tmp_path, grammar_text, seq, folder, message):
+    grammar = tmp_path / "g.pcfg"  # "": a missing file; None: the tic-tac-toe grammar
+    if grammar_text:
+        grammar.write_text(grammar_text, encoding="utf-8")
+    out_path = tmp_path / folder / "tree.png"
+    where = TICTACTOE if grammar_text is None else str(grammar)
+    status, out, err = run(capsys, "draw", where, "--seq", seq, "--out", str(out_path))
+    assert status == 2 and out == ""
+    assert err.count("\n") == 1 and message in err and "Traceback" not in err
+    assert not out_path.exists()
+
+
+def test_draw_refuses_an_unknown_image_type_before_parsing(capsys, tmp_path):
+    with pytest.raises(SystemExit) as exit_info:
+        main(["draw", TICTACTOE, "--seq", SENTENCE, "--out", str(tmp_path / "tree.txt")])
+    _, err = capsys.readouterr()
+    assert exit_info.value.code == 2
+    assert "is not an image file name (" in err and ".png" in err and "Traceback" not in err
+
+
 def test_no_traceback_in_a_real_process(tmp_path):
     result = subprocess.run(
         [sys.executable, "-m", "experiments.cli", "parse", str(tmp_path / "x.pcfg"), "--seq", "a"],

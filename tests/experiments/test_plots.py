@@ -1,4 +1,4 @@
-"""The posterior plot of ``mpgrammar reproduce``."""
+"""The posterior plot of ``mpgrammar reproduce``, the parse-tree drawing of ``mpgrammar draw``."""
 
 from __future__ import annotations
 
@@ -7,7 +7,8 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import pytest
 
-from experiments.plots import plot_posteriors, posterior_figure
+from experiments.plots import plot_posteriors, plot_tree, posterior_figure, tree_figure
+from grammar.tree import Tree, layout
 
 
 def _series(likelihood: list[float]) -> dict[str, list[float]]:
@@ -45,3 +46,45 @@ def test_a_varying_series_keeps_its_own_range(tmp_path: Path) -> None:
         plt.close(figure)
     path = plot_posteriors(_series([0.1, 0.2, 0.3, 0.4]), tmp_path / "p.png")
     assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+TREE = Tree("START", (Tree("MOVE", ("pick_near", Tree("TO", ("home",)))),))
+
+
+def test_the_tree_figure_draws_every_node_where_the_layout_puts_it() -> None:
+    figure = tree_figure(TREE, "a title")
+    try:
+        axis = figure.axes[0]
+        texts = {t.get_text(): t.get_position() for t in axis.texts}
+        expected = {node.label: (node.x, node.row) for node in layout(TREE)}
+        assert texts == expected
+        assert len(axis.lines) == len(expected) - 1  # one edge per node but the root
+        assert figure.texts[0].get_text() == "a title"
+        figure.canvas.draw()
+        # The leaf spacing holds the longest label: the two leaves' boxes do not overlap.
+        boxes = [t.get_window_extent() for t in axis.texts if t.get_text() in ("pick_near", "home")]
+        assert not boxes[0].overlaps(boxes[1])
+    finally:
+        plt.close(figure)
+
+
+def test_plot_tree_writes_atomically_and_cleans_up(tmp_path: Path, monkeypatch) -> None:
+    path = plot_tree(TREE, tmp_path / "tree.png")
+    assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert plt.imread(path).shape[2] in (3, 4)
+    assert (tmp_path / "tree.svg").exists() is False
+    assert plot_tree(TREE, tmp_path / "tree.svg").read_text().lstrip().startswith("<?xml")
+    with pytest.raises(ValueError, match=r"tree.xyz: cannot draw to a .xyz file \(supported:"):
+        plot_tree(TREE, tmp_path / "tree.xyz")
+    with pytest.raises(OSError, match="cannot write .*missing/tree.png"):
+        plot_tree(TREE, tmp_path / "missing" / "tree.png")
+    before = path.read_bytes()
+
+    def broken(*args: object, **kwargs: object) -> None:
+        raise RuntimeError("disk full")
+
+    monkeypatch.setattr("matplotlib.figure.Figure.savefig", broken)
+    with pytest.raises(RuntimeError, match="disk full"):
+        plot_tree(TREE, path)
+    assert path.read_bytes() == before  # the old image is untouched
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["tree.png", "tree.svg"]  # no temp
