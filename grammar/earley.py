@@ -4,6 +4,9 @@ No conversion to a normal form: productions of any length, unit productions, lef
 recursion and ambiguity are parsed as written. The grammar model forbids epsilon productions and
 unit cycles, so every sequence has finitely many parse trees and the packed forest is a DAG.
 
+* :class:`grammar.tables.ParserTables`, built once per grammar, is the integer-coded structure
+  that the recogniser, the packer (:mod:`grammar.packing`) and the prefix code read; it alone
+  builds and splits the packed chart keys.
 * :meth:`EarleyParser.parse` recognises a sequence structurally (integer-coded symbols,
   lookahead-filtered prediction) and packs its parse trees into a :class:`ParseForest`, on which
   inside probabilities, parse counts, the Viterbi tree and expected rule counts are computed.
@@ -97,13 +100,6 @@ class EarleyParser:
                 raise GrammarError(self.tables.not_a_terminal(symbol, position + 1)) from None
         raise AssertionError("unreachable")  # pragma: no cover
 
-    def _predictions(self, token: int) -> dict[int, tuple[int, ...]]:
-        """The prediction cache of one lookahead token (nonterminal -> dotted rules)."""
-        cache = self._predict_cache.get(token)
-        if cache is None:
-            cache = self._predict_cache[token] = {}
-        return cache
-
     def _predicted(self, nonterminal: int, token: int) -> tuple[int, ...]:
         """First dotted rules predicted (transitively) by ``nonterminal`` able to scan ``token``.
 
@@ -189,6 +185,7 @@ class EarleyParser:
         split_constituent = tables.split_constituent
         first = tables.first
         predicted = self._predicted
+        predict_cache = self._predict_cache
         items: list[dict[int, list[int]]] = []
         constituents: list[dict[int, list[int]]] = []
         waits: list[dict[int, list[int]]] = []
@@ -243,7 +240,9 @@ class EarleyParser:
             if i == n:
                 break
             # Prediction with the left-corner closure, filtered by the lookahead token.
-            cache = self._predictions(token)
+            cache = predict_cache.get(token)
+            if cache is None:
+                cache = predict_cache[token] = {}
             rules_here: set[int] = set()
             for head in list(col_waits) if i > 0 else [0]:
                 found = cache.get(head)

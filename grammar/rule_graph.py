@@ -118,34 +118,32 @@ def strongly_connected_components(successors: Sequence[Sequence[int]]) -> list[l
         counter += 1
         stack.append(root)
         on_stack[root] = True
-        work = [(root, 0)]
+        work = [(root, iter(successors[root]))]
         while work:
-            node, position = work[-1]
-            edges = successors[node]
-            if position < len(edges):
-                work[-1] = (node, position + 1)
-                child = edges[position]
-                if index[child] < 0:
+            node, edges = work[-1]
+            for child in edges:
+                if index[child] < 0:  # descend; this node's remaining edges wait in ``edges``
                     index[child] = low[child] = counter
                     counter += 1
                     stack.append(child)
                     on_stack[child] = True
-                    work.append((child, 0))
-                elif on_stack[child] and index[child] < low[node]:
+                    work.append((child, iter(successors[child])))
+                    break
+                if on_stack[child] and index[child] < low[node]:
                     low[node] = index[child]
-                continue
-            work.pop()
-            if work:
-                parent = work[-1][0]
-                if low[node] < low[parent]:
-                    low[parent] = low[node]
-            if low[node] == index[node]:
-                component = []
-                while True:
-                    member = stack.pop()
-                    on_stack[member] = False
-                    component.append(member)
-                    if member == node:
-                        break
-                components.append(component)
+            else:
+                work.pop()
+                if work:
+                    parent = work[-1][0]
+                    if low[node] < low[parent]:
+                        low[parent] = low[node]
+                if low[node] == index[node]:
+                    component = []
+                    while True:
+                        member = stack.pop()
+                        on_stack[member] = False
+                        component.append(member)
+                        if member == node:
+                            break
+                    components.append(component)
     return components

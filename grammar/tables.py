@@ -94,24 +94,27 @@ class ParserTables:
         rule_dot: list[int] = []
         rule_lhs: list[int] = []
         productions_of: list[list[int]] = [[] for _ in range(n_nt)]
+        left_corners: list[dict[int, None]] = [{} for _ in range(n_nt)]  # ordered sets
+        unit_children: list[list[int]] = [[] for _ in range(n_nt)]
         for index, production in enumerate(grammar.productions):
-            rhs = tuple(symbol_code[s] for s in production.rhs)
+            rhs = tuple([symbol_code[s] for s in production.rhs])
             lhs = symbol_code[production.lhs]
             production_lhs.append(lhs)
             production_rhs.append(rhs)
             production_first_rule.append(len(rule_next))
             productions_of[lhs].append(index)
-            for dot in range(len(rhs) + 1):
-                rule_next.append(rhs[dot] if dot < len(rhs) else -1)
-                rule_production.append(index)
-                rule_dot.append(dot)
-                rule_lhs.append(lhs)
+            head = rhs[0]
+            if head < n_nt:
+                left_corners[lhs][head] = None
+                if len(rhs) == 1:
+                    unit_children[lhs].append(head)
+            rule_next.extend(rhs)
+            rule_next.append(-1)  # the complete rule
+            rule_production.extend([index] * (len(rhs) + 1))
+            rule_dot.extend(range(len(rhs) + 1))
+            rule_lhs.extend([lhs] * (len(rhs) + 1))
 
-        left_corners = [
-            tuple(dict.fromkeys(h for h in (production_rhs[p][0] for p in prods) if h < n_nt))
-            for prods in productions_of
-        ]
-        components = strongly_connected_components(left_corners)
+        components = strongly_connected_components([list(heads) for heads in left_corners])
         # FIRST sets, children first: a component's set is its own terminal heads and the sets
         # of the components it has left corners in (no epsilon: FIRST(rhs) = FIRST(rhs[0])).
         first: list[frozenset[int]] = [frozenset()] * n_nt
@@ -128,16 +131,19 @@ class ParserTables:
             for z in component:
                 first[z] = shared
 
-        unit_children = [
-            [production_rhs[p][0] for p in prods if len(production_rhs[p]) == 1]
-            for prods in productions_of
-        ]
-        unit_children = [[y for y in children if y < n_nt] for children in unit_children]
-        unit_depth = [0] * n_nt
-        for component in strongly_connected_components(unit_children):  # singletons, children first
-            (z,) = component
-            below = unit_children[z]
-            unit_depth[z] = 1 + max(unit_depth[y] for y in below) if below else 0
+        unit_depth = [0 if not children else -1 for children in unit_children]
+        for root, depth in enumerate(unit_depth):
+            if depth >= 0:
+                continue
+            stack = [root]  # unit productions are acyclic (validated): a plain memoised walk
+            while stack:
+                z = stack[-1]
+                pending = [y for y in unit_children[z] if unit_depth[y] < 0]
+                if pending:
+                    stack.extend(pending)
+                    continue
+                stack.pop()
+                unit_depth[z] = 1 + max(unit_depth[y] for y in unit_children[z])
 
         return cls(
             grammar=grammar,

@@ -90,10 +90,15 @@ def test_first_sets_unit_order_and_keys(random_grammars, data):
                 first[lhs] |= new
                 changed = True
     assert [set(f) for f in tables.first] == first
+    units: list[list[int]] = [[] for _ in range(n_nt)]
     for p, lhs in enumerate(tables.production_lhs):
         rhs = tables.production_rhs[p]
         if len(rhs) == 1 and rhs[0] < n_nt:
             assert tables.unit_depth[lhs] > tables.unit_depth[rhs[0]]
+            units[lhs].append(rhs[0])
+    for z, below in enumerate(units):  # the definition: 1 + the deepest below, 0 for none
+        expected = 1 + max(tables.unit_depth[y] for y in below) if below else 0
+        assert tables.unit_depth[z] == expected
     assert tables.max_unit_depth == max(tables.unit_depth)
     for start in (0, 3):
         for rule in range(tables.n_dotted):
