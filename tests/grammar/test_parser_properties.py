@@ -107,6 +107,7 @@ def test_sampled_sentences_parse_with_positive_probability(oracle, grammar, seed
             assert forest.log_inside == pytest.approx(math.log(truth[sentence].inside), abs=1e-9)
 
 
+@pytest.mark.filterwarnings("ignore::grammar.consistency.InconsistentGrammarWarning")
 @SETTINGS
 @given(grammar=grammars(), seed=st.integers(0, 2**16))
 def test_next_distributions_sum_to_one_along_sampled_sentences(grammar, seed):
