@@ -33,6 +33,7 @@ import numpy as np
 from grammar.demos import read_demos
 from grammar.earley import EarleyParser
 from grammar.inside_outside import EMProblem, inside_outside
+from grammar.left_corner import LeftCornerClosure
 from grammar.model import Grammar, Production
 from grammar.tables import ParserTables
 from grammar.text import read_grammar
@@ -192,7 +193,8 @@ def next_row(
         return EarleyParser(grammar).next_distribution(prefix)
 
     # The start symbol's row of the closure, both ways.
-    closure = EarleyParser(grammar)._tables().left_corner_closure.apply({0: 0.0})
+    probs = [p.prob for p in grammar.productions]
+    closure = LeftCornerClosure(ParserTables.from_grammar(grammar), probs).apply({0: 0.0})
     dense = dense_left_corner_closure(grammar)[0]
     agree = all(
         math.isclose(closure.get(y, -math.inf), math.log(v) if v > 0 else -math.inf, abs_tol=1e-9)
