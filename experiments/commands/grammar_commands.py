@@ -1,4 +1,4 @@
-"""``mpgrammar parse | next | sample | fit``: the PCFG engine on the command line."""
+"""``mpgrammar parse | next | sample | fit | draw``: the PCFG engine on the command line."""
 
 from __future__ import annotations
 
@@ -6,10 +6,14 @@ import argparse
 import json
 import math
 import sys
+import warnings
+from collections.abc import Iterator
+from contextlib import contextmanager
 from typing import Any
 
 import numpy as np
 
+from grammar.consistency import InconsistentGrammarWarning
 from grammar.demos import read_numbered_demos
 from grammar.earley import EarleyParser, ImpossiblePrefixError
 from grammar.errors import GrammarError
@@ -56,6 +60,43 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     fit.add_argument("--tolerance", type=float, default=1e-6, help="stop below this gain")
     fit.set_defaults(handler=fit_command)
 
+    draw = subparsers.add_parser(
+        "draw", help="draw a sequence's Viterbi parse tree to an image (matplotlib)"
+    )
+    draw.add_argument("grammar", help="grammar file (text format, or .json)")
+    draw.add_argument("--seq", required=True, help='the sequence, e.g. "pick_near close ..."')
+    draw.add_argument(
+        "--out", required=True, type=_image_path, help="the image: .png (or .svg, .pdf, ...)"
+    )
+    draw.set_defaults(handler=draw_command)
+
+
+@contextmanager
+def _warnings_as_lines(command: str) -> Iterator[None]:
+    """The library's warnings about the grammar as one line each on stderr (no source lines)."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", InconsistentGrammarWarning)
+        yield
+    for warning in caught:
+        if issubclass(warning.category, InconsistentGrammarWarning):
+            print(f"mpgrammar {command}: warning: {warning.message}", file=sys.stderr)
+        else:
+            warnings.showwarning(
+                warning.message, warning.category, warning.filename, warning.lineno
+            )
+
+
+def _image_path(text: str) -> str:
+    """An ``--out`` path whose suffix matplotlib can write (checked before any work)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    kind = text.rsplit(".", 1)[-1].lower() if "." in text.rsplit("/", 1)[-1] else ""
+    supported = FigureCanvasAgg.get_supported_filetypes()
+    if kind not in supported:
+        choices = ", ".join("." + k for k in sorted(supported))
+        raise argparse.ArgumentTypeError(f"{text!r} is not an image file name ({choices})")
+    return text
+
 
 def _finite(value: float) -> float | None:
     return value if math.isfinite(value) else None
@@ -87,7 +128,9 @@ def parse_command(args: argparse.Namespace) -> int:
         print(json.dumps(report))
         return 0
     print(f"sequence:    {len(forest.sequence)} symbols")
-    print(f"parses:      {forest.parse_count}")
+    positive = forest.positive_parse_count
+    shown = "" if positive == forest.parse_count else f"  ({positive} of probability > 0)"
+    print(f"parses:      {forest.parse_count}{shown}")
     if best is None:
         print(f"not in the language of {args.grammar}")
         return 0
@@ -102,7 +145,8 @@ def next_command(args: argparse.Namespace) -> int:
     parser = EarleyParser(grammar)
     prefix = _symbols(args.prefix, "--prefix", parser)
     try:
-        distribution = parser.next_distribution(prefix)
+        with _warnings_as_lines("next"):
+            distribution = parser.next_distribution(prefix)
     except ImpossiblePrefixError as error:
         print(f"mpgrammar next: {error}", file=sys.stderr)
         return 1
@@ -120,7 +164,9 @@ def sample_command(args: argparse.Namespace) -> int:
         raise GrammarError(f"-n must be >= 0, got {args.n}")
     grammar = read_grammar(args.grammar)
     rng = np.random.default_rng(args.seed)
-    for sentence in sample_many(grammar, args.n, rng, args.max_length):
+    with _warnings_as_lines("sample"):
+        sentences = sample_many(grammar, args.n, rng, args.max_length)
+    for sentence in sentences:
         print(" ".join(sentence))
     return 0
 
@@ -149,4 +195,26 @@ def fit_command(args: argparse.Namespace) -> int:
         f"{result.history[0]:.6g} -> {result.log_likelihood:.6g}",
         file=sys.stderr,
     )
+    return 0
+
+
+def draw_command(args: argparse.Namespace) -> int:
+    from experiments.plots import plot_tree
+
+    grammar = read_grammar(args.grammar)
+    parser = EarleyParser(grammar)
+    forest = parser.parse(_symbols(args.seq, "--seq", parser))
+    best = forest.viterbi()
+    shown = " ".join(forest.sequence) or "(empty)"
+    if best is None:
+        raise GrammarError(f"--seq: '{shown}' is not in the language of {args.grammar}")
+    log_prob, tree = best
+    if log_prob == -math.inf:
+        raise GrammarError(
+            f"--seq: '{shown}' has only parse trees of probability 0 under {args.grammar}"
+        )
+    parses = forest.positive_parse_count
+    title = f"Viterbi tree, log p = {log_prob:.4g} ({parses} parse{'s' * (parses != 1)} of p > 0)"
+    path = plot_tree(tree, args.out, title)
+    print(f"{path}: {tree}")
     return 0
