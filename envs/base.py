@@ -24,7 +24,9 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
+from envs.contexts import primitive_context
 from envs.errors import EnvError
+from envs.executor import execute_primitive
 from envs.logic import Outcome
 from envs.registry import get_task, make_scene
 from primitives.hand import GRIPPER_OPEN_M
@@ -274,6 +276,11 @@ class PrimitiveEnv(gym.Env[NDArray[np.float64], np.int64]):
         obs = np.nan_to_num(self._get_obs(), nan=0.0, posinf=0.0, neginf=0.0)
         return np.clip(obs, self.layout.low, self.layout.high, out=obs)
 
+    def valid_sequences(self) -> tuple[tuple[str, ...], ...]:
+        """Every primitive sequence that succeeds from at least one situation this task can
+        reset to, by the task's rule (``TaskSpec.language``; the sequences are finite)."""
+        return get_task(self.task).language
+
     def action_masks(self) -> NDArray[np.bool_]:
         """(n_actions,) bool: the primitives that are physically feasible now (MaskablePPO)."""
         return self._feasible()
@@ -301,10 +308,14 @@ class PrimitiveEnv(gym.Env[NDArray[np.float64], np.int64]):
     # --- physics -----------------------------------------------------------------------------
 
     def _execute(self, action: int) -> tuple[int, str]:
-        """Run primitive ``action`` in physics; returns (physics steps, sim error or "")."""
-        from envs.executor import execute_primitive
+        """Run primitive ``action`` in physics; returns (physics steps, sim error or "").
 
-        result = execute_primitive(self.scene, self._primitives[action])
+        A contextual primitive (a library learned with contexts, ``envs.contexts``) runs in the
+        context observed in the scene now; the shipped v0 libraries have none.
+        """
+        primitive = self._primitives[action]
+        context = primitive_context(self.scene, primitive)
+        result = execute_primitive(self.scene, primitive, context)
         return int(result.physics_steps), self._sim_error()
 
     def _sim_error(self) -> str:

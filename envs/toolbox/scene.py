@@ -5,8 +5,13 @@ Two pieces of simulated bookkeeping run between primitives (``after_primitive``)
 - The person: an item that rests in the handover zone (over the green tray, below 10 cm) and that
   no finger touches is taken: it is moved to the next free place of the person's bin at the far
   end of the table (out of the arm's reach, at rest) and its kind is appended to ``handed``.
-- The dispenser: when the item presented at a kind's slot has left the slot, the next item of that
-  kind (from the stock rows at the table's sides) is put at the slot, with the reset's jitter.
+- The dispenser: when the item presented at a kind's slot has left the slot (is farther than
+  ``SLOT_RADIUS_M`` from it), the next item of that kind (from the stock rows at the table's
+  sides) is put at the slot, with the reset's jitter. With a jitter wider than the v0 scenes'
+  1 cm, or objects displaced on purpose (``envs.contexts.ObjectOffsets``), an item may be put
+  farther than that from the slot; then ``dispenser_from_presented`` is set and "left" is
+  measured from where the item was put (the v0 rule is kept otherwise, so v0 episodes do not
+  change).
   So every ``take_*`` finds its item at the same place, as a person teaching the task would set
   it up, and a single ProMP per primitive suffices.
 
@@ -24,6 +29,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from envs.scenes import Scene
+from envs.supply import Supply
 
 KINDS = ("board", "screw")
 ITEMS_PER_KIND = 4
@@ -34,10 +40,22 @@ HALF_HEIGHT_M = {"board": 0.012, "screw": 0.035}
 HANDOVER_CENTER = np.array([0.68, 0.0])
 HANDOVER_HALF_WIDTH_M = 0.1
 HANDOVER_TOP_M = 0.008
-#: An item farther than this (xy) from its slot has left it.
+#: An item farther than this (xy) from its slot (or from where it was put) has left it.
 SLOT_RADIUS_M = 0.04
+#: The reset jitter of the v0 scenes; a wider one measures "left its slot" from where an item
+#: was put.
+V0_OBJECT_JITTER_M = 0.01
 BIN_X_M = 1.06
 BIN_Y_M = np.linspace(-0.35, 0.35, 2 * ITEMS_PER_KIND)
+
+
+def _item(kind: str) -> Supply:
+    return Supply(
+        kind,
+        f"take_{kind}",
+        lambda scene: scene.slot_position(kind),
+        lambda scene: f"{kind}_{scene.presented[kind]}",
+    )
 
 
 class ToolboxScene(Scene):
@@ -47,11 +65,15 @@ class ToolboxScene(Scene):
         handed: kinds ("board" / "screw") of the items the person has taken, in order.
         handed_items: body names of those items.
         presented: per kind, the index of the item currently presented at its slot.
+        presented_xy: per kind, where (xy) that item was put.
+        dispenser_from_presented: the dispenser measures "left its slot" from ``presented_xy``
+            instead of the slot (set for a jitter above ``V0_OBJECT_JITTER_M``).
     """
 
     task = "toolbox"
     mjcf = Path(__file__).parent / "toolbox.xml"
     demonstration = "envs.toolbox.demonstration:scripted_motions"
+    supplies = (_item("board"), _item("screw"))
 
     def __init__(self, object_jitter_m: float = 0.01) -> None:
         super().__init__(object_jitter_m)
@@ -60,6 +82,8 @@ class ToolboxScene(Scene):
         self.handed_items: list[str] = []
         self.presented = dict.fromkeys(KINDS, 0)
         self._slots = {kind: self.model.site(f"{kind}_slot").pos[:2].copy() for kind in KINDS}
+        self.presented_xy = {kind: self._slots[kind].copy() for kind in KINDS}
+        self.dispenser_from_presented = object_jitter_m > V0_OBJECT_JITTER_M
         model = self.model
         self._body_ids = {item: model.body(item).id for item in self.objects}
         self._geom_ids = {
@@ -87,6 +111,7 @@ class ToolboxScene(Scene):
         item = ITEMS[kind][self.presented[kind]]
         self.set_in_play(item, True)
         xy = self._slots[kind] + self.rng.uniform(-self.object_jitter_m, self.object_jitter_m, 2)
+        self.presented_xy[kind] = xy
         self.place_free_body(item, np.array([*xy, HALF_HEIGHT_M[kind]]))
 
     def half_height(self, kind: str) -> float:
@@ -122,7 +147,8 @@ class ToolboxScene(Scene):
         for kind in KINDS:
             index = self.presented[kind]
             item = ITEMS[kind][index]
-            gone = np.linalg.norm(self.body_position(item)[:2] - self._slots[kind]) > SLOT_RADIUS_M
+            home = self.presented_xy[kind] if self.dispenser_from_presented else self._slots[kind]
+            gone = np.linalg.norm(self.body_position(item)[:2] - home) > SLOT_RADIUS_M
             if gone and index + 1 < ITEMS_PER_KIND:
                 self.presented[kind] = index + 1
                 self._present(kind)
@@ -133,3 +159,13 @@ class ToolboxScene(Scene):
     def is_success(self) -> bool:
         """All eight items have been handed over."""
         return len(self.handed) == len(self.objects)
+
+    def replay_succeeded(self, sequence: tuple[str, ...]) -> bool:
+        """The person took the items in the order given."""
+        order = [name.removeprefix("give_") for name in sequence if name.startswith("give_")]
+        return self.handed == order
+
+    def object_displaced(self, supply: Supply, xy: NDArray[np.float64]) -> None:
+        """The dispenser measures "left its slot" from where the item was put."""
+        self.dispenser_from_presented = True
+        self.presented_xy[supply.name] = xy

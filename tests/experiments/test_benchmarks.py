@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import pytest
+
 from experiments.benchmarks import induction, induction_memory, parser
 from grammar.demos import read_demos
 from grammar.text import read_grammar
@@ -24,6 +26,21 @@ def test_parser_benchmark_rows() -> None:
         "| dense 5",
     ]
     assert sum(line.startswith("| EM round") for line in lines) == 1
+
+
+def test_parser_benchmark_next_rows() -> None:
+    """The large-grammar rows on small grammars: the sparse and dense closures agree."""
+    chain = parser.next_row("next, chain", parser.left_corner_chain(60), ("u3",), 1, 1)
+    wide = parser.next_row("next, wide", parser.wide_grammar(60), ("t3",), 1, 1)
+    assert chain.note.startswith("60 rules;") and chain.note.endswith("closure agrees")
+    assert wide.note.startswith("61 rules;") and wide.note.endswith("closure agrees")
+    assert chain.ours_ms > 0 and chain.baseline_ms > 0
+    table = parser.format_table([chain, wide]).splitlines()
+    assert [line.split(" | ")[0] for line in table if "closure agrees" in line] == [
+        "| next, chain",
+        "| next, wide",
+    ]
+    assert any("dense (I - P_L)^-1 alone" in line for line in table)
 
 
 def test_induction_benchmark_tables() -> None:
@@ -70,3 +87,17 @@ def test_induction_memory_table_runs_the_accepted_and_refuses_the_long() -> None
     rows = table.splitlines()[2:]
     assert rows[0].startswith("| 10 | 210 | accepted |")
     assert "refused by MPGRAMMAR_MAX_DEMO_LENGTH" in rows[1] and "not run" in rows[1]
+
+
+@pytest.mark.slow
+def test_object_offset_benchmark_rows() -> None:
+    """One episode per offset on tic-tac-toe, from 8 demonstrations (a few seconds)."""
+    from experiments.benchmarks import object_offset
+
+    results = object_offset.measure("tictactoe", episodes=1, offsets_cm=(0, 6), n_demos=8)
+    assert set(results) == {"v0", "contextual", "marginal"}
+    assert all(len(counts) == 2 and set(counts) <= {0, 1} for counts in results.values())
+    table = object_offset.format_table({"tictactoe": results}, 1, (0, 6))
+    lines = table.splitlines()
+    assert lines[0] == "| task | library | 0 cm | 6 cm |"
+    assert len(lines) == 5 and lines[3].startswith("| tictactoe | contextual | ")

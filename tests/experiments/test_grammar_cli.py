@@ -57,6 +57,14 @@ def test_parse_readable_report(capsys):
     assert status == 0 and "parses:      1" in out and "(START (MOVE" in out
 
 
+def test_parse_says_how_many_parses_have_probability_above_zero(capsys, tmp_path):
+    grammar = tmp_path / "zero.pcfg"
+    grammar.write_text("S -> A b [1.0] | B b [0.0]\nA -> a\nB -> a\n", encoding="utf-8")
+    status, out, _ = run(capsys, "parse", str(grammar), "--seq", "a b")
+    assert status == 0 and "parses:      2  (1 of probability > 0)" in out
+    assert "log average: 0" in out  # log(1 / 1): the probability-0 tree is not counted
+
+
 def test_next_json_and_empty_prefix(capsys):
     status, out, _ = run(capsys, "next", TICTACTOE, "--prefix", "pick_near close", "--json")
     distribution = json.loads(out)["distribution"]
@@ -75,6 +83,23 @@ def test_next_impossible_prefix_exits_1(capsys):
     status, out, err = run(capsys, "next", TICTACTOE, "--prefix", "home", "--json")
     assert status == 1 and out == ""
     assert err.count("\n") == 1 and "no sentence of the language starts with 'home'" in err
+
+
+def test_an_inconsistent_grammar_gets_one_warning_line(capsys, tmp_path):
+    grammar = tmp_path / "catalan.pcfg"
+    grammar.write_text("S -> S S [0.6] | a [0.4]\n", encoding="utf-8")
+    status, out, err = run(capsys, "next", str(grammar), "--prefix", "a", "--json")
+    assert status == 0
+    # P(a) / P(finite sentence starting with a) = 0.4 / (2/3)
+    assert json.loads(out)["distribution"]["<end>"] == pytest.approx(0.6)
+    assert err.count("\n") == 1
+    assert err.startswith("mpgrammar next: warning: inconsistent grammar")
+    assert "probability 0.666667 of 1" in err
+    status, out, err = run(capsys, "sample", str(grammar), "-n", "50", "--seed", "1")
+    assert status == 0 and len(out.splitlines()) == 50
+    assert err.count("\n") == 1 and err.startswith("mpgrammar sample: warning:")
+    status, _, err = run(capsys, "next", TICTACTOE, "--prefix", "")
+    assert status == 0 and err == ""
 
 
 def test_sample_is_reproducible(capsys):
@@ -128,6 +153,46 @@ def test_malformed_files_name_file_and_line(capsys, tmp_path):
     demos.write_text("pick_near close place_left open home\n\npick_near home\n")
     status, _, err = run(capsys, "fit", TICTACTOE, str(demos))
     assert status == 2 and f"{demos}:3: not in the language" in err
+
+
+def test_draw_writes_the_viterbi_tree(capsys, tmp_path):
+    out_path = tmp_path / "tree.png"
+    status, out, err = run(capsys, "draw", TICTACTOE, "--seq", SENTENCE, "--out", str(out_path))
+    assert status == 0 and err == ""
+    assert out.strip() == (
+        f"{out_path}: (START (MOVE pick_near (TO (LEFT close place_left open) home)))"
+    )
+    assert out_path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert [p.name for p in tmp_path.iterdir()] == ["tree.png"]
+
+
+@pytest.mark.parametrize(
+    ("grammar_text", "seq", "folder", "message"),
+    [
+        (None, "pick_near home", "", "--seq: 'pick_near home' is not in the language of"),
+        (None, "pik_near close", "", "--seq: symbol 'pik_near' at position 1 is not a terminal"),
+        (None, "", "", "--seq: '(empty)' is not in the language"),
+        ("", SENTENCE, "", "g.pcfg: cannot read grammar"),
+        ("S -> a b [0.0] | c [1.0]\n", "a b", "", "only parse trees of probability 0"),
+        (None, SENTENCE, "missing", "cannot write"),
+    ],
+)
+def test_draw_mistakes_exit_2_with_one_line(capsys, tmp_path, grammar_text, seq, folder, message):
+    grammar = tmp_path / "g.pcfg"  # "": a missing file; None: the tic-tac-toe grammar
+    if grammar_text:
+        grammar.write_text(grammar_text, encoding="utf-8")
+    out_path = tmp_path / folder / "tree.png"
+    where = TICTACTOE if grammar_text is None else str(grammar)
+    status, out, err = run(capsys, "draw", where, "--seq", seq, "--out", str(out_path))
+    assert status == 2 and out == ""
+    assert err.count("\n") == 1 and message in err and "Traceback" not in err
+    assert not out_path.exists()
+
+
+def test_draw_refuses_an_unknown_image_type_before_parsing(capsys, tmp_path):
+    assert main(["draw", TICTACTOE, "--seq", SENTENCE, "--out", str(tmp_path / "tree.txt")]) == 2
+    _, err = capsys.readouterr()
+    assert "is not an image file name (" in err and ".png" in err and "Traceback" not in err
 
 
 def test_no_traceback_in_a_real_process(tmp_path):
