@@ -23,6 +23,9 @@ from envs.registry import get_task, load_entry_point, make_scene
 from envs.scenes import Scene
 from grammar.demos import write_demos
 from grammar.files import write_text_file
+from mpgrammar.errors import MPGrammarError
+from mpgrammar.files import atomic_write, parse_json
+from primitives._npzio import check_npz_members
 from primitives.library import PrimitiveLibrary, Segment
 
 _FILE_VERSION = 1
@@ -201,7 +204,8 @@ def save_trajectories(path: str | Path, task: str, demos: list[Demonstration]) -
             for j, context in enumerate(demo.contexts):
                 if context is not None:
                     arrays[f"context_{i}_{j}"] = context
-    np.savez_compressed(path, **arrays)
+    with atomic_write(path, EnvError, "demonstrations", binary=True) as handle:
+        np.savez_compressed(handle, **arrays)
 
 
 def load_trajectories(path: str | Path) -> tuple[str, list[Demonstration]]:
@@ -211,8 +215,9 @@ def load_trajectories(path: str | Path) -> tuple[str, list[Demonstration]]:
         EnvError: the file is missing, truncated, or not a demonstrations file of this version.
     """
     try:
+        check_npz_members(Path(path), "demonstrations")  # sizes and dtypes before any array
         with np.load(path, allow_pickle=False) as data:
-            header = json.loads(str(data["header"]))
+            header = parse_json(str(data["header"]), f"{path}: header", EnvError)
             if header.get("format") != "mpgrammar.demonstrations":
                 raise EnvError(f"{path}: not a demonstrations file")
             if header.get("version") != _FILE_VERSION:
@@ -227,8 +232,8 @@ def load_trajectories(path: str | Path) -> tuple[str, list[Demonstration]]:
                 )
                 for i, labels in enumerate(header["labels"])
             ]
-    except (OSError, KeyError, ValueError, zipfile.BadZipFile) as error:
-        if isinstance(error, EnvError):
+    except (OSError, KeyError, ValueError, EOFError, zipfile.BadZipFile) as error:
+        if isinstance(error, MPGrammarError):
             raise
         raise EnvError(f"{path}: cannot read demonstrations ({error})") from None
     return header["task"], demos
