@@ -3,8 +3,6 @@ and parse trees (``mpgrammar draw``)."""
 
 from __future__ import annotations
 
-import os
-import tempfile
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -15,7 +13,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
+from grammar.errors import GrammarError  # noqa: E402
 from grammar.tree import Tree, layout  # noqa: E402
+from mpgrammar.files import atomic_write  # noqa: E402
 
 
 def plot_posteriors(
@@ -37,8 +37,11 @@ def plot_posteriors(
     """
     figure = posterior_figure(series, title)
     path = Path(path)
-    figure.savefig(path, dpi=100)
-    plt.close(figure)
+    try:
+        with atomic_write(path, GrammarError, "plot", binary=True) as handle:
+            figure.savefig(handle, dpi=100, format="png")
+    finally:
+        plt.close(figure)
     return path
 
 
@@ -135,7 +138,7 @@ def plot_tree(tree: Tree, path: str | Path, title: str = "") -> Path:
 
     Raises:
         ValueError: matplotlib cannot write images of ``path``'s suffix.
-        OSError: ``path`` cannot be written (naming it); no temporary file is left behind.
+        GrammarError: ``path`` cannot be written (naming it); no temporary file is left behind.
     """
     path = Path(path)
     figure = tree_figure(tree, title)
@@ -147,23 +150,8 @@ def plot_tree(tree: Tree, path: str | Path, title: str = "") -> Path:
                 f"{path}: cannot draw to a {path.suffix or 'suffix-less'} file "
                 f"(supported: {', '.join('.' + k for k in sorted(supported))})"
             )
-        try:
-            handle, temporary = tempfile.mkstemp(
-                dir=path.parent, prefix=f".{path.name}.", suffix=".tmp"
-            )
-        except OSError as error:  # the message names the image, not the temporary file
-            raise type(error)(f"cannot write {path} ({error.strerror or error})") from None
-        try:
-            with os.fdopen(handle, "wb") as stream:
-                figure.savefig(stream, format=kind, dpi=100)
-            umask = os.umask(0)
-            os.umask(umask)
-            os.chmod(temporary, 0o666 & ~umask)  # mkstemp makes 0600; be what open() makes
-            os.replace(temporary, path)
-        except BaseException:
-            if os.path.exists(temporary):
-                os.unlink(temporary)
-            raise
+        with atomic_write(path, GrammarError, "image", binary=True) as stream:
+            figure.savefig(stream, format=kind, dpi=100)
     finally:
         plt.close(figure)
     return path

@@ -128,7 +128,7 @@ def test_fit_prints_the_reestimated_grammar(capsys):
             ["next", TICTACTOE, "--prefix", "pick_near nope"],
             "--prefix: symbol 'nope' at position 2",
         ),
-        (["sample", TICTACTOE, "-n", "-1"], "-n must be >= 0"),
+        (["sample", TICTACTOE, "-n", "-1"], "argument -n: must be a non-negative integer, got -1"),
         (["fit", TICTACTOE, "missing.demos"], "missing.demos: cannot read demonstrations"),
     ],
 )
@@ -190,10 +190,8 @@ def test_draw_mistakes_exit_2_with_one_line(capsys, tmp_path, grammar_text, seq,
 
 
 def test_draw_refuses_an_unknown_image_type_before_parsing(capsys, tmp_path):
-    with pytest.raises(SystemExit) as exit_info:
-        main(["draw", TICTACTOE, "--seq", SENTENCE, "--out", str(tmp_path / "tree.txt")])
+    assert main(["draw", TICTACTOE, "--seq", SENTENCE, "--out", str(tmp_path / "tree.txt")]) == 2
     _, err = capsys.readouterr()
-    assert exit_info.value.code == 2
     assert "is not an image file name (" in err and ".png" in err and "Traceback" not in err
 
 

@@ -8,6 +8,7 @@ import matplotlib.pyplot as plt
 import pytest
 
 from experiments.plots import plot_posteriors, plot_tree, posterior_figure, tree_figure
+from grammar.errors import GrammarError
 from grammar.tree import Tree, layout
 
 
@@ -76,7 +77,7 @@ def test_plot_tree_writes_atomically_and_cleans_up(tmp_path: Path, monkeypatch) 
     assert plot_tree(TREE, tmp_path / "tree.svg").read_text().lstrip().startswith("<?xml")
     with pytest.raises(ValueError, match=r"tree.xyz: cannot draw to a .xyz file \(supported:"):
         plot_tree(TREE, tmp_path / "tree.xyz")
-    with pytest.raises(OSError, match="cannot write .*missing/tree.png"):
+    with pytest.raises(GrammarError, match=r"missing/tree.png: cannot write image \(No such"):
         plot_tree(TREE, tmp_path / "missing" / "tree.png")
     before = path.read_bytes()
 
