@@ -113,6 +113,54 @@ def episode_masks(env: gym.Env) -> np.ndarray:
     return np.asarray(env.get_wrapper_attr("action_masks")(), dtype=bool)
 
 
+@dataclass(frozen=True, slots=True)
+class Episode:
+    """One episode of an agent.
+
+    Attributes:
+        sequence: the primitives executed, by name.
+        total_reward: the undiscounted return.
+        success: the last step's ``info["is_success"]``.
+        physics_steps: the sum of ``info["physics_steps"]`` over the steps.
+    """
+
+    sequence: tuple[str, ...]
+    total_reward: float
+    success: bool
+    physics_steps: int
+
+
+def run_episode(agent: Agent, env: gym.Env, seed: int, deterministic: bool = False) -> Episode:
+    """One episode of ``agent`` in ``env`` (already wrapped by the agent's ``wrap_env``) from
+    ``env.reset(seed=seed)``, masks passed when the agent ``uses_masks``."""
+    names = tuple(env.unwrapped.primitive_names)  # type: ignore[attr-defined]
+    obs, _ = env.reset(seed=seed)
+    state: Any = None
+    start = True
+    done = False
+    total = 0.0
+    physics_steps = 0
+    sequence: list[str] = []
+    info: dict[str, Any] = {}
+    while not done:
+        masks = episode_masks(env) if agent.uses_masks else None
+        action, state = agent.predict(
+            obs,
+            state=state,
+            episode_start=np.array([start]),
+            deterministic=deterministic,
+            action_masks=masks,
+        )
+        start = False
+        action = int(np.asarray(action).reshape(-1)[0])
+        obs, reward, terminated, truncated, info = env.step(action)
+        total += float(reward)
+        sequence.append(names[action])
+        physics_steps += int(info.get(PHYSICS_STEPS_KEY, 0))
+        done = terminated or truncated
+    return Episode(tuple(sequence), total, bool(info.get("is_success", False)), physics_steps)
+
+
 def evaluate_agent(
     agent: Agent,
     env: gym.Env,
@@ -138,42 +186,20 @@ def evaluate_agent(
     wrap = getattr(agent, "wrap_env", None)
     if wrap is not None:
         env = wrap(env)
-    names = tuple(env.unwrapped.primitive_names)  # type: ignore[attr-defined]
     valid = {tuple(s) for s in language}
     successes = env_steps = physics_steps = 0
     returns: list[float] = []
     lengths: list[int] = []
     successful: set[tuple[str, ...]] = set()
     for episode in range(episodes):
-        obs, _ = env.reset(seed=seed + episode)
-        state: Any = None
-        start = True
-        done = False
-        total = 0.0
-        sequence: list[str] = []
-        info: dict[str, Any] = {}
-        while not done:
-            masks = episode_masks(env) if agent.uses_masks else None
-            action, state = agent.predict(
-                obs,
-                state=state,
-                episode_start=np.array([start]),
-                deterministic=deterministic,
-                action_masks=masks,
-            )
-            start = False
-            action = int(np.asarray(action).reshape(-1)[0])
-            obs, reward, terminated, truncated, info = env.step(action)
-            total += float(reward)
-            sequence.append(names[action])
-            env_steps += 1
-            physics_steps += int(info.get(PHYSICS_STEPS_KEY, 0))
-            done = terminated or truncated
-        returns.append(total)
-        lengths.append(len(sequence))
-        if info.get("is_success", False):
+        run = run_episode(agent, env, seed + episode, deterministic)
+        returns.append(run.total_reward)
+        lengths.append(len(run.sequence))
+        env_steps += len(run.sequence)
+        physics_steps += run.physics_steps
+        if run.success:
             successes += 1
-            successful.add(tuple(sequence))
+            successful.add(run.sequence)
     low, high = wilson_interval(successes, episodes)
     return EvaluationResult(
         episodes=episodes,

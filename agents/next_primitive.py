@@ -15,6 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from agents.errors import AgentError
+from agents.sequence_policy import SentenceModel
 from grammar.earley import EarleyParser
 from grammar.errors import GrammarError
 from grammar.model import Grammar
@@ -22,7 +23,7 @@ from grammar.model import Grammar
 END = "<end>"
 
 
-class NextPrimitiveModel:
+class NextPrimitiveModel(SentenceModel):
     """The grammar's distribution of the next primitive, indexed like the env's actions.
 
     Args:
@@ -34,7 +35,8 @@ class NextPrimitiveModel:
     """
 
     def __init__(self, grammar: Grammar, primitive_names: Sequence[str]) -> None:
-        names = tuple(primitive_names)
+        super().__init__(primitive_names)
+        names = self.primitive_names
         unknown = [t for t in grammar.terminals if t not in names]
         if unknown:
             raise AgentError(
@@ -42,14 +44,9 @@ class NextPrimitiveModel:
                 f"(primitives: {', '.join(names)})"
             )
         self.grammar = grammar
-        self.primitive_names = names
         self._index = {name: i for i, name in enumerate(names)}
         self._parser = EarleyParser(grammar)
         self._cache: dict[tuple[int, ...], tuple[NDArray[np.float64], float]] = {}
-
-    @property
-    def n_actions(self) -> int:
-        return len(self.primitive_names)
 
     def distribution(self, sentence: Sequence[int]) -> tuple[NDArray[np.float64], float]:
         """The next primitive's probabilities and the probability that the sentence ends.
@@ -69,34 +66,6 @@ class NextPrimitiveModel:
             self._cache[key] = cached
         probs, end = cached
         return probs.copy(), end
-
-    def support(self, sentence: Sequence[int]) -> NDArray[np.bool_]:
-        """``(n_actions,)`` bool: the primitives with positive probability after ``sentence``."""
-        return self.distribution(sentence)[0] > 0.0
-
-    def continuation(self, sentence: Sequence[int]) -> tuple[tuple[int, ...], NDArray[np.float64]]:
-        """The sentence the next primitive extends, and that primitive's probabilities.
-
-        The env, not the grammar, decides when an episode ends, so ``<end>`` is never an action:
-        its mass is dropped and the primitives' probabilities renormalised. When the grammar
-        puts all its mass on ``<end>`` (the sentence is complete but the episode goes on), the
-        next primitive begins a new sentence from the start symbol.
-
-        Args:
-            sentence: the action indices of the current sentence.
-
-        Returns:
-            ``(base, probs)``: ``base`` is ``sentence`` or ``()`` when a new sentence begins;
-            ``probs`` is ``(n_actions,)``, summing to 1, or all 0 when ``sentence`` is no prefix
-            of the language.
-        """
-        base = tuple(int(a) for a in sentence)
-        probs, end = self.distribution(base)
-        if probs.sum() <= 0.0 and end > 0.0:
-            base = ()
-            probs, _ = self.distribution(base)
-        total = probs.sum()
-        return base, (probs / total if total > 0.0 else probs)
 
     def _compute(self, key: tuple[int, ...]) -> tuple[NDArray[np.float64], float]:
         probs = np.zeros(self.n_actions)

@@ -9,7 +9,8 @@ History. ``predict`` follows SB3's recurrent-policy contract: the returned ``sta
 per env, the primitives this policy returned since the episode began, and the caller passes it
 back with ``episode_start`` set at the first step of every episode (as SB3's
 ``evaluate_policy`` does); ``state=None`` starts fresh histories. The policy assumes the env
-executes the primitive it returned.
+executes the primitive it returned. The closed loop is :class:`agents.sequence_policy.
+SequencePolicy` over the grammar's :class:`agents.next_primitive.NextPrimitiveModel`.
 
 When the grammar offers nothing (documented choices):
 - ``<end>`` is never an action: the env decides when the episode ends, so its mass is dropped
@@ -27,22 +28,23 @@ sentence from the grammar (deterministic: the greedy sentence, the most probable
 masks are ignored, which is the point of the open-loop baseline. A finished plan is followed by
 a new one.
 
-Save format: a directory holding ``grammar.pcfg`` (the grammar text format) and ``policy.json``.
+Save format: a directory holding ``grammar.pcfg`` (the grammar text format) and ``policy.json``,
+whose ``"agent"`` entry is the policy's ``kind`` (``pcfg``; ``beam`` for the beam-search
+grammar of :mod:`agents.beam`).
 """
 
 from __future__ import annotations
 
-import json
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from agents.errors import AgentError, read_saved_metadata
+from agents.errors import AgentError, read_saved_metadata, write_saved_metadata
 from agents.next_primitive import NextPrimitiveModel
+from agents.sequence_policy import SequencePolicy, SequenceState
 from grammar.model import Grammar
 from grammar.sampling import sample
 from grammar.text import read_grammar, write_grammar
@@ -54,23 +56,20 @@ MAX_PLAN_LENGTH = 10_000
 
 
 @dataclass(frozen=True, slots=True)
-class PCFGState:
+class PCFGState(SequenceState):
     """One env's episode as the policy sees it.
 
     Args:
         history: every primitive (action index) returned in this episode, in order.
         sentence: the primitives of the current sentence (a suffix of ``history``).
-        plan: open loop only: the primitives of the sampled sentence still to execute.
         fallback_steps: steps where the grammar offered no feasible primitive.
+        plan: open loop only: the primitives of the sampled sentence still to execute.
     """
 
-    history: tuple[int, ...] = ()
-    sentence: tuple[int, ...] = ()
     plan: tuple[int, ...] = ()
-    fallback_steps: int = 0
 
 
-class PCFGPolicy:
+class PCFGPolicy(SequencePolicy):
     """A PCFG choosing the next primitive; SB3-like ``predict``.
 
     Args:
@@ -80,12 +79,14 @@ class PCFGPolicy:
         use_masks: restrict choices to the ``action_masks`` passed to :meth:`predict`.
         mode: ``"closed-loop"`` (re-plan every step) or ``"open-loop"`` (one sentence per reset).
         rng: the source of randomness for sampling; a fresh unseeded one if None.
+        kind: the agent kind saved in ``policy.json`` (``pcfg``, or ``beam`` for the
+            beam-search grammar).
 
     Raises:
         AgentError: unknown mode or a grammar terminal that is not a primitive.
     """
 
-    uses_masks: bool
+    model: NextPrimitiveModel
 
     def __init__(
         self,
@@ -94,110 +95,25 @@ class PCFGPolicy:
         use_masks: bool = True,
         mode: str = "closed-loop",
         rng: np.random.Generator | None = None,
+        kind: str = "pcfg",
     ) -> None:
         if mode not in MODES:
             raise AgentError(f"unknown PCFG policy mode {mode!r} (choose from {', '.join(MODES)})")
-        self.model = NextPrimitiveModel(grammar, primitive_names)
+        super().__init__(NextPrimitiveModel(grammar, primitive_names), use_masks, rng)
         self.grammar = grammar
-        self.primitive_names = tuple(primitive_names)
-        self.use_masks = use_masks
         self.mode = mode
+        self.kind = kind
         self.uses_masks = use_masks and mode == "closed-loop"
-        self.rng = rng if rng is not None else np.random.default_rng()
 
-    # -- the distribution ---------------------------------------------------------------------
+    def fresh_state(self) -> PCFGState:
+        return PCFGState()
 
-    def action_distribution(
-        self, sentence: Sequence[int], action_mask: NDArray[np.bool_] | None = None
-    ) -> NDArray[np.float64]:
-        """The closed-loop choice distribution after ``sentence``: ``(n_actions,)``, sums to 1.
-
-        The grammar's next-primitive distribution (``<end>`` dropped, see the module
-        docstring), restricted to ``action_mask`` when given and renormalised; uniform over the
-        mask when nothing of the grammar's support is left.
-        """
-        return self._choice(tuple(sentence), action_mask)[1]
-
-    def _choice(
-        self, sentence: tuple[int, ...], action_mask: NDArray[np.bool_] | None
-    ) -> tuple[tuple[int, ...], NDArray[np.float64], bool]:
-        base, probs = self.model.continuation(sentence)
-        mask = None if action_mask is None else np.asarray(action_mask, dtype=bool)
-        if mask is not None:
-            if mask.shape != probs.shape:
-                raise AgentError(
-                    f"action mask has shape {mask.shape}, expected ({self.model.n_actions},)"
-                )
-            probs = np.where(mask, probs, 0.0)
-        total = probs.sum()
-        if total > 0.0:
-            return base, probs / total, False
-        allowed = mask if mask is not None and mask.any() else np.ones(probs.shape, dtype=bool)
-        return base, allowed / allowed.sum(), True
-
-    # -- SB3-like interface -------------------------------------------------------------------
-
-    def predict(
-        self,
-        observation: Any,
-        state: Sequence[PCFGState] | None = None,
-        episode_start: Any = None,
-        deterministic: bool = False,
-        action_masks: Any = None,
-    ) -> tuple[NDArray[np.int64], tuple[PCFGState, ...]]:
-        """The next primitive for each env.
-
-        Args:
-            observation: ``(obs_dim,)`` for one env or ``(n_envs, obs_dim)``; only its batch
-                size is used (the grammar conditions on the history, not on the observation).
-            state: the state returned by the previous call, or None for fresh episodes.
-            episode_start: ``(n_envs,)`` bool; True resets that env's history.
-            deterministic: greedy instead of sampled.
-            action_masks: ``(n_actions,)`` or ``(n_envs, n_actions)`` feasibility masks; used
-                when the policy was built with ``use_masks`` (closed loop only).
-
-        Returns:
-            ``(actions, state)``: actions ``()`` for one env or ``(n_envs,)``; the new state,
-            one :class:`PCFGState` per env.
-        """
-        obs = np.asarray(observation)
-        batched = obs.ndim > 1
-        n_envs = obs.shape[0] if batched else 1
-        states = list(state) if state is not None else [PCFGState() for _ in range(n_envs)]
-        if len(states) != n_envs:
-            raise AgentError(f"state holds {len(states)} envs, the observation {n_envs}")
-        starts = (
-            np.zeros(n_envs, dtype=bool)
-            if episode_start is None
-            else np.broadcast_to(np.asarray(episode_start, dtype=bool).reshape(-1), (n_envs,))
-        )
-        masks = None
-        if self.uses_masks and action_masks is not None:
-            masks = np.asarray(action_masks, dtype=bool).reshape(n_envs, -1)
-        actions = np.zeros(n_envs, dtype=np.int64)
-        for i in range(n_envs):
-            current = PCFGState() if starts[i] else states[i]
-            mask = None if masks is None else masks[i]
-            if self.mode == "open-loop":
-                actions[i], states[i] = self._step_open_loop(current, deterministic)
-            else:
-                actions[i], states[i] = self._step_closed_loop(current, mask, deterministic)
-        return (actions if batched else actions.reshape(())), tuple(states)
-
-    def _step_closed_loop(
+    def _step(
         self, state: PCFGState, mask: NDArray[np.bool_] | None, deterministic: bool
     ) -> tuple[int, PCFGState]:
-        base, probs, fallback = self._choice(state.sentence, mask)
-        if deterministic:
-            action = int(np.argmax(probs))
-        else:
-            action = int(self.rng.choice(len(probs), p=probs))
-        return action, replace(
-            state,
-            history=state.history + (action,),
-            sentence=() if fallback else base + (action,),
-            fallback_steps=state.fallback_steps + int(fallback),
-        )
+        if self.mode == "open-loop":
+            return self._step_open_loop(state, deterministic)
+        return super()._step(state, mask, deterministic)
 
     def _step_open_loop(self, state: PCFGState, deterministic: bool) -> tuple[int, PCFGState]:
         plan = state.plan or self.plan_sentence(deterministic)
@@ -232,13 +148,13 @@ class PCFGPolicy:
         meta = {
             "format": FORMAT,
             "version": FORMAT_VERSION,
-            "agent": "pcfg",
+            "agent": self.kind,
             "grammar": "grammar.pcfg",
             "primitive_names": list(self.primitive_names),
             "use_masks": self.use_masks,
             "mode": self.mode,
         }
-        (directory / "policy.json").write_text(json.dumps(meta, indent=2) + "\n", encoding="utf-8")
+        write_saved_metadata(directory / "policy.json", meta)
 
     @classmethod
     def load(cls, path: str | Path, rng: np.random.Generator | None = None) -> PCFGPolicy:
@@ -256,4 +172,5 @@ class PCFGPolicy:
             use_masks=bool(meta["use_masks"]),
             mode=str(meta["mode"]),
             rng=rng,
+            kind=str(meta.get("agent", "pcfg")),
         )

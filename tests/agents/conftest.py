@@ -250,6 +250,12 @@ def oracle():
 
 
 @pytest.fixture
+def derivations():
+    """The brute-force language oracle: ``derivations(grammar) -> {sentence: probability}``."""
+    return enumerate_language
+
+
+@pytest.fixture
 def languages() -> dict[str, set[tuple[str, ...]]]:
     return {
         "MPGrammarTest/SymbolicTicTacToe-v0": tictactoe_language(),

@@ -1,0 +1,56 @@
+"""The ``beam`` baseline: the model-merging beam-search grammar (``grammar/beam.py``) as a policy.
+
+The beam search (best-first over merge and chunk under the same posterior as the MCMC, the
+baseline the paper argues against) induces a grammar from the demonstrations; the agent is a
+:class:`agents.pcfg_policy.PCFGPolicy` over it with ``kind="beam"``, so it predicts, masks,
+falls back, saves (``grammar.pcfg`` + ``policy.json``), loads (``PCFGPolicy.load``) and
+enumerates its language (``language(max_length)``) exactly as the PCFG agent does.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import replace
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from agents.induction import paper_settings
+from agents.pcfg_policy import PCFGPolicy
+from grammar.induction import InductionSettings, induce
+
+
+def beam_settings(task: str, seed: int) -> InductionSettings:
+    """The paper's prior and hyper-parameters for ``task`` (as the PCFG agent's), beam search."""
+    return replace(paper_settings(task, seed), search="beam")
+
+
+def build_beam(
+    demonstrations: Sequence[Sequence[str]],
+    env: gym.Env,
+    seed: int,
+    settings: InductionSettings | None = None,
+    **options: Any,
+) -> PCFGPolicy:
+    """The beam-search grammar of ``demonstrations`` as a policy for ``env``.
+
+    Args:
+        demonstrations: primitive-name sequences.
+        env: the env the agent will act in (its ``unwrapped.primitive_names`` are read, and,
+            when ``settings`` is None, its ``unwrapped.task`` for :func:`beam_settings`).
+        seed: seeds the agent's sampling (the search itself is deterministic).
+        settings: the induction settings (their ``search`` is set to ``"beam"``).
+        options: ``use_masks``, ``mode`` of :class:`PCFGPolicy`.
+
+    Raises:
+        AgentError: no paper settings for the env's task (pass ``settings``), or a grammar
+            terminal that is not a primitive of the env.
+    """
+    unwrapped: Any = env.unwrapped
+    if settings is None:
+        settings = beam_settings(str(getattr(unwrapped, "task", "")), seed)
+    grammar = induce([tuple(d) for d in demonstrations], replace(settings, search="beam")).grammar
+    return PCFGPolicy(
+        grammar, unwrapped.primitive_names, rng=np.random.default_rng(seed), kind="beam", **options
+    )
