@@ -4,6 +4,14 @@ The learning curve is our own evaluation loop (:func:`agents.evaluation.evaluate
 masks for the maskable agents: SB3's plain ``EvalCallback`` would ignore them) run every
 ``eval_every`` env steps on a separate env, appended to ``learning_curve.csv`` as it goes.
 "Env steps to 90%" is the env steps of the first evaluation whose success rate is >= 0.9.
+
+Several envs. ``n_envs > 1`` trains on ``n_envs`` copies of the env through an SB3 ``VecEnv``
+(:func:`agents.vec_env.make_vec_env`; by default the grouped workers of
+:class:`agents.vec_env.GroupedVecEnv`, one per core). Unless ``ppo_kwargs`` sets ``n_steps``
+(SB3's steps per env per rollout), each env collects ``n_steps // n_envs`` steps per rollout, so
+an update sees as many transitions as with one env. ``n_envs = 1`` is SB3's ``DummyVecEnv``
+over one env, as before. Env and physics steps are counted from the training ``VecEnv``'s step
+infos (:class:`VecCostCounter`), in every case.
 """
 
 from __future__ import annotations
@@ -18,10 +26,18 @@ from typing import Any
 import gymnasium as gym
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 from stable_baselines3.common.monitor import Monitor
-from stable_baselines3.common.vec_env import DummyVecEnv
+from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
+from stable_baselines3.common.vec_env.base_vec_env import VecEnvStepReturn
 
 from agents.evaluation import PHYSICS_STEPS_KEY, EvaluationResult, evaluate_agent
-from agents.gating import GatingAgent, configure_torch, make_gating_agent, wrap_for_kind
+from agents.gating import (
+    DEFAULT_PPO_KWARGS,
+    GatingAgent,
+    configure_torch,
+    make_gating_agent,
+    wrap_for_kind,
+)
+from agents.vec_env import make_vec_env
 from grammar.model import Grammar
 
 CURVE_FIELDS = (
@@ -38,19 +54,35 @@ EVAL_SEED_OFFSET = 1_000_000  # evaluation episodes never reuse a training reset
 SUCCESS_THRESHOLD = 0.9
 
 
-class CostCounter(gym.Wrapper):
-    """Counts env steps and physics steps (``info["physics_steps"]``) through an env."""
+class VecCostCounter(VecEnvWrapper):
+    """Counts env steps and physics steps (``info["physics_steps"]``) through a ``VecEnv``."""
 
-    def __init__(self, env: gym.Env) -> None:
-        super().__init__(env)
+    def __init__(self, venv: VecEnv) -> None:
+        super().__init__(venv)
         self.env_steps = 0
         self.physics_steps = 0
 
-    def step(self, action: Any) -> tuple[Any, Any, bool, bool, dict[str, Any]]:
-        result = self.env.step(action)
-        self.env_steps += 1
-        self.physics_steps += int(result[4].get(PHYSICS_STEPS_KEY, 0))
-        return result
+    def reset(self) -> Any:
+        return self.venv.reset()
+
+    def step_wait(self) -> VecEnvStepReturn:
+        obs, rewards, dones, infos = self.venv.step_wait()
+        self.env_steps += len(infos)
+        self.physics_steps += sum(int(info.get(PHYSICS_STEPS_KEY, 0)) for info in infos)
+        return obs, rewards, dones, infos
+
+
+class _MonitoredEnv:
+    """``Monitor(wrap_for_kind(gym.make(env_id)))``, picklable for the worker processes."""
+
+    def __init__(
+        self, env_id: str, kind: str, grammar: Grammar | None, env_kwargs: dict[str, Any]
+    ) -> None:
+        self.env_id, self.kind, self.grammar, self.env_kwargs = env_id, kind, grammar, env_kwargs
+
+    def __call__(self) -> gym.Env:
+        env = gym.make(self.env_id, **self.env_kwargs)
+        return Monitor(wrap_for_kind(env, self.kind, self.grammar))
 
 
 @dataclass(frozen=True, slots=True)
@@ -93,7 +125,7 @@ class _LearningCurve(BaseCallback):
 class _Run:
     agent: GatingAgent | None
     eval_env: gym.Env
-    counter: CostCounter
+    counter: VecCostCounter
     eval_every: int
     eval_episodes: int
     eval_seed: int
@@ -163,6 +195,8 @@ def train_gating(
     tensorboard: bool = True,
     env_kwargs: dict[str, Any] | None = None,
     ppo_kwargs: dict[str, Any] | None = None,
+    n_envs: int = 1,
+    vec_env: str = "grouped",
 ) -> TrainingResult:
     """Train a gating agent for ``steps`` env steps and save it.
 
@@ -183,15 +217,21 @@ def train_gating(
         progress_bar: show a tqdm progress bar over env steps.
         tensorboard: write SB3's TensorBoard logs (the tensorboard package is a dependency).
         env_kwargs: passed to ``gym.make``.
-        ppo_kwargs: overrides of :data:`agents.gating.DEFAULT_PPO_KWARGS`.
+        ppo_kwargs: overrides of :data:`agents.gating.DEFAULT_PPO_KWARGS` (``n_steps`` per env).
+        n_envs: training envs (see the module docstring).
+        vec_env: the ``VecEnv`` backend for ``n_envs > 1`` (``grouped``, ``subproc``, ``dummy``).
     """
     configure_torch()
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    counter = CostCounter(gym.make(env_id, **(env_kwargs or {})))
-    train_env = DummyVecEnv([lambda: Monitor(wrap_for_kind(counter, kind, grammar))])
+    make_env = _MonitoredEnv(env_id, kind, grammar, dict(env_kwargs or {}))
+    if n_envs > 1:
+        make_env().close()  # a user's error (kind, grammar) raises here, not in a worker
+    counter = VecCostCounter(make_vec_env(make_env, n_envs, "dummy" if n_envs == 1 else vec_env))
+    settings = dict(ppo_kwargs or {})
+    settings.setdefault("n_steps", max(1, DEFAULT_PPO_KWARGS["n_steps"] // n_envs))
     log_dir = str(out / "tensorboard") if tensorboard else None
-    agent = make_gating_agent(kind, train_env, seed, grammar, log_dir, ppo_kwargs)
+    agent = make_gating_agent(kind, counter, seed, grammar, log_dir, settings)
     started = time.perf_counter()
     run = _Run(
         agent=agent,
@@ -207,9 +247,12 @@ def train_gating(
     callbacks: list[BaseCallback] = [_LearningCurve(run)]
     if progress_bar:
         callbacks.append(_Progress(steps, f"{kind} {env_id}"))
-    agent.model.learn(steps, callback=CallbackList(callbacks))
-    if run.last_eval != agent.model.num_timesteps:
-        run.evaluate(agent.model.num_timesteps)
+    try:
+        agent.model.learn(steps, callback=CallbackList(callbacks))
+        if run.last_eval != agent.model.num_timesteps:
+            run.evaluate(agent.model.num_timesteps)
+    finally:
+        counter.close()
     wall_clock = time.perf_counter() - started
     agent.save(out / "agent")
     reached = [r["env_steps"] for r in run.rows if r["success_rate"] >= SUCCESS_THRESHOLD]
