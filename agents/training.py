@@ -181,6 +181,36 @@ class _Progress(BaseCallback):
         self.bar.close()
 
 
+def training_vec_env(
+    kind: str,
+    env_id: str,
+    grammar: Grammar | None = None,
+    n_envs: int = 1,
+    vec_env: str = "grouped",
+    env_kwargs: dict[str, Any] | None = None,
+) -> VecCostCounter:
+    """The training envs of :func:`train_gating`: ``n_envs`` monitored copies of the env as the
+    agent of ``kind`` sees it, in a ``VecEnv`` (``DummyVecEnv`` for one env, else the
+    ``vec_env`` backend of :func:`agents.vec_env.make_vec_env`), with their costs counted.
+
+    Raises:
+        AgentError: an unknown kind or backend, or ``grammar-ppo`` without a grammar (raised in
+            this process before any worker starts).
+    """
+    make_env = _MonitoredEnv(env_id, kind, grammar, dict(env_kwargs or {}))
+    if n_envs > 1:
+        make_env().close()  # a user's error (kind, grammar) raises here, not in a worker
+    return VecCostCounter(make_vec_env(make_env, n_envs, "dummy" if n_envs == 1 else vec_env))
+
+
+def per_env_ppo_kwargs(n_envs: int, ppo_kwargs: dict[str, Any] | None = None) -> dict[str, Any]:
+    """``ppo_kwargs`` with SB3's per-env ``n_steps`` set, unless given, to the default rollout
+    (:data:`agents.gating.DEFAULT_PPO_KWARGS`) shared among ``n_envs`` envs."""
+    settings = dict(ppo_kwargs or {})
+    settings.setdefault("n_steps", max(1, DEFAULT_PPO_KWARGS["n_steps"] // n_envs))
+    return settings
+
+
 def train_gating(
     kind: str,
     env_id: str,
@@ -224,12 +254,8 @@ def train_gating(
     configure_torch()
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    make_env = _MonitoredEnv(env_id, kind, grammar, dict(env_kwargs or {}))
-    if n_envs > 1:
-        make_env().close()  # a user's error (kind, grammar) raises here, not in a worker
-    counter = VecCostCounter(make_vec_env(make_env, n_envs, "dummy" if n_envs == 1 else vec_env))
-    settings = dict(ppo_kwargs or {})
-    settings.setdefault("n_steps", max(1, DEFAULT_PPO_KWARGS["n_steps"] // n_envs))
+    counter = training_vec_env(kind, env_id, grammar, n_envs, vec_env, env_kwargs)
+    settings = per_env_ppo_kwargs(n_envs, ppo_kwargs)
     log_dir = str(out / "tensorboard") if tensorboard else None
     agent = make_gating_agent(kind, counter, seed, grammar, log_dir, settings)
     started = time.perf_counter()

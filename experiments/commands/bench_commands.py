@@ -34,11 +34,18 @@ def _primitives() -> int:
     return main()
 
 
+def _ppo() -> int:
+    from experiments.benchmarks.ppo import main
+
+    return main([])
+
+
 BENCHMARKS: dict[str, Callable[[], int]] = {
     "parser": _parser,
     "envs": _envs,
     "primitives": _primitives,
     "induction": _induction,
+    "ppo": _ppo,
 }
 
 
