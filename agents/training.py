@@ -188,10 +188,12 @@ def training_vec_env(
     n_envs: int = 1,
     vec_env: str = "grouped",
     env_kwargs: dict[str, Any] | None = None,
+    num_workers: int = 2,
 ) -> VecCostCounter:
     """The training envs of :func:`train_gating`: ``n_envs`` monitored copies of the env as the
     agent of ``kind`` sees it, in a ``VecEnv`` (``DummyVecEnv`` for one env, else the
-    ``vec_env`` backend of :func:`agents.vec_env.make_vec_env`), with their costs counted.
+    ``vec_env`` backend of :func:`agents.vec_env.make_vec_env`, ``num_workers`` processes for
+    the grouped one), with their costs counted.
 
     Raises:
         AgentError: an unknown kind or backend, or ``grammar-ppo`` without a grammar (raised in
@@ -200,7 +202,8 @@ def training_vec_env(
     make_env = _MonitoredEnv(env_id, kind, grammar, dict(env_kwargs or {}))
     if n_envs > 1:
         make_env().close()  # a user's error (kind, grammar) raises here, not in a worker
-    return VecCostCounter(make_vec_env(make_env, n_envs, "dummy" if n_envs == 1 else vec_env))
+    backend = "dummy" if n_envs == 1 else vec_env
+    return VecCostCounter(make_vec_env(make_env, n_envs, backend, num_workers))
 
 
 def per_env_ppo_kwargs(n_envs: int, ppo_kwargs: dict[str, Any] | None = None) -> dict[str, Any]:

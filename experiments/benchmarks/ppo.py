@@ -7,9 +7,9 @@ in physics) learns for the same number of env steps through each training ``VecE
 settings unchanged:
 
 * ``DummyVecEnv``, 1 env (``n_steps`` 128): what ``train_gating`` does by default;
-* SB3's ``SubprocVecEnv`` with 2 envs (one process per core) and with 8 (8 processes that the
-  OS schedules on the 2 cores);
-* :class:`agents.vec_env.GroupedVecEnv` with 8 and 16 envs in 2 worker processes.
+* SB3's ``SubprocVecEnv`` with 2 envs (one process per core), 8 and 16 (processes that the OS
+  schedules on the 2 cores, which balances their loads);
+* :class:`agents.vec_env.GroupedVecEnv` with 8 and 16 envs in 2 worker processes, and 16 in 4.
 
 Throughput is env steps (primitives) per second of ``model.learn`` wall clock, rollouts and
 updates included, env construction excluded; the ratio is each run's rate over the 1-env rate
@@ -34,13 +34,15 @@ from agents.gating import configure_torch, make_gating_agent
 from agents.training import per_env_ppo_kwargs, training_vec_env
 
 TASKS = ("MPGrammar/TicTacToeTurn-v0", "MPGrammar/ToolboxAssembly-v0")
-#: label, backend, envs
+#: label, backend, envs, worker processes
 CONFIGS = (
-    ("DummyVecEnv, 1 env", "dummy", 1),
-    ("SubprocVecEnv, 2 envs", "subproc", 2),
-    ("SubprocVecEnv, 8 envs", "subproc", 8),
-    ("GroupedVecEnv, 8 envs / 2 workers", "grouped", 8),
-    ("GroupedVecEnv, 16 envs / 2 workers", "grouped", 16),
+    ("DummyVecEnv, 1 env", "dummy", 1, 1),
+    ("SubprocVecEnv, 2 envs", "subproc", 2, 2),
+    ("SubprocVecEnv, 8 envs", "subproc", 8, 8),
+    ("SubprocVecEnv, 16 envs", "subproc", 16, 16),
+    ("GroupedVecEnv, 8 envs / 2 workers", "grouped", 8, 2),
+    ("GroupedVecEnv, 16 envs / 2 workers", "grouped", 16, 2),
+    ("GroupedVecEnv, 16 envs / 4 workers", "grouped", 16, 4),
 )
 
 
@@ -63,10 +65,12 @@ class Measurement:
 
 
 def measure(
-    env_id: str, backend: str, n_envs: int, steps: int, seed: int
+    env_id: str, backend: str, n_envs: int, workers: int, steps: int, seed: int
 ) -> tuple[int, int, float]:
     """``(env_steps, physics_steps, seconds)`` of MaskablePPO learning ``steps`` env steps."""
-    counter = training_vec_env("maskable-ppo", env_id, n_envs=n_envs, vec_env=backend)
+    counter = training_vec_env(
+        "maskable-ppo", env_id, n_envs=n_envs, vec_env=backend, num_workers=workers
+    )
     try:
         agent = make_gating_agent(
             "maskable-ppo", counter, seed, ppo_kwargs=per_env_ppo_kwargs(n_envs)
@@ -84,8 +88,10 @@ def run(steps: int = 768, rounds: int = 1, tasks: tuple[str, ...] = TASKS) -> li
     rows = []
     for env_id in tasks:
         for index in range(rounds):
-            for label, backend, n_envs in CONFIGS:
-                env_steps, physics_steps, seconds = measure(env_id, backend, n_envs, steps, index)
+            for label, backend, n_envs, workers in CONFIGS:
+                env_steps, physics_steps, seconds = measure(
+                    env_id, backend, n_envs, workers, steps, index
+                )
                 rows.append(Measurement(env_id, label, index, env_steps, physics_steps, seconds))
     return rows
 
@@ -97,7 +103,7 @@ def format_table(rows: list[Measurement]) -> str:
         "|---|---|---:|---:|---:|---:|",
     ]
     for env_id in dict.fromkeys(r.env_id for r in rows):
-        for label, _, _ in CONFIGS:
+        for label, *_ in CONFIGS:
             runs = [r for r in rows if r.env_id == env_id and r.label == label]
             base = [baseline[(r.env_id, r.round)] for r in runs]
             env_ratios = [r.env_rate / b.env_rate for r, b in zip(runs, base, strict=True)]
