@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import pytest
+
 from experiments.benchmarks import induction, parser
 from grammar.demos import read_demos
 from grammar.text import read_grammar
@@ -63,3 +65,33 @@ def test_env_benchmark_vector_envs_do_the_same_physics() -> None:
         "X-v0", 8, 50.0, 350.0, 1.07, dict(zip(labels, (1.1, 1.8, 1.9), strict=True))
     )
     assert "| 1.10x | 1.80x | 1.90x |" in env_bench.format_table([row])
+
+
+def test_ppo_benchmark_ratios_are_over_the_same_rounds_one_env_run() -> None:
+    from experiments.benchmarks.ppo import CONFIGS, Measurement, format_table
+
+    rows = [
+        Measurement("MPGrammar/T-v0", label, r, 100 * (1 + i) * (r + 1), 1000, 10.0 * (r + 1))
+        for r in range(2)
+        for i, (label, *_) in enumerate(CONFIGS)
+    ]
+    table = format_table(rows).splitlines()
+    # Round r: the i-th configuration steps (1 + i) times as fast as the 1-env run.
+    assert table[2].split("|")[3:6] == [" 10.0 / 10.0 ", " 100 / 50 ", " 1.00 / 1.00 "]
+    assert table[4].split("|")[3:7] == [
+        " 30.0 / 30.0 ",
+        " 100 / 50 ",
+        " 3.00 / 3.00 ",
+        " 1.00 / 1.00 ",
+    ]
+
+
+@pytest.mark.slow
+def test_ppo_benchmark_measures_training_through_each_backend() -> None:
+    from experiments.benchmarks.ppo import measure
+
+    for backend, n_envs, workers in (("dummy", 1, 1), ("grouped", 4, 2)):
+        env_steps, physics_steps, seconds = measure(
+            "MPGrammar/TicTacToeTurn-v0", backend, n_envs, workers, 128, seed=0
+        )
+        assert env_steps == 128 and physics_steps > 100 * 128 and seconds > 0
