@@ -9,14 +9,16 @@ settings unchanged:
 * ``DummyVecEnv``, 1 env (``n_steps`` 128): what ``train_gating`` does by default;
 * SB3's ``SubprocVecEnv`` with 2 envs (one process per core), 8 and 16 (processes that the OS
   schedules on the 2 cores, which balances their loads);
-* :class:`agents.vec_env.GroupedVecEnv` with 8 and 16 envs in 2 worker processes, and 16 in 4.
+* :class:`agents.vec_env.GroupedVecEnv` with 8 and 16 envs in 2 worker processes.
 
 Throughput is env steps (primitives) per second of ``model.learn`` wall clock, rollouts and
-updates included, env construction excluded; the ratio is each run's rate over the 1-env rate
-of the same round. Policies differ between configurations (different rollouts), and so does
-the physics per primitive (160-570 physics steps), so physics steps per second and their ratio
-are printed beside. The configurations of a round run one after the other, the 1-env first;
-the load average is printed before and after, since other processes share the cores.
+updates included, env construction excluded. Other processes share the machine's cores, so
+each configuration runs once per round, in an order rotated from round to round, and the table
+gives the best rate over the rounds (the figure least disturbed by the others, as ``bench
+envs`` does) and its ratio to the best 1-env rate, with every round's rate beside. Policies
+differ between configurations (different rollouts), and so does the physics per primitive
+(160-570 physics steps), so physics steps per second are printed too. The load average is
+printed before and after.
 
 Run: ``python -m experiments.benchmarks.ppo [--steps N] [--rounds R]`` or ``mpgrammar bench ppo``.
 """
@@ -42,7 +44,6 @@ CONFIGS = (
     ("SubprocVecEnv, 16 envs", "subproc", 16, 16),
     ("GroupedVecEnv, 8 envs / 2 workers", "grouped", 8, 2),
     ("GroupedVecEnv, 16 envs / 2 workers", "grouped", 16, 2),
-    ("GroupedVecEnv, 16 envs / 4 workers", "grouped", 16, 4),
 )
 
 
@@ -83,12 +84,13 @@ def measure(
     return counter.env_steps, counter.physics_steps, seconds
 
 
-def run(steps: int = 768, rounds: int = 1, tasks: tuple[str, ...] = TASKS) -> list[Measurement]:
+def run(steps: int = 512, rounds: int = 3, tasks: tuple[str, ...] = TASKS) -> list[Measurement]:
     configure_torch()
     rows = []
     for env_id in tasks:
         for index in range(rounds):
-            for label, backend, n_envs, workers in CONFIGS:
+            shift = index % len(CONFIGS)
+            for label, backend, n_envs, workers in CONFIGS[shift:] + CONFIGS[:shift]:
                 env_steps, physics_steps, seconds = measure(
                     env_id, backend, n_envs, workers, steps, index
                 )
@@ -97,36 +99,35 @@ def run(steps: int = 768, rounds: int = 1, tasks: tuple[str, ...] = TASKS) -> li
 
 
 def format_table(rows: list[Measurement]) -> str:
-    baseline = {(r.env_id, r.round): r for r in rows if r.label == CONFIGS[0][0]}
+    """One line per task and configuration: best rates over the rounds, their ratio to the best
+    1-env rates, and every round's env steps per second (in round order)."""
     lines = [
-        "| task | training VecEnv | env steps/s | physics steps/s | x env steps/s | x physics/s |",
-        "|---|---|---:|---:|---:|---:|",
+        "| task | training VecEnv | env steps/s (best) | x 1 env | physics steps/s (best) "
+        "| x 1 env | env steps/s, every round |",
+        "|---|---|---:|---:|---:|---:|---|",
     ]
     for env_id in dict.fromkeys(r.env_id for r in rows):
+        best: dict[str, tuple[float, float]] = {}
         for label, *_ in CONFIGS:
-            runs = [r for r in rows if r.env_id == env_id and r.label == label]
-            base = [baseline[(r.env_id, r.round)] for r in runs]
-            env_ratios = [r.env_rate / b.env_rate for r, b in zip(runs, base, strict=True)]
-            physics_ratios = [
-                r.physics_rate / b.physics_rate for r, b in zip(runs, base, strict=True)
-            ]
-
-            def joined(values: list[float], digits: int) -> str:
-                return " / ".join(f"{v:.{digits}f}" for v in values)
-
+            runs = sorted(
+                (r for r in rows if r.env_id == env_id and r.label == label),
+                key=lambda r: r.round,
+            )
+            best[label] = (max(r.env_rate for r in runs), max(r.physics_rate for r in runs))
+            base_env, base_physics = best[CONFIGS[0][0]]
+            every = " / ".join(f"{r.env_rate:.1f}" for r in runs)
             lines.append(
-                f"| {env_id.split('/')[-1]} | {label} "
-                f"| {joined([r.env_rate for r in runs], 1)} "
-                f"| {joined([r.physics_rate for r in runs], 0)} "
-                f"| {joined(env_ratios, 2)} | {joined(physics_ratios, 2)} |"
+                f"| {env_id.split('/')[-1]} | {label} | {best[label][0]:.1f} "
+                f"| {best[label][0] / base_env:.2f} | {best[label][1]:.0f} "
+                f"| {best[label][1] / base_physics:.2f} | {every} |"
             )
     return "\n".join(lines)
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--steps", type=int, default=768, help="env steps per training run")
-    parser.add_argument("--rounds", type=int, default=1, help="rounds of all configurations")
+    parser.add_argument("--steps", type=int, default=512, help="env steps per training run")
+    parser.add_argument("--rounds", type=int, default=3, help="rounds of all configurations")
     args = parser.parse_args(sys.argv[1:] if argv is None else argv)
     before = os.getloadavg()
     rows = run(args.steps, args.rounds)
@@ -134,7 +135,10 @@ def main(argv: list[str] | None = None) -> int:
     print(format_table(rows))
     print(f"\nload average before: {before[0]:.2f} {before[1]:.2f} {before[2]:.2f}")
     print(f"load average after:  {after[0]:.2f} {after[1]:.2f} {after[2]:.2f}")
-    print(f"cores: {os.cpu_count()}; {args.steps} env steps per run, 128 transitions per update")
+    print(
+        f"cores: {os.cpu_count()}; {args.steps} env steps per run, 128 transitions per update, "
+        f"best of {args.rounds} rounds"
+    )
     return 0
 
 

@@ -67,23 +67,18 @@ def test_env_benchmark_vector_envs_do_the_same_physics() -> None:
     assert "| 1.10x | 1.80x | 1.90x |" in env_bench.format_table([row])
 
 
-def test_ppo_benchmark_ratios_are_over_the_same_rounds_one_env_run() -> None:
+def test_ppo_benchmark_takes_the_best_round_and_its_ratio() -> None:
     from experiments.benchmarks.ppo import CONFIGS, Measurement, format_table
 
+    # Config i steps 100 (1 + i) env steps in 10 s in round 0 and in 20 s in round 1.
     rows = [
-        Measurement("MPGrammar/T-v0", label, r, 100 * (1 + i) * (r + 1), 1000, 10.0 * (r + 1))
-        for r in range(2)
+        Measurement("MPGrammar/T-v0", label, r, 100 * (1 + i), 1000, 10.0 * (r + 1))
+        for r in (1, 0)
         for i, (label, *_) in enumerate(CONFIGS)
     ]
     table = format_table(rows).splitlines()
-    # Round r: the i-th configuration steps (1 + i) times as fast as the 1-env run.
-    assert table[2].split("|")[3:6] == [" 10.0 / 10.0 ", " 100 / 50 ", " 1.00 / 1.00 "]
-    assert table[4].split("|")[3:7] == [
-        " 30.0 / 30.0 ",
-        " 100 / 50 ",
-        " 3.00 / 3.00 ",
-        " 1.00 / 1.00 ",
-    ]
+    assert table[2].split("|")[3:8] == [" 10.0 ", " 1.00 ", " 100 ", " 1.00 ", " 10.0 / 5.0 "]
+    assert table[4].split("|")[3:8] == [" 30.0 ", " 3.00 ", " 100 ", " 1.00 ", " 30.0 / 15.0 "]
 
 
 @pytest.mark.slow
