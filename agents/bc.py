@@ -52,15 +52,10 @@ from stable_baselines3.common.distributions import CategoricalDistribution
 from stable_baselines3.common.policies import ActorCriticPolicy
 
 from agents.demonstration_policy import demonstration_indices
-from agents.errors import (
-    AgentError,
-    check_file_size,
-    read_saved_metadata,
-    write_atomically,
-    write_saved_metadata,
-)
+from agents.errors import AgentError
 from agents.evaluation import PHYSICS_STEPS_KEY
 from agents.gating import configure_torch
+from agents.saved import check_file_size, read_metadata, write_atomically, write_metadata
 from agents.sequence_policy import SequenceState, batch_masks, batch_starts, fallback_mask
 
 FORMAT = "mpgrammar.bc_agent"
@@ -290,19 +285,19 @@ class BCAgent:
         buffer = io.BytesIO()
         torch.save(self.policy.state_dict(), buffer)
         write_atomically(directory / "policy.pt", buffer.getvalue())
-        meta = {
-            "format": FORMAT,
-            "version": FORMAT_VERSION,
-            "agent": self.kind,
-            "weights": "policy.pt",
-            "primitive_names": list(self.primitive_names),
-            "use_masks": self.use_masks,
-            "net_arch": list(self.net_arch),
-            "obs_mean": self.obs_mean.tolist(),
-            "obs_scale": self.obs_scale.tolist(),
-            "collection": self.collection,
-        }
-        write_saved_metadata(directory / "agent.json", meta)
+        write_metadata(
+            directory,
+            FORMAT,
+            FORMAT_VERSION,
+            self.kind,
+            weights="policy.pt",
+            primitive_names=list(self.primitive_names),
+            use_masks=self.use_masks,
+            net_arch=list(self.net_arch),
+            obs_mean=self.obs_mean.tolist(),
+            obs_scale=self.obs_scale.tolist(),
+            collection=self.collection,
+        )
 
     @classmethod
     def load(cls, path: str | Path, rng: np.random.Generator | None = None) -> BCAgent:
@@ -313,7 +308,7 @@ class BCAgent:
                 too large, or not those of the described network.
         """
         directory = Path(path)
-        meta = read_saved_metadata(directory / "agent.json", "BC agent", FORMAT, FORMAT_VERSION)
+        meta = read_metadata(directory, "BC agent", FORMAT, FORMAT_VERSION)
         weights = directory / str(meta["weights"])
         check_file_size(weights, MAX_WEIGHTS_BYTES, "BC weights")
         mean = np.asarray(meta["obs_mean"], dtype=np.float32)

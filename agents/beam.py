@@ -3,7 +3,7 @@
 The beam search (best-first over merge and chunk under the same posterior as the MCMC, the
 baseline the paper argues against) induces a grammar from the demonstrations; the agent is a
 :class:`agents.pcfg_policy.PCFGPolicy` over it with ``kind="beam"``, so it predicts, masks,
-falls back, saves (``grammar.pcfg`` + ``policy.json``), loads (``PCFGPolicy.load``) and
+falls back, saves (``grammar.pcfg`` + ``agent.json``), loads (``PCFGPolicy.load``) and
 enumerates its language (``language(max_length)``) exactly as the PCFG agent does.
 """
 

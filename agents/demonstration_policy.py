@@ -24,13 +24,8 @@ import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 
-from agents.errors import (
-    AgentError,
-    check_file_size,
-    read_saved_metadata,
-    write_atomically,
-    write_saved_metadata,
-)
+from agents.errors import AgentError
+from agents.saved import check_file_size, read_metadata, write_atomically, write_metadata
 from agents.sequence_policy import SentenceModel, SequencePolicy
 from grammar.demos import format_demos, read_demos
 from grammar.errors import GrammarError
@@ -169,16 +164,16 @@ class DemonstrationPolicy(SequencePolicy):
         directory = Path(path)
         directory.mkdir(parents=True, exist_ok=True)
         write_atomically(directory / "demonstrations.demos", format_demos(self.demonstrations))
-        meta = {
-            "format": self.format_name,
-            "version": self.format_version,
-            "agent": self.kind,
-            "demonstrations": "demonstrations.demos",
-            "primitive_names": list(self.primitive_names),
-            "use_masks": self.use_masks,
+        write_metadata(
+            directory,
+            self.format_name,
+            self.format_version,
+            self.kind,
+            demonstrations="demonstrations.demos",
+            primitive_names=list(self.primitive_names),
+            use_masks=self.use_masks,
             **{name: getattr(self, name) for name in self.option_names},
-        }
-        write_saved_metadata(directory / "agent.json", meta)
+        )
 
     @classmethod
     def load(cls, path: str | Path, rng: np.random.Generator | None = None) -> Self:
@@ -189,9 +184,7 @@ class DemonstrationPolicy(SequencePolicy):
                 missing, too large or malformed.
         """
         directory = Path(path)
-        meta = read_saved_metadata(
-            directory / "agent.json", f"{cls.kind} agent", cls.format_name, cls.format_version
-        )
+        meta = read_metadata(directory, f"{cls.kind} agent", cls.format_name, cls.format_version)
         missing = [
             key
             for key in ("demonstrations", "primitive_names", "use_masks", *cls.option_names)

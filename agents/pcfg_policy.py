@@ -28,9 +28,9 @@ sentence from the grammar (deterministic: the greedy sentence, the most probable
 masks are ignored, which is the point of the open-loop baseline. A finished plan is followed by
 a new one.
 
-Save format: a directory holding ``grammar.pcfg`` (the grammar text format) and ``policy.json``,
-whose ``"agent"`` entry is the policy's ``kind`` (``pcfg``; ``beam`` for the beam-search
-grammar of :mod:`agents.beam`).
+Save format: a directory holding ``grammar.pcfg`` (the grammar text format) and ``agent.json``
+(``agents.saved``), whose ``"agent"`` entry is the policy's ``kind`` (``pcfg``; ``beam`` for the
+beam-search grammar of :mod:`agents.beam`).
 """
 
 from __future__ import annotations
@@ -42,12 +42,14 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from agents.errors import AgentError, read_saved_metadata, write_saved_metadata
+from agents.errors import AgentError
 from agents.next_primitive import NextPrimitiveModel
+from agents.registry import BuildRequest, BuiltAgent
+from agents.saved import read_metadata, write_metadata
 from agents.sequence_policy import SequencePolicy, SequenceState
 from grammar.model import Grammar
 from grammar.sampling import sample
-from grammar.text import read_grammar, write_grammar
+from grammar.text import parse_grammar, read_grammar, write_grammar
 
 MODES = ("closed-loop", "open-loop")
 FORMAT = "mpgrammar.pcfg_policy"
@@ -79,7 +81,7 @@ class PCFGPolicy(SequencePolicy):
         use_masks: restrict choices to the ``action_masks`` passed to :meth:`predict`.
         mode: ``"closed-loop"`` (re-plan every step) or ``"open-loop"`` (one sentence per reset).
         rng: the source of randomness for sampling; a fresh unseeded one if None.
-        kind: the agent kind saved in ``policy.json`` (``pcfg``, or ``beam`` for the
+        kind: the agent kind saved in ``agent.json`` (``pcfg``, or ``beam`` for the
             beam-search grammar).
 
     Raises:
@@ -141,31 +143,30 @@ class PCFGPolicy(SequencePolicy):
     # -- persistence --------------------------------------------------------------------------
 
     def save(self, path: str | Path) -> None:
-        """Write ``path/grammar.pcfg`` and ``path/policy.json`` (the directory is created)."""
+        """Write ``path/grammar.pcfg`` and ``path/agent.json`` (the directory is created)."""
         directory = Path(path)
         directory.mkdir(parents=True, exist_ok=True)
         write_grammar(self.grammar, directory / "grammar.pcfg")
-        meta = {
-            "format": FORMAT,
-            "version": FORMAT_VERSION,
-            "agent": self.kind,
-            "grammar": "grammar.pcfg",
-            "primitive_names": list(self.primitive_names),
-            "use_masks": self.use_masks,
-            "mode": self.mode,
-        }
-        write_saved_metadata(directory / "policy.json", meta)
+        write_metadata(
+            directory,
+            FORMAT,
+            FORMAT_VERSION,
+            self.kind,
+            grammar="grammar.pcfg",
+            primitive_names=list(self.primitive_names),
+            use_masks=self.use_masks,
+            mode=self.mode,
+        )
 
     @classmethod
     def load(cls, path: str | Path, rng: np.random.Generator | None = None) -> PCFGPolicy:
         """Read a policy written by :meth:`save`.
 
         Raises:
-            AgentError: ``path/policy.json`` is missing or not a PCFG policy.
+            AgentError: ``path/agent.json`` is missing or not a PCFG policy.
         """
         directory = Path(path)
-        meta_path = directory / "policy.json"
-        meta = read_saved_metadata(meta_path, "PCFG policy", FORMAT, FORMAT_VERSION)
+        meta = read_metadata(directory, "PCFG policy", FORMAT, FORMAT_VERSION)
         return cls(
             read_grammar(directory / meta["grammar"]),
             meta["primitive_names"],
@@ -174,3 +175,21 @@ class PCFGPolicy(SequencePolicy):
             rng=rng,
             kind=str(meta.get("agent", "pcfg")),
         )
+
+
+def build(request: BuildRequest) -> BuiltAgent:
+    """The ``pcfg`` agent kind (``agents.registry``): the policy of the induced grammar.
+
+    It takes no env step: its cost is the demonstrations and the induction's seconds.
+    """
+    grammar = parse_grammar(request.grammar_text, f"<induced grammar, seed {request.seed}>")
+    policy = PCFGPolicy(grammar, request.primitive_names, rng=np.random.default_rng(request.seed))
+    policy.save(request.out_dir / "agent")
+    return BuiltAgent(
+        policy, demonstrations=len(request.demonstrations), wall_clock_s=request.induction_s
+    )
+
+
+def load(path: Path, rng: np.random.Generator | None = None) -> PCFGPolicy:
+    """The ``pcfg`` agent kind's loader (``agents.registry``)."""
+    return PCFGPolicy.load(path, rng)

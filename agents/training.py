@@ -37,8 +37,11 @@ from agents.gating import (
     make_gating_agent,
     wrap_for_kind,
 )
+from agents.registry import BuildRequest, BuiltAgent, get_agent_kind
 from agents.vec_env import make_vec_env
+from envs.registry import make_env
 from grammar.model import Grammar
+from grammar.text import parse_grammar
 
 CURVE_FIELDS = (
     "env_steps",
@@ -73,7 +76,7 @@ class VecCostCounter(VecEnvWrapper):
 
 
 class _MonitoredEnv:
-    """``Monitor(wrap_for_kind(gym.make(env_id)))``, picklable for the worker processes."""
+    """``Monitor(wrap_for_kind(make_env(env_id)))``, picklable for the worker processes."""
 
     def __init__(
         self, env_id: str, kind: str, grammar: Grammar | None, env_kwargs: dict[str, Any]
@@ -81,7 +84,7 @@ class _MonitoredEnv:
         self.env_id, self.kind, self.grammar, self.env_kwargs = env_id, kind, grammar, env_kwargs
 
     def __call__(self) -> gym.Env:
-        env = gym.make(self.env_id, **self.env_kwargs)
+        env = make_env(self.env_id, **self.env_kwargs)
         return Monitor(wrap_for_kind(env, self.kind, self.grammar))
 
 
@@ -199,11 +202,11 @@ def training_vec_env(
         AgentError: an unknown kind or backend, or ``grammar-ppo`` without a grammar (raised in
             this process before any worker starts).
     """
-    make_env = _MonitoredEnv(env_id, kind, grammar, dict(env_kwargs or {}))
+    env_fn = _MonitoredEnv(env_id, kind, grammar, dict(env_kwargs or {}))
     if n_envs > 1:
-        make_env().close()  # a user's error (kind, grammar) raises here, not in a worker
+        env_fn().close()  # a user's error (kind, grammar) raises here, not in a worker
     backend = "dummy" if n_envs == 1 else vec_env
-    return VecCostCounter(make_vec_env(make_env, n_envs, backend, num_workers))
+    return VecCostCounter(make_vec_env(env_fn, n_envs, backend, num_workers))
 
 
 def per_env_ppo_kwargs(n_envs: int, ppo_kwargs: dict[str, Any] | None = None) -> dict[str, Any]:
@@ -264,7 +267,7 @@ def train_gating(
     started = time.perf_counter()
     run = _Run(
         agent=agent,
-        eval_env=gym.make(env_id, **(env_kwargs or {})),
+        eval_env=make_env(env_id, **(env_kwargs or {})),
         counter=counter,
         eval_every=eval_every,
         eval_episodes=eval_episodes,
@@ -294,4 +297,38 @@ def train_gating(
         wall_clock_s=wall_clock,
         steps_to_threshold=int(reached[0]) if reached else None,
         final=run.last,
+    )
+
+
+def build(request: BuildRequest) -> BuiltAgent:
+    """The PPO kinds (``agents.registry``): train for ``request.ppo_steps`` and save.
+
+    ``grammar-ppo`` masks with the grammar induced from the demonstrations, so it counts them;
+    plain and feasibility-masked PPO learn from the env alone.
+    """
+    kind = get_agent_kind(request.kind)
+    grammar = None
+    if kind.uses_grammar:
+        grammar = parse_grammar(request.grammar_text, f"<induced grammar, seed {request.seed}>")
+    trained = train_gating(
+        request.kind,
+        request.env_id,
+        request.ppo_steps,
+        request.seed,
+        request.out_dir,
+        grammar=grammar,
+        eval_every=request.eval_every,
+        eval_episodes=request.curve_episodes,
+        language=request.language,
+        tensorboard=False,
+        env_kwargs=dict(request.env_kwargs),
+    )
+    return BuiltAgent(
+        trained.agent,
+        demonstrations=len(request.demonstrations) if kind.uses_demonstrations else 0,
+        env_steps=trained.env_steps,
+        physics_steps=trained.physics_steps,
+        wall_clock_s=trained.wall_clock_s,
+        curve=trained.curve,
+        steps_to_90=trained.steps_to_threshold,
     )
