@@ -38,6 +38,7 @@ from __future__ import annotations
 
 import io
 import pickle  # only for its exception type: torch.load(weights_only=True) raises it
+import time
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -55,6 +56,7 @@ from agents.demonstration_policy import demonstration_indices
 from agents.errors import AgentError
 from agents.evaluation import PHYSICS_STEPS_KEY
 from agents.gating import configure_torch
+from agents.registry import BuildRequest, BuiltAgent
 from agents.saved import check_file_size, read_metadata, write_atomically, write_metadata
 from agents.sequence_policy import SequenceState, batch_masks, batch_starts, fallback_mask
 
@@ -367,3 +369,30 @@ def build_bc(
         net_arch=settings.net_arch,
         collection=collection,
     )
+
+
+def build(request: BuildRequest) -> BuiltAgent:
+    """The ``bc`` kind's ``build`` (``agents.registry``): :func:`build_bc` in
+    ``request.env_id``, saved in ``request.out_dir/agent``. Its cost: the demonstrations, and the
+    env and physics steps of executing them to collect the observations."""
+    from envs.registry import make_env
+
+    started = time.perf_counter()
+    env = make_env(request.env_id, **dict(request.env_kwargs))
+    try:
+        agent = build_bc(request.demonstrations, env, request.seed)
+    finally:
+        env.close()
+    agent.save(request.out_dir / "agent")
+    return BuiltAgent(
+        agent,
+        demonstrations=len(request.demonstrations),
+        env_steps=agent.collection["env_steps"],
+        physics_steps=agent.collection["physics_steps"],
+        wall_clock_s=time.perf_counter() - started,
+    )
+
+
+def load(path: Path, rng: np.random.Generator | None = None) -> BCAgent:
+    """The ``bc`` kind's loader (``agents.registry``)."""
+    return BCAgent.load(path, rng)

@@ -9,15 +9,20 @@ enumerates its language (``language(max_length)``) exactly as the PCFG agent doe
 
 from __future__ import annotations
 
+import time
 from collections.abc import Sequence
 from dataclasses import replace
+from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 
-from agents.induction import paper_settings
+from agents.errors import AgentError
+from agents.induction import library_follow_relation, paper_settings
 from agents.pcfg_policy import PCFGPolicy
+from agents.registry import BuildRequest, BuiltAgent
+from envs.registry import task_for_env
 from grammar.induction import InductionSettings, induce
 
 
@@ -54,3 +59,35 @@ def build_beam(
     return PCFGPolicy(
         grammar, unwrapped.primitive_names, rng=np.random.default_rng(seed), kind="beam", **options
     )
+
+
+def build(request: BuildRequest) -> BuiltAgent:
+    """The ``beam`` kind's ``build`` (``agents.registry``): the beam search over
+    ``request.demonstrations`` with the settings the ``pcfg`` kind's induction uses (the paper's
+    for the task, merges restricted by the shipped library's ``can_follow``), saved in
+    ``request.out_dir/agent``. It takes no env step; its cost is the demonstrations and the
+    search's seconds.
+
+    Raises:
+        AgentError: ``request.env_id`` is not a registered task.
+    """
+    task = task_for_env(request.env_id)
+    if task is None:
+        raise AgentError(f"no task registered for env {request.env_id!r}")
+    started = time.perf_counter()
+    settings = replace(
+        beam_settings(task.name, request.seed),
+        can_follow=library_follow_relation(task.library_path),
+    )
+    grammar = induce([tuple(d) for d in request.demonstrations], settings).grammar
+    seconds = time.perf_counter() - started
+    policy = PCFGPolicy(
+        grammar, request.primitive_names, rng=np.random.default_rng(request.seed), kind="beam"
+    )
+    policy.save(request.out_dir / "agent")
+    return BuiltAgent(policy, demonstrations=len(request.demonstrations), wall_clock_s=seconds)
+
+
+def load(path: Path, rng: np.random.Generator | None = None) -> PCFGPolicy:
+    """The ``beam`` kind's loader (``agents.registry``)."""
+    return PCFGPolicy.load(path, rng)

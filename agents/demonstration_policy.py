@@ -16,6 +16,7 @@ format) and ``agent.json`` (kind, primitive names, masks, options); loading rebu
 
 from __future__ import annotations
 
+import time
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, ClassVar, Self
@@ -25,6 +26,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from agents.errors import AgentError
+from agents.registry import BuildRequest, BuiltAgent
 from agents.saved import check_file_size, read_metadata, write_atomically, write_metadata
 from agents.sequence_policy import SentenceModel, SequencePolicy
 from grammar.demos import format_demos, read_demos
@@ -158,6 +160,21 @@ class DemonstrationPolicy(SequencePolicy):
         """
         names = env.unwrapped.primitive_names  # type: ignore[attr-defined]
         return cls(demonstrations, names, rng=np.random.default_rng(seed), **options)
+
+    @classmethod
+    def build_for(cls, request: BuildRequest) -> BuiltAgent:
+        """The kind's ``build`` for ``agents.registry``: the agent of ``request.demonstrations``
+        over ``request.primitive_names``, saved in ``request.out_dir/agent``. It takes no env
+        step; its cost is the demonstrations (and milliseconds of counting)."""
+        started = time.perf_counter()
+        rng = np.random.default_rng(request.seed)
+        agent = cls(request.demonstrations, request.primitive_names, rng=rng)
+        agent.save(request.out_dir / "agent")
+        return BuiltAgent(
+            agent,
+            demonstrations=len(request.demonstrations),
+            wall_clock_s=time.perf_counter() - started,
+        )
 
     def save(self, path: str | Path) -> None:
         """Write ``path/demonstrations.demos`` and ``path/agent.json`` (directory created)."""

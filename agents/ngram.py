@@ -24,6 +24,7 @@ primitives exactly, each with its chain probability; the mass of longer ones is
 from __future__ import annotations
 
 from collections.abc import Sequence
+from pathlib import Path
 
 import numpy as np
 
@@ -66,3 +67,11 @@ class NGramAgent(DemonstrationPolicy):
 
 build_ngram = NGramAgent.build
 """``build_ngram(demonstrations, env, seed, **options)``: see :meth:`DemonstrationPolicy.build`."""
+
+build = NGramAgent.build_for
+"""The ``ngram`` kind's ``build(request) -> BuiltAgent`` (``agents.registry``)."""
+
+
+def load(path: Path, rng: np.random.Generator | None = None) -> NGramAgent:
+    """The ``ngram`` kind's loader (``agents.registry``)."""
+    return NGramAgent.load(path, rng)

@@ -20,6 +20,10 @@ primitives).
 
 from __future__ import annotations
 
+from pathlib import Path
+
+import numpy as np
+
 from agents.demonstration_policy import DemonstrationPolicy
 
 
@@ -38,3 +42,11 @@ class ReplayAgent(DemonstrationPolicy):
 
 build_replay = ReplayAgent.build
 """``build_replay(demonstrations, env, seed, **options)``: see :meth:`DemonstrationPolicy.build`."""
+
+build = ReplayAgent.build_for
+"""The ``replay`` kind's ``build(request) -> BuiltAgent`` (``agents.registry``)."""
+
+
+def load(path: Path, rng: np.random.Generator | None = None) -> ReplayAgent:
+    """The ``replay`` kind's loader (``agents.registry``)."""
+    return ReplayAgent.load(path, rng)
