@@ -112,6 +112,7 @@ def run_job(job: Job) -> dict[str, Any]:
     eval_seed = 2 * EVAL_SEED_OFFSET + 1000 * job.seed
     request = BuildRequest(
         kind=job.agent,
+        task=job.task,
         env_id=job.env_id,
         seed=job.seed,
         out_dir=Path(job.out_dir) / "runs" / f"{job.task}-{job.agent}-seed{job.seed}",

@@ -30,8 +30,6 @@ exactly as the saved one but does not resume training where it stopped.
 
 from __future__ import annotations
 
-import pickle
-import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -47,10 +45,10 @@ from agents.grammar_mask import GrammarMaskWrapper
 from agents.registry import agent_names
 from agents.saved import entry, member_path, read_metadata, write_metadata
 from agents.spaces import describe_space, space_from_json, space_to_json
+from agents.weights import read_state_dict
 from grammar.model import Grammar
 from grammar.text import read_grammar, write_grammar
 from mpgrammar.files import atomic_write
-from mpgrammar.limits import MAX_ARRAY_BYTES
 
 KINDS = agent_names(trainable=True)
 """The PPO variants (the trainable kinds of ``agents.registry``)."""
@@ -253,41 +251,13 @@ def _rebuild(
     except (ValueError, TypeError, AssertionError) as error:
         raise AgentError(f"{where}: cannot rebuild the {name} model ({error})") from None
     weights = member_path(meta, "policy", directory)
-    state = _read_weights(weights)
+    state = read_state_dict(weights)
     try:
         model.policy.load_state_dict(state, strict=True)
     except (RuntimeError, KeyError, TypeError) as error:
         first = str(error).strip().splitlines()[0] if str(error).strip() else type(error).__name__
         raise AgentError(f"{weights}: the weights do not fit the saved policy ({first})") from None
     return model
-
-
-def _read_weights(path: Path) -> dict[str, torch.Tensor]:
-    """A ``state_dict`` read with ``torch.load(weights_only=True)``, after a size check."""
-    try:
-        with zipfile.ZipFile(path) as archive:
-            size = sum(member.file_size for member in archive.infolist())
-    except FileNotFoundError:
-        raise AgentError(f"{path}: no such policy weights file") from None
-    except (OSError, zipfile.BadZipFile, ValueError, EOFError) as error:
-        reason = getattr(error, "strerror", None) or error
-        raise AgentError(f"{path}: not a readable policy weights file ({reason})") from None
-    MAX_ARRAY_BYTES.check(size, str(path), "policy weights")
-    try:
-        state = torch.load(path, map_location="cpu", weights_only=True)
-    except pickle.UnpicklingError:
-        raise AgentError(
-            f"{path}: not a policy weights file: it holds pickled objects other than tensors "
-            "(refused, nothing of it was run)"
-        ) from None
-    except Exception as error:  # whatever a corrupt or crafted file makes torch raise
-        first = (str(error).strip().splitlines() or [type(error).__name__])[0]
-        raise AgentError(f"{path}: not a readable policy weights file ({first[:160]})") from None
-    if not isinstance(state, dict) or not all(
-        isinstance(key, str) and isinstance(value, torch.Tensor) for key, value in state.items()
-    ):
-        raise AgentError(f"{path}: not a policy state_dict (names to tensors)")
-    return state
 
 
 def _sb3_path(meta: dict[str, Any], directory: Path) -> Path:

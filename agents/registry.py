@@ -33,6 +33,7 @@ class BuildRequest:
 
     Attributes:
         kind: the agent kind's name.
+        task: the task's name (``envs.registry``).
         env_id: the task's registered env.
         seed: seeds the agent's learning and randomness.
         out_dir: the run's directory; the agent is saved in ``out_dir/agent``.
@@ -50,6 +51,7 @@ class BuildRequest:
     """
 
     kind: str
+    task: str
     env_id: str
     seed: int
     out_dir: Path
@@ -143,6 +145,34 @@ AGENT_KINDS: dict[str, AgentKind] = {
             trainable=True,
             uses_demonstrations=True,
             uses_grammar=True,
+        ),
+        AgentKind(
+            "replay",
+            "a prefix tree of the demonstrations: replays one consistent with the mask",
+            build="agents.replay:build",
+            load="agents.replay:load",
+            uses_demonstrations=True,
+        ),
+        AgentKind(
+            "ngram",
+            "a masked Markov chain over primitives (bigram by default) from the demonstrations",
+            build="agents.ngram:build",
+            load="agents.ngram:load",
+            uses_demonstrations=True,
+        ),
+        AgentKind(
+            "bc",
+            "behaviour cloning: an MLP from observation to primitive on the demonstrations, masked",
+            build="agents.bc:build",
+            load="agents.bc:load",
+            uses_demonstrations=True,
+        ),
+        AgentKind(
+            "beam",
+            "the model-merging beam-search grammar (Stolcke) as a closed-loop policy",
+            build="agents.beam:build",
+            load="agents.beam:load",
+            uses_demonstrations=True,
         ),
     )
 }

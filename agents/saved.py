@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from agents.errors import AgentError
-from mpgrammar.files import parse_json, read_bytes, write_text_atomic
+from mpgrammar.files import atomic_write, parse_json, read_bytes, write_text_atomic
 
 METADATA_FILE = "agent.json"
 
@@ -120,3 +120,9 @@ def _read(path: Path, what: str) -> dict[str, Any]:
     if not isinstance(meta, dict):
         raise AgentError(f"{path}: not an agent metadata file")
     return meta
+
+
+def write_atomically(path: Path, data: str | bytes, what: str = "agent file") -> None:
+    """Write ``data`` (UTF-8 text or bytes) to ``path`` atomically (``mpgrammar.files``)."""
+    with atomic_write(path, AgentError, what, binary=isinstance(data, bytes)) as out:
+        out.write(data)

@@ -4,6 +4,14 @@ The learning curve is our own evaluation loop (:func:`agents.evaluation.evaluate
 masks for the maskable agents: SB3's plain ``EvalCallback`` would ignore them) run every
 ``eval_every`` env steps on a separate env, appended to ``learning_curve.csv`` as it goes.
 "Env steps to 90%" is the env steps of the first evaluation whose success rate is >= 0.9.
+
+Several envs. ``n_envs > 1`` trains on ``n_envs`` copies of the env through an SB3 ``VecEnv``
+(:func:`agents.vec_env.make_vec_env`; by default the grouped workers of
+:class:`agents.vec_env.GroupedVecEnv`, one per core). Unless ``ppo_kwargs`` sets ``n_steps``
+(SB3's steps per env per rollout), each env collects ``n_steps // n_envs`` steps per rollout, so
+an update sees as many transitions as with one env. ``n_envs = 1`` is SB3's ``DummyVecEnv``
+over one env, as before. Env and physics steps are counted from the training ``VecEnv``'s step
+infos (:class:`VecCostCounter`), in every case.
 """
 
 from __future__ import annotations
@@ -18,11 +26,19 @@ from typing import Any
 import gymnasium as gym
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 from stable_baselines3.common.monitor import Monitor
-from stable_baselines3.common.vec_env import DummyVecEnv
+from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
+from stable_baselines3.common.vec_env.base_vec_env import VecEnvStepReturn
 
 from agents.evaluation import PHYSICS_STEPS_KEY, EvaluationResult, evaluate_agent
-from agents.gating import GatingAgent, configure_torch, make_gating_agent, wrap_for_kind
+from agents.gating import (
+    DEFAULT_PPO_KWARGS,
+    GatingAgent,
+    configure_torch,
+    make_gating_agent,
+    wrap_for_kind,
+)
 from agents.registry import BuildRequest, BuiltAgent, get_agent_kind
+from agents.vec_env import make_vec_env
 from envs.registry import make_env
 from grammar.model import Grammar
 from grammar.text import parse_grammar
@@ -41,19 +57,35 @@ EVAL_SEED_OFFSET = 1_000_000  # evaluation episodes never reuse a training reset
 SUCCESS_THRESHOLD = 0.9
 
 
-class CostCounter(gym.Wrapper):
-    """Counts env steps and physics steps (``info["physics_steps"]``) through an env."""
+class VecCostCounter(VecEnvWrapper):
+    """Counts env steps and physics steps (``info["physics_steps"]``) through a ``VecEnv``."""
 
-    def __init__(self, env: gym.Env) -> None:
-        super().__init__(env)
+    def __init__(self, venv: VecEnv) -> None:
+        super().__init__(venv)
         self.env_steps = 0
         self.physics_steps = 0
 
-    def step(self, action: Any) -> tuple[Any, Any, bool, bool, dict[str, Any]]:
-        result = self.env.step(action)
-        self.env_steps += 1
-        self.physics_steps += int(result[4].get(PHYSICS_STEPS_KEY, 0))
-        return result
+    def reset(self) -> Any:
+        return self.venv.reset()
+
+    def step_wait(self) -> VecEnvStepReturn:
+        obs, rewards, dones, infos = self.venv.step_wait()
+        self.env_steps += len(infos)
+        self.physics_steps += sum(int(info.get(PHYSICS_STEPS_KEY, 0)) for info in infos)
+        return obs, rewards, dones, infos
+
+
+class _MonitoredEnv:
+    """``Monitor(wrap_for_kind(make_env(env_id)))``, picklable for the worker processes."""
+
+    def __init__(
+        self, env_id: str, kind: str, grammar: Grammar | None, env_kwargs: dict[str, Any]
+    ) -> None:
+        self.env_id, self.kind, self.grammar, self.env_kwargs = env_id, kind, grammar, env_kwargs
+
+    def __call__(self) -> gym.Env:
+        env = make_env(self.env_id, **self.env_kwargs)
+        return Monitor(wrap_for_kind(env, self.kind, self.grammar))
 
 
 @dataclass(frozen=True, slots=True)
@@ -96,7 +128,7 @@ class _LearningCurve(BaseCallback):
 class _Run:
     agent: GatingAgent | None
     eval_env: gym.Env
-    counter: CostCounter
+    counter: VecCostCounter
     eval_every: int
     eval_episodes: int
     eval_seed: int
@@ -152,6 +184,39 @@ class _Progress(BaseCallback):
         self.bar.close()
 
 
+def training_vec_env(
+    kind: str,
+    env_id: str,
+    grammar: Grammar | None = None,
+    n_envs: int = 1,
+    vec_env: str = "grouped",
+    env_kwargs: dict[str, Any] | None = None,
+    num_workers: int = 2,
+) -> VecCostCounter:
+    """The training envs of :func:`train_gating`: ``n_envs`` monitored copies of the env as the
+    agent of ``kind`` sees it, in a ``VecEnv`` (``DummyVecEnv`` for one env, else the
+    ``vec_env`` backend of :func:`agents.vec_env.make_vec_env`, ``num_workers`` processes for
+    the grouped one), with their costs counted.
+
+    Raises:
+        AgentError: an unknown kind or backend, or ``grammar-ppo`` without a grammar (raised in
+            this process before any worker starts).
+    """
+    env_fn = _MonitoredEnv(env_id, kind, grammar, dict(env_kwargs or {}))
+    if n_envs > 1:
+        env_fn().close()  # a user's error (kind, grammar) raises here, not in a worker
+    backend = "dummy" if n_envs == 1 else vec_env
+    return VecCostCounter(make_vec_env(env_fn, n_envs, backend, num_workers))
+
+
+def per_env_ppo_kwargs(n_envs: int, ppo_kwargs: dict[str, Any] | None = None) -> dict[str, Any]:
+    """``ppo_kwargs`` with SB3's per-env ``n_steps`` set, unless given, to the default rollout
+    (:data:`agents.gating.DEFAULT_PPO_KWARGS`) shared among ``n_envs`` envs."""
+    settings = dict(ppo_kwargs or {})
+    settings.setdefault("n_steps", max(1, DEFAULT_PPO_KWARGS["n_steps"] // n_envs))
+    return settings
+
+
 def train_gating(
     kind: str,
     env_id: str,
@@ -166,6 +231,8 @@ def train_gating(
     tensorboard: bool = True,
     env_kwargs: dict[str, Any] | None = None,
     ppo_kwargs: dict[str, Any] | None = None,
+    n_envs: int = 1,
+    vec_env: str = "grouped",
 ) -> TrainingResult:
     """Train a gating agent for ``steps`` env steps and save it.
 
@@ -186,15 +253,17 @@ def train_gating(
         progress_bar: show a tqdm progress bar over env steps.
         tensorboard: write SB3's TensorBoard logs (the tensorboard package is a dependency).
         env_kwargs: passed to ``gym.make``.
-        ppo_kwargs: overrides of :data:`agents.gating.DEFAULT_PPO_KWARGS`.
+        ppo_kwargs: overrides of :data:`agents.gating.DEFAULT_PPO_KWARGS` (``n_steps`` per env).
+        n_envs: training envs (see the module docstring).
+        vec_env: the ``VecEnv`` backend for ``n_envs > 1`` (``grouped``, ``subproc``, ``dummy``).
     """
     configure_torch()
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    counter = CostCounter(make_env(env_id, **(env_kwargs or {})))
-    train_env = DummyVecEnv([lambda: Monitor(wrap_for_kind(counter, kind, grammar))])
+    counter = training_vec_env(kind, env_id, grammar, n_envs, vec_env, env_kwargs)
+    settings = per_env_ppo_kwargs(n_envs, ppo_kwargs)
     log_dir = str(out / "tensorboard") if tensorboard else None
-    agent = make_gating_agent(kind, train_env, seed, grammar, log_dir, ppo_kwargs)
+    agent = make_gating_agent(kind, counter, seed, grammar, log_dir, settings)
     started = time.perf_counter()
     run = _Run(
         agent=agent,
@@ -210,9 +279,12 @@ def train_gating(
     callbacks: list[BaseCallback] = [_LearningCurve(run)]
     if progress_bar:
         callbacks.append(_Progress(steps, f"{kind} {env_id}"))
-    agent.model.learn(steps, callback=CallbackList(callbacks))
-    if run.last_eval != agent.model.num_timesteps:
-        run.evaluate(agent.model.num_timesteps)
+    try:
+        agent.model.learn(steps, callback=CallbackList(callbacks))
+        if run.last_eval != agent.model.num_timesteps:
+            run.evaluate(agent.model.num_timesteps)
+    finally:
+        counter.close()
     wall_clock = time.perf_counter() - started
     agent.save(out / "agent")
     reached = [r["env_steps"] for r in run.rows if r["success_rate"] >= SUCCESS_THRESHOLD]

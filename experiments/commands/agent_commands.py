@@ -124,6 +124,7 @@ def _load_for_evaluation(args: argparse.Namespace, env: Any, grammar: Any) -> An
     from agents.errors import AgentError
     from agents.gating import GatingAgent
     from agents.pcfg_policy import PCFGPolicy
+    from agents.registry import load_agent
     from agents.saved import saved_kind
 
     rng = np.random.default_rng(args.seed)
@@ -135,6 +136,8 @@ def _load_for_evaluation(args: argparse.Namespace, env: Any, grammar: Any) -> An
     kind = saved_kind(args.model)
     if kind != args.agent:
         raise AgentError(f"{args.model}: holds a {kind} agent, not {args.agent}")
+    if not AGENT_KINDS[kind].trainable:
+        return load_agent(kind, args.model, rng)
     agent = GatingAgent.load(args.model, trust_pickle=args.trust_pickle)
     agent.check_env(env, args.env)
     agent.model.set_random_seed(args.seed)

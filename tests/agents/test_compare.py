@@ -9,7 +9,7 @@ from dataclasses import replace
 import pytest
 
 from agents.compare import BUDGETS, compare
-from agents.registry import agent_names
+from agents.registry import AGENT_KINDS, agent_names
 from envs.registry import get_task
 
 AGENTS = agent_names()
@@ -28,7 +28,7 @@ def _check_report(result, tasks, agents) -> None:
         if row["agent"] == "pcfg":
             assert row["success_rate"] >= 0.95, row
             assert row["env_steps"] == 0 and row["demonstrations"] in (16, 3)
-        else:
+        elif AGENT_KINDS[row["agent"]].trainable:
             assert row["env_steps"] >= 128
         assert f"| {row['agent']} | {row['task']} |" in result.markdown
     for name in ("comparison.md", "comparison.csv", "runs.csv", "learning_curves.png"):

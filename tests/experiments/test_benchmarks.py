@@ -101,3 +101,28 @@ def test_object_offset_benchmark_rows() -> None:
     lines = table.splitlines()
     assert lines[0] == "| task | library | 0 cm | 6 cm |"
     assert len(lines) == 5 and lines[3].startswith("| tictactoe | contextual | ")
+
+
+def test_ppo_benchmark_takes_the_best_round_and_its_ratio() -> None:
+    from experiments.benchmarks.ppo import CONFIGS, Measurement, format_table
+
+    # Config i steps 100 (1 + i) env steps in 10 s in round 0 and in 20 s in round 1.
+    rows = [
+        Measurement("MPGrammar/T-v0", label, r, 100 * (1 + i), 1000, 10.0 * (r + 1))
+        for r in (1, 0)
+        for i, (label, *_) in enumerate(CONFIGS)
+    ]
+    table = format_table(rows).splitlines()
+    assert table[2].split("|")[3:8] == [" 10.0 ", " 1.00 ", " 100 ", " 1.00 ", " 10.0 / 5.0 "]
+    assert table[4].split("|")[3:8] == [" 30.0 ", " 3.00 ", " 100 ", " 1.00 ", " 30.0 / 15.0 "]
+
+
+@pytest.mark.slow
+def test_ppo_benchmark_measures_training_through_each_backend() -> None:
+    from experiments.benchmarks.ppo import measure
+
+    for backend, n_envs, workers in (("dummy", 1, 1), ("grouped", 4, 2)):
+        env_steps, physics_steps, seconds = measure(
+            "MPGrammar/TicTacToeTurn-v0", backend, n_envs, workers, 128, seed=0
+        )
+        assert env_steps == 128 and physics_steps > 100 * 128 and seconds > 0
