@@ -19,3 +19,8 @@ register(
     entry_point="envs.toolbox_assembly:ToolboxAssemblyEnv",
     max_episode_steps=None,
 )
+register(
+    id="MPGrammar/KitchenPrimitives-v0",
+    entry_point="envs.kitchen.env:KitchenPrimitivesEnv",
+    max_episode_steps=None,
+)

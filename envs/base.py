@@ -143,10 +143,7 @@ class PrimitiveEnv(gym.Env[NDArray[np.float64], np.int64]):
         self._primitives = [self.library[name] for name in self.primitive_names]
         self.scene = self._make_scene()
         self.model, self.data = self.scene.model, self.scene.data
-        home = mujoco.MjData(self.model)
-        mujoco.mj_resetDataKeyframe(self.model, home, self.model.key("home").id)
-        mujoco.mj_kinematics(self.model, home)
-        self._home_hand = home.site_xpos[self.scene.hand_site].copy()
+        self._home_hand = self._home_hand_position()
         self.layout = self._observation_layout()
         self.action_space = gym.spaces.Discrete(len(self.primitive_names))
         self.observation_space = self.layout.space()
@@ -165,6 +162,13 @@ class PrimitiveEnv(gym.Env[NDArray[np.float64], np.int64]):
 
     def _observation_layout(self) -> ObservationLayout:
         raise NotImplementedError
+
+    def _home_hand_position(self) -> NDArray[np.float64]:
+        """(3,) world position of the hand site at home (default: the ``home`` keyframe)."""
+        home = mujoco.MjData(self.model)
+        mujoco.mj_resetDataKeyframe(self.model, home, self.model.key("home").id)
+        mujoco.mj_kinematics(self.model, home)
+        return home.site_xpos[self.scene.hand_site].copy()
 
     def _init_task(self) -> None:
         """Look up the task's model addresses once, at construction."""

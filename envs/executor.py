@@ -124,7 +124,16 @@ def plan_primitive_exact(scene: Scene, primitive: Primitive) -> NDArray[np.float
 def _targets_from_start(
     scene: Scene, primitive: Primitive, start: NDArray[np.float64]
 ) -> NDArray[np.float64]:
+    return conditioned_targets(primitive, start, scene.control_dt)
+
+
+def conditioned_targets(
+    primitive: Primitive, start: NDArray[np.float64], control_dt: float
+) -> NDArray[np.float64]:
     """(n_updates, n_dofs) mean positions of the ProMP conditioned on ``start`` and its end.
+
+    One sample per control update of ``control_dt`` seconds over the ProMP's duration, the
+    start itself (phase 0) excluded.
 
     Phase 0 is conditioned on ``start`` exactly, phase 1 on the primitive's demonstrated end
     state distribution (its mean, with its covariance as the observation noise): from a start
@@ -137,7 +146,7 @@ def _targets_from_start(
     promp = primitive.promp.condition_on_start(start).condition(
         1.0, primitive.end_mean[dofs], primitive.end_cov[dofs, dofs]
     )
-    n_steps = max(2, round(promp.duration_s / scene.control_dt) + 1)
+    n_steps = max(2, round(promp.duration_s / control_dt) + 1)
     return promp.trajectory(n_steps)[1:]
 
 

@@ -234,10 +234,22 @@ def record_and_learn(
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)  # before recording: a bad --out fails at once
     demos = record_demonstrations(task, n_demos, seed, progress)
+    header = f"# {n_demos} scripted {task} demonstrations in MuJoCo (seed {seed})"
+    return save_and_learn(task, demos, header, out)
+
+
+def save_and_learn(task: str, demos: list[Demonstration], header: str, out: Path) -> DemosOutput:
+    """Write the files of :func:`record_and_learn` for recorded ``demos`` into ``out``.
+
+    Args:
+        task: the task's name, the files' prefix.
+        demos: the recorded demonstrations.
+        header: the DEMOS file's comment line (without ``#``'s newline).
+        out: an existing directory.
+    """
     demos_path = out / f"{task}.demos"
-    header = f"# {n_demos} scripted {task} demonstrations in MuJoCo (seed {seed})\n"
     demos_path.write_text(
-        header + "".join(" ".join(d.labels) + "\n" for d in demos), encoding="utf-8"
+        header + "\n" + "".join(" ".join(d.labels) + "\n" for d in demos), encoding="utf-8"
     )
     trajectories_path = out / f"{task}_trajectories.npz"
     save_trajectories(trajectories_path, task, demos)

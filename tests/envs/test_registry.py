@@ -14,13 +14,19 @@ import numpy as np
 import pytest
 
 import envs  # noqa: F401 - registers the MPGrammar IDs
+from envs.kitchen.logic import KITCHEN_PRIMITIVES
 from envs.tasks import TICTACTOE_PRIMITIVES, TOOLBOX_PRIMITIVES
 
 ENV_IDS = sorted(env_id for env_id in gym.registry if env_id.startswith("MPGrammar/"))
-MAX_PRIMITIVES = {"MPGrammar/TicTacToeTurn-v0": 10, "MPGrammar/ToolboxAssembly-v0": 60}
+MAX_PRIMITIVES = {
+    "MPGrammar/TicTacToeTurn-v0": 10,
+    "MPGrammar/ToolboxAssembly-v0": 60,
+    "MPGrammar/KitchenPrimitives-v0": 24,
+}
 PRIMITIVES = {
     "MPGrammar/TicTacToeTurn-v0": TICTACTOE_PRIMITIVES,
     "MPGrammar/ToolboxAssembly-v0": TOOLBOX_PRIMITIVES,
+    "MPGrammar/KitchenPrimitives-v0": KITCHEN_PRIMITIVES,
 }
 SECTIONS = (
     "## Description",
