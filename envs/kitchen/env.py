@@ -127,7 +127,9 @@ class KitchenPrimitivesEnv(PrimitiveEnv):
     ## Episode End
     Terminated with success once the kitchen counts every asked subtask as completed (its
     ``episode_task_completions``) and the hand is back home (within 5 cm) with the gripper open
-    (``info["is_success"]``). Truncated after ``max_primitives`` primitives (default 6 per
+    (``info["is_success"]``); terminated without success when the hand is home and open and
+    every subtask left is blocked by the open hinge door (``info["reason"] == "blocked"``: no
+    primitive would be feasible). Truncated after ``max_primitives`` primitives (default 6 per
     asked subtask), and at once when the simulation becomes unstable (a MuJoCo warning or NaN;
     ``info["sim_error"]``).
 

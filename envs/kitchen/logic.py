@@ -300,7 +300,8 @@ def kitchen_outcome(
     Each asked subtask that the kitchen counts as completed during the primitive earns 1 (term
     ``"subtasks"``: the kitchen's own reward, restricted to the asked subtasks). The episode
     ends with success once every asked subtask is completed and the hand is back at home with
-    the gripper open.
+    the gripper open; it ends without success when the hand is home and open and every subtask
+    left is blocked (the hinge cabinet was done first): then no primitive is feasible.
 
     Args:
         tasks: the subtasks asked for.
@@ -313,4 +314,6 @@ def kitchen_outcome(
     terms = {"subtasks": float(len(new))}
     if asked <= set(completed_after) and hand_home_and_open:
         return Outcome(terms, terminated=True, success=True, reason="tasks_completed")
+    if hand_home_and_open and asked - set(completed_after) <= blocked_subtasks(completed_after):
+        return Outcome(terms, terminated=True, reason="blocked")
     return Outcome(terms)

@@ -28,6 +28,12 @@ def _induction() -> int:
     return main()
 
 
+def _kitchen() -> int:
+    from experiments.benchmarks.kitchen import main
+
+    return main([])
+
+
 def _primitives() -> int:
     from experiments.benchmarks.primitives import main
 
@@ -39,6 +45,7 @@ BENCHMARKS: dict[str, Callable[[], int]] = {
     "envs": _envs,
     "primitives": _primitives,
     "induction": _induction,
+    "kitchen": _kitchen,
 }
 
 

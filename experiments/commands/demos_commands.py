@@ -6,7 +6,7 @@ import argparse
 import sys
 import time
 
-DEFAULT_DEMOS = {"tictactoe": 16, "toolbox": 3}
+DEFAULT_DEMOS = {"tictactoe": 16, "toolbox": 3, "kitchen": 40}
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -25,7 +25,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--n",
         type=int,
         default=None,
-        help="demonstrations (default: the paper's 16 for tictactoe, 3 for toolbox)",
+        help="demonstrations (default: the paper's 16 for tictactoe, 3 for toolbox; 40 for "
+        "kitchen, each 4 random subtasks in a random valid order)",
     )
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", default="results/demos", help="output directory")
@@ -53,7 +54,14 @@ def run(args: argparse.Namespace) -> int:
         elapsed = time.perf_counter() - start
         print(f"[{done}/{total}] {elapsed:6.1f} s  {' '.join(sequence)[:70]}", file=sys.stderr)
 
-    output = record_and_learn(args.task, n_demos, args.seed, args.out, progress)
+    if args.task == "kitchen":
+        from envs.kitchen.recording import record_and_learn as record_kitchen
+
+        output = record_kitchen(
+            n_demos, args.seed, args.out, progress=lambda i, n, run: progress(i, n, run.order)
+        )
+    else:
+        output = record_and_learn(args.task, n_demos, args.seed, args.out, progress)
     print(f"demonstrations: {output.demos_path}")
     print(f"trajectories:   {output.trajectories_path}")
     print(f"library:        {output.library_path} ({', '.join(output.library.names)})")

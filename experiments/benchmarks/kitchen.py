@@ -1,0 +1,295 @@
+"""Kitchen benchmark: a primitive step over the raw physics of the kitchen steps it executes.
+
+In one run:
+
+* **primitive step / raw physics** (target <= 1.2): demonstrated sequences (random valid orders
+  of 4 subtasks, seeded) executed through ``MPGrammar/KitchenPrimitives-v0``. Before every step
+  the physics state is copied; during it the position targets that each kitchen step gave the
+  actuators are recorded (``data.ctrl`` after ``KitchenEnv.step``; the recording is inside the
+  timed step, so it counts against us); after it the same targets are replayed from the copy on
+  a scratch ``MjData``, timing only ``mujoco.mj_step(model, data, nstep=40)`` per kitchen step.
+  Everything else, the ProMP conditioning, the controller, the kitchen's own ``step`` (its
+  noise, joint lookups, ``mj_rnePostConstraint``, reward) and the feasibility mask, is overhead.
+  The replay must end where the step ended (checked), so both sides did the same physics.
+* **control rate**: the same tracking reference (every joint 0.3 rad out and back in 4 s)
+  followed with the robot's ``frame_skip`` at 40 (the kitchen's own), 20 and 10 physics steps
+  per control update: the tracking error, and the time of ``KitchenEnv.step`` over its raw
+  physics at that rate.
+
+Wall clock with ``time.perf_counter``; the load average is printed beside the tables, since other
+processes share the cores. Run: ``python -m experiments.benchmarks.kitchen`` or
+``mpgrammar bench kitchen``.
+
+``python -m experiments.benchmarks.kitchen success --demos N --seed S`` measures instead how
+often each subtask is completed (Wilson 95% intervals): by the scripted demonstrator over ``N``
+recorded demonstrations (random 4-subtask sets and valid orders from seed ``S``; failed
+attempts kept), and by the learned library (the shipped one, or ``--library``) replaying each
+of those sequences through the env from a reset (seed ``S + i`` for sequence ``i``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+
+import envs  # noqa: F401 - registers the MPGrammar IDs
+from agents.evaluation import wilson_interval
+from envs.demonstrator import minimum_jerk
+from envs.kitchen.logic import SUBTASKS, random_order, task_sequence
+from envs.kitchen.recording import record_demonstrations
+from envs.kitchen.scene import KitchenScene
+
+ENV_ID = "MPGrammar/KitchenPrimitives-v0"
+_STATE = mujoco.mjtState.mjSTATE_INTEGRATION
+
+
+def _record_targets(kitchen: Any) -> list[np.ndarray]:
+    """A list that every later ``kitchen.step`` appends the actuators' targets to."""
+    targets: list[np.ndarray] = []
+    step = kitchen.step
+
+    def recording_step(action: np.ndarray) -> Any:
+        result = step(action)
+        targets.append(kitchen.data.ctrl.copy())
+        return result
+
+    kitchen.step = recording_step
+    return targets
+
+
+def _replay(
+    model: mujoco.MjModel,
+    scratch: mujoco.MjData,
+    state: np.ndarray,
+    targets: list[np.ndarray],
+    frame_skip: int,
+) -> float:
+    """Seconds of ``mj_step`` replaying ``targets`` from ``state`` on ``scratch``."""
+    mujoco.mj_setState(model, scratch, state, _STATE)
+    seconds = 0.0
+    for row in targets:
+        scratch.ctrl[:] = row
+        start = time.perf_counter()
+        mujoco.mj_step(model, scratch, nstep=frame_skip)
+        seconds += time.perf_counter() - start
+    return seconds
+
+
+@dataclass(frozen=True)
+class StepRow:
+    primitives: int
+    kitchen_steps: int
+    step_s: float
+    raw_s: float
+    first_ratio: float
+    successes: int
+    episodes: int
+
+    @property
+    def ratio(self) -> float:
+        return self.step_s / self.raw_s
+
+
+def step_over_raw(episodes: int = 4, seed: int = 0, repeats: int = 3) -> StepRow:
+    """Time ``episodes`` demonstrated episodes step by step against their raw physics.
+
+    The same episodes run ``repeats`` times (they are deterministic: checked); each primitive's
+    step and replay times are the minima over the repeats, which drops the time other processes
+    took the core (``first_ratio`` is the plain ratio of the first repeat).
+    """
+    env = gym.make(ENV_ID).unwrapped
+    scene = env.scene
+    model, data = env.model, env.data
+    scratch = mujoco.MjData(model)
+    state = np.empty(mujoco.mj_stateSize(model, _STATE))
+    targets = _record_targets(scene.kitchen)
+    frame_skip = scene.physics_steps_per_update
+    step_times: list[list[float]] = []
+    raw_times: list[list[float]] = []
+    ends: list[list[bytes]] = []
+    kitchen_steps = successes = 0
+    for _ in range(repeats):
+        rng = np.random.default_rng(seed)
+        step_times.append([])
+        raw_times.append([])
+        ends.append([])
+        kitchen_steps = successes = 0
+        for episode in range(episodes):
+            order = random_order(rng, 4)
+            env.reset(seed=seed + episode, options={"tasks": list(order)})
+            info: dict[str, Any] = {}
+            for name in task_sequence(order):
+                mujoco.mj_getState(model, data, state, _STATE)
+                targets.clear()
+                start = time.perf_counter()
+                _, _, _, _, info = env.step(env.primitive_names.index(name))
+                step_times[-1].append(time.perf_counter() - start)
+                kitchen_steps += len(targets)
+                raw_times[-1].append(_replay(model, scratch, state, targets, frame_skip))
+                if not np.array_equal(scratch.qpos, data.qpos):
+                    raise RuntimeError(f"{name}: the replay did other physics than the step")
+                ends[-1].append(data.qpos.tobytes())
+            successes += bool(info.get("is_success"))
+    env.close()
+    if any(run != ends[0] for run in ends):
+        raise RuntimeError("the repeats did different physics")
+    steps, raws = np.min(step_times, axis=0), np.min(raw_times, axis=0)
+    first = sum(step_times[0]) / sum(raw_times[0])
+    return StepRow(
+        len(steps), kitchen_steps, float(steps.sum()), float(raws.sum()), first, successes, episodes
+    )
+
+
+@dataclass(frozen=True)
+class RateRow:
+    frame_skip: int
+    control_dt: float
+    tracking_error_rad: float
+    step_over_raw: float
+
+
+def control_rate(frame_skip: int, repeats: int = 3) -> RateRow:
+    """Track the reference at ``frame_skip`` physics steps per control update.
+
+    The same tracking runs ``repeats`` times from the same reset; per control update the
+    minimum time over the repeats counts (as in :func:`step_over_raw`).
+    """
+    scene = KitchenScene()
+    scene.robot.frame_skip = frame_skip  # KitchenEnv's constructor accepts 40-43 only
+    scene.physics_steps_per_update = frame_skip
+    scene.control_dt = float(scene.robot.dt)
+    model, data = scene.model, scene.data
+    scratch = mujoco.MjData(model)
+    state = np.empty(mujoco.mj_stateSize(model, _STATE))
+    targets = _record_targets(scene.kitchen)
+    n = max(2, round(2.0 / scene.control_dt))
+    step_times, raw_times = np.empty((repeats, 2 * n)), np.empty((repeats, 2 * n))
+    error = 0.0
+    for repeat in range(repeats):
+        scene.reset(np.random.default_rng(0))
+        start_state = scene.robot_state()
+        out = start_state[:7] + np.array([0.3, 0.3, 0.3, -0.3, 0.3, 0.3, 0.3])
+        path = np.vstack(
+            [minimum_jerk(start_state[:7], out, n), minimum_jerk(out, start_state[:7], n)]
+        )
+        reference = np.empty((len(path) + 1, 8))
+        reference[0], reference[1:, :7], reference[1:, 7] = start_state, path, start_state[7]
+        states = np.empty((len(path), 8))
+        for i in range(len(path)):
+            mujoco.mj_getState(model, data, state, _STATE)
+            targets.clear()
+            begin = time.perf_counter()
+            scene.track(reference[i : i + 2], states[i : i + 1])
+            step_times[repeat, i] = time.perf_counter() - begin
+            raw_times[repeat, i] = _replay(model, scratch, state, targets, frame_skip)
+        error = max(error, float(np.abs(states[:, :7] - path).max()))
+    ratio = float(step_times.min(axis=0).sum() / raw_times.min(axis=0).sum())
+    return RateRow(frame_skip, scene.control_dt, error, ratio)
+
+
+def format_tables(step: StepRow, rates: list[RateRow]) -> str:
+    lines = [
+        "| episodes (4 subtasks) | successes | primitives | kitchen steps | primitive steps/s "
+        "| primitive step / raw physics (min of 3) | same, first run |",
+        "|---|---|---|---|---|---|---|",
+        f"| {step.episodes} | {step.successes} | {step.primitives} | {step.kitchen_steps} | "
+        f"{step.primitives / step.step_s:.2f} | {step.ratio:.3f} | {step.first_ratio:.3f} |",
+        "",
+        "| frame_skip | control period | max tracking error | controller + KitchenEnv.step / "
+        "raw physics (min of 3) |",
+        "|---|---|---|---|",
+    ]
+    for row in rates:
+        lines.append(
+            f"| {row.frame_skip} | {1000 * row.control_dt:.0f} ms | "
+            f"{1000 * row.tracking_error_rad:.1f} mrad | {row.step_over_raw:.3f} |"
+        )
+    return "\n".join(lines)
+
+
+@dataclass(frozen=True)
+class Rates:
+    """Per subtask ``(completed, attempted)``, and whole episodes ``(succeeded, run)``."""
+
+    subtasks: dict[str, tuple[int, int]]
+    episodes: tuple[int, int]
+
+
+def _rates(runs: list[tuple[tuple[str, ...], tuple[str, ...], bool]]) -> Rates:
+    """From ``(order, completed, success)`` per episode."""
+    counts = {subtask: [0, 0] for subtask in SUBTASKS}
+    for order, completed, _ in runs:
+        for subtask in order:
+            counts[subtask][0] += subtask in completed
+            counts[subtask][1] += 1
+    successes = sum(success for *_, success in runs)
+    return Rates({s: (c[0], c[1]) for s, c in counts.items()}, (successes, len(runs)))
+
+
+def success_rates(n_demos: int, seed: int, library: str | None = None) -> tuple[Rates, Rates]:
+    """(scripted demonstrator, learned library replaying its sequences); see the docstring."""
+    runs = record_demonstrations(n_demos, seed, keep_failures=True)
+    scripted = _rates([(run.order, run.completed, run.success) for run in runs])
+    env = gym.make(ENV_ID, library_path=library).unwrapped
+    replays = []
+    for i, run in enumerate(runs):
+        env.reset(seed=seed + i, options={"tasks": list(run.order)})
+        info: dict[str, Any] = {}
+        for name in task_sequence(run.order):
+            _, _, terminated, truncated, info = env.step(env.primitive_names.index(name))
+            if terminated or truncated:
+                break
+        completed = tuple(info["episode_task_completions"])
+        replays.append((run.order, completed, bool(info["is_success"])))
+    env.close()
+    return scripted, _rates(replays)
+
+
+def format_rates(scripted: Rates, replayed: Rates) -> str:
+    def cell(successes: int, trials: int) -> str:
+        low, high = wilson_interval(successes, trials)
+        return f"{successes}/{trials} = {successes / max(trials, 1):.0%} [{low:.2f}, {high:.2f}]"
+
+    lines = [
+        "| subtask | scripted demonstrator | learned library, replayed |",
+        "|---|---|---|",
+    ]
+    for subtask in SUBTASKS:
+        lines.append(
+            f"| {subtask} | {cell(*scripted.subtasks[subtask])} | "
+            f"{cell(*replayed.subtasks[subtask])} |"
+        )
+    lines.append(f"| whole episodes | {cell(*scripted.episodes)} | {cell(*replayed.episodes)} |")
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m experiments.benchmarks.kitchen")
+    sub = parser.add_subparsers(dest="what")
+    success = sub.add_parser("success", help="per-subtask success of demonstrator and library")
+    success.add_argument("--demos", type=int, default=50)
+    success.add_argument("--seed", type=int, default=1)
+    success.add_argument("--library", default=None, help="library file (default: shipped)")
+    args = parser.parse_args(argv)
+    if args.what == "success":
+        print(format_rates(*success_rates(args.demos, args.seed, args.library)))
+        return 0
+    step = step_over_raw()
+    rates = [control_rate(frame_skip) for frame_skip in (40, 20, 10)]
+    print(format_tables(step, rates))
+    load = os.getloadavg()
+    print(f"\nload average during the run: {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}")
+    print(f"cores: {os.cpu_count()}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main(sys.argv[1:]))
