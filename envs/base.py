@@ -106,6 +106,8 @@ class PrimitiveEnv(gym.Env[NDArray[np.float64], np.int64]):
     scene_state_attributes: ClassVar[tuple[str, ...]] = ()
     #: Point (m, world) that the free ``camera="closeup"`` of ``render`` looks at.
     closeup_lookat: ClassVar[tuple[float, float, float]] = (0.5, 0.0, 0.2)
+    #: Its distance (m), azimuth and elevation (degrees).
+    closeup_view: ClassVar[tuple[float, float, float]] = (1.5, 120.0, -30.0)
     #: MjModel arrays a scene changes while it runs (the toolbox takes items out of play).
     mutable_model_fields: ClassVar[tuple[str, ...]] = (
         "geom_contype",
@@ -276,7 +278,7 @@ class PrimitiveEnv(gym.Env[NDArray[np.float64], np.int64]):
         if camera == "closeup":
             camera = mujoco.MjvCamera()
             camera.lookat[:] = self.closeup_lookat
-            camera.distance, camera.azimuth, camera.elevation = 1.5, 120.0, -30.0
+            camera.distance, camera.azimuth, camera.elevation = self.closeup_view
         self._renderer.update_scene(self.data, camera=camera)
         return self._renderer.render()
 

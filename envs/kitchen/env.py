@@ -140,8 +140,8 @@ class KitchenPrimitivesEnv(PrimitiveEnv):
     for in every episode, else ``n_tasks`` drawn per reset; ``render_mode`` ``None`` or
     ``"rgb_array"``; ``library_path`` another primitive library (default: the shipped
     ``envs/kitchen/data/kitchen_library.npz``, loaded once per process); ``camera`` a camera of
-    the kitchen model (``"left_cap"``, ``"right_cap"``) or ``"closeup"`` (a free camera on the
-    kitchen). ``info`` of ``step`` holds ``primitive``, ``feasible``, ``physics_steps``,
+    the kitchen model (``"left_cap"``, ``"right_cap"``) or ``"closeup"`` (the kitchen's own
+    default view). ``info`` of ``step`` holds ``primitive``, ``feasible``, ``physics_steps``,
     ``reward_terms``, ``is_success``, ``reason``, ``action_mask``, ``tasks`` (asked),
     ``tasks_to_complete`` (asked, not yet completed), ``step_task_completions`` (completed
     during this primitive) and ``episode_task_completions`` (the kitchen's list).
@@ -149,7 +149,9 @@ class KitchenPrimitivesEnv(PrimitiveEnv):
 
     task = "kitchen"
     primitive_order = KITCHEN_PRIMITIVES
-    closeup_lookat = (-0.3, 0.5, 2.0)
+    # The kitchen's own default camera (gymnasium-robotics' franka_env.DEFAULT_CAMERA_CONFIG).
+    closeup_lookat = (-0.2, 0.5, 2.0)
+    closeup_view = (2.2, 70.0, -35.0)
     mutable_model_fields = ()
     task_state_attributes = ("tasks", "_completed_before", "_outcome", "_episode_tasks")
     scene_state_attributes = ("kitchen_state",)

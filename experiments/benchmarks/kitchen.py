@@ -12,9 +12,11 @@ In one run:
   noise, joint lookups, ``mj_rnePostConstraint``, reward) and the feasibility mask, is overhead.
   The replay must end where the step ended (checked), so both sides did the same physics.
 * **control rate**: the same tracking reference (every joint 0.3 rad out and back in 4 s)
-  followed with the robot's ``frame_skip`` at 40 (the kitchen's own), 20 and 10 physics steps
-  per control update: the tracking error, and the time of ``KitchenEnv.step`` over its raw
-  physics at that rate.
+  followed with the robot's ``frame_skip`` at 10, 20, 40 (the kitchen's own) and 80 physics
+  steps per control update: the tracking error, and the time of ``KitchenEnv.step`` alone and
+  with the controller over the raw physics at that rate.
+
+Each time is the minimum over 3 identical runs (per primitive, per control update).
 
 Wall clock with ``time.perf_counter``; the load average is printed beside the tables, since other
 processes share the cores. Run: ``python -m experiments.benchmarks.kitchen`` or
@@ -48,21 +50,26 @@ from envs.kitchen.recording import record_demonstrations
 from envs.kitchen.scene import KitchenScene
 
 ENV_ID = "MPGrammar/KitchenPrimitives-v0"
+_clock = time.process_time
 _STATE = mujoco.mjtState.mjSTATE_INTEGRATION
 
 
-def _record_targets(kitchen: Any) -> list[np.ndarray]:
-    """A list that every later ``kitchen.step`` appends the actuators' targets to."""
-    targets: list[np.ndarray] = []
-    step = kitchen.step
+class _Recorder:
+    """Wraps ``kitchen.step``: the actuators' targets after each step, the CPU time inside it."""
 
-    def recording_step(action: np.ndarray) -> Any:
-        result = step(action)
-        targets.append(kitchen.data.ctrl.copy())
+    def __init__(self, kitchen: Any) -> None:
+        self.targets: list[np.ndarray] = []
+        self.kitchen_s = 0.0
+        self._step = kitchen.step
+        self._data = kitchen.data
+        kitchen.step = self
+
+    def __call__(self, action: np.ndarray) -> Any:
+        start = _clock()
+        result = self._step(action)
+        self.kitchen_s += _clock() - start
+        self.targets.append(self._data.ctrl.copy())
         return result
-
-    kitchen.step = recording_step
-    return targets
 
 
 def _replay(
@@ -77,9 +84,9 @@ def _replay(
     seconds = 0.0
     for row in targets:
         scratch.ctrl[:] = row
-        start = time.perf_counter()
+        start = _clock()
         mujoco.mj_step(model, scratch, nstep=frame_skip)
-        seconds += time.perf_counter() - start
+        seconds += _clock() - start
     return seconds
 
 
@@ -88,6 +95,7 @@ class StepRow:
     primitives: int
     kitchen_steps: int
     step_s: float
+    kitchen_s: float
     raw_s: float
     first_ratio: float
     successes: int
@@ -110,15 +118,18 @@ def step_over_raw(episodes: int = 4, seed: int = 0, repeats: int = 3) -> StepRow
     model, data = env.model, env.data
     scratch = mujoco.MjData(model)
     state = np.empty(mujoco.mj_stateSize(model, _STATE))
-    targets = _record_targets(scene.kitchen)
+    recorder = _Recorder(scene.kitchen)
+    targets = recorder.targets
     frame_skip = scene.physics_steps_per_update
     step_times: list[list[float]] = []
+    kitchen_times: list[list[float]] = []
     raw_times: list[list[float]] = []
     ends: list[list[bytes]] = []
     kitchen_steps = successes = 0
     for _ in range(repeats):
         rng = np.random.default_rng(seed)
         step_times.append([])
+        kitchen_times.append([])
         raw_times.append([])
         ends.append([])
         kitchen_steps = successes = 0
@@ -129,9 +140,11 @@ def step_over_raw(episodes: int = 4, seed: int = 0, repeats: int = 3) -> StepRow
             for name in task_sequence(order):
                 mujoco.mj_getState(model, data, state, _STATE)
                 targets.clear()
-                start = time.perf_counter()
+                recorder.kitchen_s = 0.0
+                start = _clock()
                 _, _, _, _, info = env.step(env.primitive_names.index(name))
-                step_times[-1].append(time.perf_counter() - start)
+                step_times[-1].append(_clock() - start)
+                kitchen_times[-1].append(recorder.kitchen_s)
                 kitchen_steps += len(targets)
                 raw_times[-1].append(_replay(model, scratch, state, targets, frame_skip))
                 if not np.array_equal(scratch.qpos, data.qpos):
@@ -143,8 +156,16 @@ def step_over_raw(episodes: int = 4, seed: int = 0, repeats: int = 3) -> StepRow
         raise RuntimeError("the repeats did different physics")
     steps, raws = np.min(step_times, axis=0), np.min(raw_times, axis=0)
     first = sum(step_times[0]) / sum(raw_times[0])
+    kitchen = float(np.min(kitchen_times, axis=0).sum())
     return StepRow(
-        len(steps), kitchen_steps, float(steps.sum()), float(raws.sum()), first, successes, episodes
+        len(steps),
+        kitchen_steps,
+        float(steps.sum()),
+        kitchen,
+        float(raws.sum()),
+        first,
+        successes,
+        episodes,
     )
 
 
@@ -153,6 +174,7 @@ class RateRow:
     frame_skip: int
     control_dt: float
     tracking_error_rad: float
+    kitchen_over_raw: float
     step_over_raw: float
 
 
@@ -169,9 +191,11 @@ def control_rate(frame_skip: int, repeats: int = 3) -> RateRow:
     model, data = scene.model, scene.data
     scratch = mujoco.MjData(model)
     state = np.empty(mujoco.mj_stateSize(model, _STATE))
-    targets = _record_targets(scene.kitchen)
+    recorder = _Recorder(scene.kitchen)
+    targets = recorder.targets
     n = max(2, round(2.0 / scene.control_dt))
     step_times, raw_times = np.empty((repeats, 2 * n)), np.empty((repeats, 2 * n))
+    kitchen_times = np.empty((repeats, 2 * n))
     error = 0.0
     for repeat in range(repeats):
         scene.reset(np.random.default_rng(0))
@@ -186,31 +210,39 @@ def control_rate(frame_skip: int, repeats: int = 3) -> RateRow:
         for i in range(len(path)):
             mujoco.mj_getState(model, data, state, _STATE)
             targets.clear()
-            begin = time.perf_counter()
+            recorder.kitchen_s = 0.0
+            begin = _clock()
             scene.track(reference[i : i + 2], states[i : i + 1])
-            step_times[repeat, i] = time.perf_counter() - begin
+            step_times[repeat, i] = _clock() - begin
+            kitchen_times[repeat, i] = recorder.kitchen_s
             raw_times[repeat, i] = _replay(model, scratch, state, targets, frame_skip)
         error = max(error, float(np.abs(states[:, :7] - path).max()))
-    ratio = float(step_times.min(axis=0).sum() / raw_times.min(axis=0).sum())
-    return RateRow(frame_skip, scene.control_dt, error, ratio)
+    raw = raw_times.min(axis=0).sum()
+    ratio = float(step_times.min(axis=0).sum() / raw)
+    return RateRow(
+        frame_skip, scene.control_dt, error, float(kitchen_times.min(axis=0).sum() / raw), ratio
+    )
 
 
 def format_tables(step: StepRow, rates: list[RateRow]) -> str:
     lines = [
-        "| episodes (4 subtasks) | successes | primitives | kitchen steps | primitive steps/s "
-        "| primitive step / raw physics (min of 3) | same, first run |",
-        "|---|---|---|---|---|---|---|",
+        "| episodes (4 subtasks) | successes | primitives | kitchen steps | primitives per CPU s "
+        "| primitive step / raw physics | its KitchenEnv.step calls / raw physics "
+        "| step / raw, first of the 3 runs |",
+        "|---|---|---|---|---|---|---|---|",
         f"| {step.episodes} | {step.successes} | {step.primitives} | {step.kitchen_steps} | "
-        f"{step.primitives / step.step_s:.2f} | {step.ratio:.3f} | {step.first_ratio:.3f} |",
+        f"{step.primitives / step.step_s:.2f} | {step.ratio:.3f} | "
+        f"{step.kitchen_s / step.raw_s:.3f} | {step.first_ratio:.3f} |",
         "",
-        "| frame_skip | control period | max tracking error | controller + KitchenEnv.step / "
-        "raw physics (min of 3) |",
-        "|---|---|---|---|",
+        "| frame_skip | control period | max tracking error | KitchenEnv.step / raw physics "
+        "| controller + KitchenEnv.step / raw physics |",
+        "|---|---|---|---|---|",
     ]
     for row in rates:
         lines.append(
             f"| {row.frame_skip} | {1000 * row.control_dt:.0f} ms | "
-            f"{1000 * row.tracking_error_rad:.1f} mrad | {row.step_over_raw:.3f} |"
+            f"{1000 * row.tracking_error_rad:.1f} mrad | {row.kitchen_over_raw:.3f} | "
+            f"{row.step_over_raw:.3f} |"
         )
     return "\n".join(lines)
 
@@ -283,7 +315,7 @@ def main(argv: list[str] | None = None) -> int:
         print(format_rates(*success_rates(args.demos, args.seed, args.library)))
         return 0
     step = step_over_raw()
-    rates = [control_rate(frame_skip) for frame_skip in (40, 20, 10)]
+    rates = [control_rate(frame_skip) for frame_skip in (10, 20, 40, 80)]
     print(format_tables(step, rates))
     load = os.getloadavg()
     print(f"\nload average during the run: {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}")

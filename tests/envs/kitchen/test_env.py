@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import functools
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -85,3 +87,27 @@ def test_the_open_hinge_door_blocks_the_slide_door(env: gym.Env) -> None:
     assert "hinge cabinet" in info["episode_task_completions"]
     assert terminated and not info["is_success"] and info["reason"] == "blocked"
     assert info["action_mask"].sum() == 0  # home, open, the only subtask left blocked
+
+
+# A partial of gym.make pickles by reference, and "envs:" makes a spawned worker import envs.
+_make_kitchen = functools.partial(gym.make, "envs:" + ENV_ID, tasks=["light switch"])
+
+
+@pytest.mark.slow
+def test_async_vector_env_matches_one_process() -> None:
+    sequence = ("reach_light", "close")
+    single = _make_kitchen().unwrapped
+    expected = []
+    for seed in (3, 4):
+        trajectory = [single.reset(seed=seed)[0]]
+        trajectory += [single.step(single.primitive_names.index(n))[0] for n in sequence]
+        expected.append(np.stack(trajectory))
+    vec = gym.vector.AsyncVectorEnv([_make_kitchen, _make_kitchen])
+    try:
+        got = [vec.reset(seed=[3, 4])[0]]
+        for name in sequence:
+            action = single.primitive_names.index(name)
+            got.append(vec.step(np.array([action, action]))[0])
+    finally:
+        vec.close()
+    np.testing.assert_array_equal(np.stack(got), np.stack(expected, axis=1))
