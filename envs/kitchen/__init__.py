@@ -1,0 +1,12 @@
+"""The kitchen task: gymnasium-robotics' ``FrankaKitchen-v1`` sequenced by movement primitives.
+
+- ``scene.py``: the wrapped kitchen and the tracking controller that drives its joint-velocity
+  actions;
+- ``logic.py``: subtasks, primitive names, feasibility, outcomes, the valid sequences;
+- ``demonstration.py``: the scripted IK demonstrator of every primitive;
+- ``recording.py``: recorded demonstrations and the learned library (``mpgrammar demos kitchen``);
+- ``env.py``: ``MPGrammar/KitchenPrimitives-v0``;
+- ``data/``: the shipped primitive library.
+
+Importing this package loads nothing heavy; ``gym.make`` of the env loads MuJoCo and the kitchen.
+"""

@@ -26,7 +26,7 @@ from envs.kitchen.scene import N_ARM, KitchenScene
 from envs.tasks import Outcome
 
 DATA_DIR = Path(__file__).parent / "data"
-LIBRARY_PATH = DATA_DIR / "kitchen_library.npz"
+LIBRARY_PATH = DATA_DIR / "library.npz"
 #: Bounds of the kitchen's object joints in the observation (hinges in rad, slides in m, the
 #: kettle's position in m and its quaternion).
 OBJECT_BOUND = 5.0
@@ -139,7 +139,7 @@ class KitchenPrimitivesEnv(PrimitiveEnv):
     ``tasks`` a list of subtask names (kitchen spelling, e.g. ``["microwave", "kettle"]``) asked
     for in every episode, else ``n_tasks`` drawn per reset; ``render_mode`` ``None`` or
     ``"rgb_array"``; ``library_path`` another primitive library (default: the shipped
-    ``envs/kitchen/data/kitchen_library.npz``, loaded once per process); ``camera`` a camera of
+    ``envs/kitchen/data/library.npz``, loaded once per process); ``camera`` a camera of
     the kitchen model (``"left_cap"``, ``"right_cap"``) or ``"closeup"`` (the kitchen's own
     default view). ``info`` of ``step`` holds ``primitive``, ``feasible``, ``physics_steps``,
     ``reward_terms``, ``is_success``, ``reason``, ``action_mask``, ``tasks`` (asked),
@@ -218,6 +218,7 @@ class KitchenPrimitivesEnv(PrimitiveEnv):
         self.tasks: tuple[str, ...] = self._fixed_tasks or SUBTASKS[: self.n_tasks]
         self._episode_tasks: tuple[str, ...] | None = None
         self._completed_before: tuple[str, ...] = ()
+        self._step_completions: tuple[str, ...] = ()
         self._outcome = Outcome()
 
     def reset(

@@ -27,6 +27,10 @@ often each subtask is completed (Wilson 95% intervals): by the scripted demonstr
 recorded demonstrations (random 4-subtask sets and valid orders from seed ``S``; failed
 attempts kept), and by the learned library (the shipped one, or ``--library``) replaying each
 of those sequences through the env from a reset (seed ``S + i`` for sequence ``i``).
+
+``python -m experiments.benchmarks.kitchen pipeline --episodes N --seed S`` runs the pipeline's
+last steps: a grammar induced from three demonstrated orders (:data:`PIPELINE_ORDERS`, together
+showing every subtask), executed as the masked PCFG policy on ``N`` random 4-subtask sets.
 """
 
 from __future__ import annotations
@@ -44,10 +48,15 @@ import numpy as np
 
 import envs  # noqa: F401 - registers the MPGrammar IDs
 from agents.evaluation import wilson_interval
+from agents.induction import paper_settings
+from agents.pcfg_policy import PCFGPolicy
 from envs.demonstrator import minimum_jerk
-from envs.kitchen.logic import SUBTASKS, random_order, task_sequence
+from envs.kitchen.logic import SUBTASKS, random_order, task_sequence, valid_sequences
 from envs.kitchen.recording import record_demonstrations
 from envs.kitchen.scene import KitchenScene
+from grammar.earley import EarleyParser
+from grammar.induction import induce
+from grammar.model import Grammar
 
 ENV_ID = "MPGrammar/KitchenPrimitives-v0"
 _clock = time.process_time
@@ -106,7 +115,7 @@ class StepRow:
         return self.step_s / self.raw_s
 
 
-def step_over_raw(episodes: int = 4, seed: int = 0, repeats: int = 3) -> StepRow:
+def step_over_raw(episodes: int = 4, seed: int = 0, repeats: int = 3, n_tasks: int = 4) -> StepRow:
     """Time ``episodes`` demonstrated episodes step by step against their raw physics.
 
     The same episodes run ``repeats`` times (they are deterministic: checked); each primitive's
@@ -134,7 +143,7 @@ def step_over_raw(episodes: int = 4, seed: int = 0, repeats: int = 3) -> StepRow
         ends.append([])
         kitchen_steps = successes = 0
         for episode in range(episodes):
-            order = random_order(rng, 4)
+            order = random_order(rng, n_tasks)
             env.reset(seed=seed + episode, options={"tasks": list(order)})
             info: dict[str, Any] = {}
             for name in task_sequence(order):
@@ -303,6 +312,112 @@ def format_rates(scripted: Rates, replayed: Rates) -> str:
     return "\n".join(lines)
 
 
+#: Three demonstrated orders that together show every subtask (the pipeline's demonstrations).
+PIPELINE_ORDERS: tuple[tuple[str, ...], ...] = (
+    ("microwave", "kettle", "light switch", "slide cabinet"),
+    ("top burner", "bottom burner", "hinge cabinet", "microwave"),
+    ("slide cabinet", "light switch", "kettle", "bottom burner"),
+)
+
+
+@dataclass(frozen=True)
+class PipelineResult:
+    grammar: Grammar
+    accepted: int
+    language: int
+    successes: int
+    episodes: int
+    new_sets: int
+    new_set_successes: int
+    mean_return: float
+    endings: dict[str, int]
+
+
+def pipeline(
+    episodes: int, seed: int, iterations: int = 400, per_subtask: bool = False
+) -> PipelineResult:
+    """Induce a grammar from :data:`PIPELINE_ORDERS` and run it as the masked PCFG policy.
+
+    The induction has the paper's toolbox settings (``agents.induction.paper_settings``), merges
+    restricted by the shipped library's ``can_follow``; episode ``i`` resets with seed
+    ``seed + i`` (a random 4-subtask set). With ``per_subtask``, each demonstration is cut where
+    the hand is back home, so the grammar learns subtasks rather than whole episodes (the policy
+    begins a new sentence when one ends).
+    """
+    env = gym.make(ENV_ID).unwrapped
+    follow = env.library.follow_relation()
+    if per_subtask:
+        demos = [task_sequence((subtask,)) for order in PIPELINE_ORDERS for subtask in order]
+    else:
+        demos = [task_sequence(order) for order in PIPELINE_ORDERS]
+    settings = paper_settings("toolbox", seed, iterations, can_follow=follow)
+    grammar = induce(demos, settings).grammar
+    parser = EarleyParser(grammar)
+    language = valid_sequences(4)
+    terminals = set(grammar.terminals)
+
+    def accepts(sequence: tuple[str, ...]) -> bool:
+        if not set(sequence) <= terminals:
+            return False
+        if per_subtask:  # a sequence of sentences, one per subtask
+            blocks = [sequence[i : i + 5] for i in range(0, len(sequence), 5)]
+            return all(parser.parse(block).parse_count > 0 for block in blocks)
+        return parser.parse(sequence).parse_count > 0
+
+    accepted = sum(accepts(sequence) for sequence in language)
+    policy = PCFGPolicy(grammar, env.primitive_names, rng=np.random.default_rng(seed))
+    demonstrated_sets = {frozenset(order) for order in PIPELINE_ORDERS}
+    successes = new_sets = new_set_successes = 0
+    returns = []
+    endings: dict[str, int] = {}
+    for episode in range(episodes):
+        obs, info = env.reset(seed=seed + episode)
+        new = frozenset(info["tasks"]) not in demonstrated_sets
+        state, start, done, total = None, True, False, 0.0
+        while not done:
+            action, state = policy.predict(
+                obs, state, np.array([start]), action_masks=env.action_masks()
+            )
+            start = False
+            obs, reward, terminated, truncated, info = env.step(int(action))
+            total += reward
+            done = terminated or truncated
+        returns.append(total)
+        ending = info["reason"] or ("truncated" if truncated else "")
+        endings[ending] = endings.get(ending, 0) + 1
+        successes += bool(info["is_success"])
+        new_sets += new
+        new_set_successes += new and bool(info["is_success"])
+    env.close()
+    return PipelineResult(
+        grammar,
+        int(accepted),
+        len(language),
+        successes,
+        episodes,
+        new_sets,
+        new_set_successes,
+        float(np.mean(returns)),
+        endings,
+    )
+
+
+def format_pipeline(result: PipelineResult) -> str:
+    low, high = wilson_interval(result.successes, result.episodes)
+    return "\n".join(
+        [
+            str(result.grammar),
+            "",
+            f"the grammar accepts {result.accepted} of the {result.language} valid sequences",
+            f"masked PCFG policy: {result.successes}/{result.episodes} episodes succeed "
+            f"[{low:.2f}, {high:.2f}], mean return {result.mean_return:.2f} of 4 subtasks; "
+            f"{result.new_sets} episodes asked a set never demonstrated, "
+            f"{result.new_set_successes} of them succeeded; episodes ended by "
+            + ", ".join(f"{reason}: {n}" for reason, n in sorted(result.endings.items())),
+        ]
+    )
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m experiments.benchmarks.kitchen")
     sub = parser.add_subparsers(dest="what")
@@ -310,7 +425,18 @@ def main(argv: list[str] | None = None) -> int:
     success.add_argument("--demos", type=int, default=50)
     success.add_argument("--seed", type=int, default=1)
     success.add_argument("--library", default=None, help="library file (default: shipped)")
+    pipe = sub.add_parser("pipeline", help="grammar from 3 orders, PCFG policy on random sets")
+    pipe.add_argument("--episodes", type=int, default=30)
+    pipe.add_argument("--seed", type=int, default=0)
+    pipe.add_argument("--iterations", type=int, default=400)
+    pipe.add_argument(
+        "--per-subtask", action="store_true", help="cut the demonstrations where the hand is home"
+    )
     args = parser.parse_args(argv)
+    if args.what == "pipeline":
+        result = pipeline(args.episodes, args.seed, args.iterations, args.per_subtask)
+        print(format_pipeline(result))
+        return 0
     if args.what == "success":
         print(format_rates(*success_rates(args.demos, args.seed, args.library)))
         return 0

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import pytest
+
 from experiments.benchmarks import induction, parser
 from grammar.demos import read_demos
 from grammar.text import read_grammar
@@ -63,3 +65,17 @@ def test_env_benchmark_vector_envs_do_the_same_physics() -> None:
         "X-v0", 8, 50.0, 350.0, 1.07, dict(zip(labels, (1.1, 1.8, 1.9), strict=True))
     )
     assert "| 1.10x | 1.80x | 1.90x |" in env_bench.format_table([row])
+
+
+@pytest.mark.slow
+def test_kitchen_benchmark_replays_the_same_physics() -> None:
+    """One episode, one repeat: the replay ends where the step ended (else it raises)."""
+    from experiments.benchmarks import kitchen
+
+    row = kitchen.step_over_raw(episodes=1, repeats=1, n_tasks=1)
+    assert row.successes == 1 and row.primitives == 5 and row.kitchen_steps > 5
+    assert row.step_s > row.kitchen_s > 0 and row.raw_s > 0
+    rate = kitchen.control_rate(40, repeats=1)
+    assert rate.tracking_error_rad < 0.01
+    table = kitchen.format_tables(row, [rate])
+    assert table.count("\n| 40 | 80 ms |") == 1
