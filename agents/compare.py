@@ -34,7 +34,7 @@ from agents.registry import (
     get_agent_kind,
 )
 from agents.report import write_report
-from envs.registry import ComparisonBudget, TaskSpec, get_task, make_env, task_names
+from envs.registry import ComparisonBudget, TaskSpec, get_task, make_env, tasks
 from grammar.files import write_text_file
 
 
@@ -142,6 +142,11 @@ def run_job(job: Job) -> dict[str, Any]:
         "curve": list(built.curve),
         **{f"eval_{key}": value for key, value in result.to_dict().items()},
     }
+
+
+def compared_tasks() -> tuple[str, ...]:
+    """The tasks ``compare`` runs by default: those with comparison budgets (``TaskSpec``)."""
+    return tuple(name for name, spec in tasks().items() if spec.comparison)
 
 
 def induce_for_task(
@@ -326,7 +331,7 @@ def compare(
     if task_specs is not None:
         specs = list(task_specs)
     else:
-        specs = [get_task(t) for t in (task_names() if tasks is None else tasks)]
+        specs = [get_task(t) for t in (compared_tasks() if tasks is None else tasks)]
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     seed_list = list(range(seeds if seeds is not None else spec.seeds))

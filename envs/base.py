@@ -109,6 +109,8 @@ class PrimitiveEnv(gym.Env[NDArray[np.float64], np.int64]):
     scene_state_attributes: ClassVar[tuple[str, ...]] = ()
     #: Point (m, world) that the free ``camera="closeup"`` of ``render`` looks at.
     closeup_lookat: ClassVar[tuple[float, float, float]] = (0.5, 0.0, 0.2)
+    #: Its distance (m), azimuth and elevation (degrees).
+    closeup_view: ClassVar[tuple[float, float, float]] = (1.5, 120.0, -30.0)
     #: MjModel arrays a scene changes while it runs (the toolbox takes items out of play).
     mutable_model_fields: ClassVar[tuple[str, ...]] = (
         "geom_contype",
@@ -156,10 +158,7 @@ class PrimitiveEnv(gym.Env[NDArray[np.float64], np.int64]):
         self._primitives = [self.library[name] for name in self.primitive_names]
         self.scene = self._make_scene()
         self.model, self.data = self.scene.model, self.scene.data
-        home = mujoco.MjData(self.model)
-        mujoco.mj_resetDataKeyframe(self.model, home, self.model.key("home").id)
-        mujoco.mj_kinematics(self.model, home)
-        self._home_hand = home.site_xpos[self.scene.hand_site].copy()
+        self._home_hand = self._home_hand_position()
         self.layout = self._observation_layout()
         self.action_space = gym.spaces.Discrete(len(self.primitive_names))
         self.observation_space = self.layout.space()
@@ -184,6 +183,13 @@ class PrimitiveEnv(gym.Env[NDArray[np.float64], np.int64]):
 
     def _observation_layout(self) -> ObservationLayout:
         raise NotImplementedError
+
+    def _home_hand_position(self) -> NDArray[np.float64]:
+        """(3,) world position of the hand site at home (default: the ``home`` keyframe)."""
+        home = mujoco.MjData(self.model)
+        mujoco.mj_resetDataKeyframe(self.model, home, self.model.key("home").id)
+        mujoco.mj_kinematics(self.model, home)
+        return home.site_xpos[self.scene.hand_site].copy()
 
     def _init_task(self) -> None:
         """Look up the task's model addresses once, at construction."""
@@ -296,7 +302,7 @@ class PrimitiveEnv(gym.Env[NDArray[np.float64], np.int64]):
         if camera == "closeup":
             camera = mujoco.MjvCamera()
             camera.lookat[:] = self.closeup_lookat
-            camera.distance, camera.azimuth, camera.elevation = 1.5, 120.0, -30.0
+            camera.distance, camera.azimuth, camera.elevation = self.closeup_view
         self._renderer.update_scene(self.data, camera=camera)
         return self._renderer.render()
 

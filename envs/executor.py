@@ -138,7 +138,19 @@ def _targets_from_start(
     start: NDArray[np.float64],
     context: ArrayLike | None = None,
 ) -> NDArray[np.float64]:
+    return conditioned_targets(primitive, start, scene.control_dt, context)
+
+
+def conditioned_targets(
+    primitive: Primitive,
+    start: NDArray[np.float64],
+    control_dt: float,
+    context: ArrayLike | None = None,
+) -> NDArray[np.float64]:
     """(n_updates, n_dofs) mean positions of the ProMP conditioned on ``start`` and its end.
+
+    One sample per control update of ``control_dt`` seconds over the ProMP's duration, the
+    start itself (phase 0) excluded.
 
     Phase 0 is conditioned on ``start`` exactly, phase 1 on the primitive's demonstrated end
     state distribution (its mean, with its covariance as the observation noise): from a start
@@ -155,7 +167,7 @@ def _targets_from_start(
         .condition_on_start(start)
         .condition(1.0, end.mean[dofs], end.cov[dofs, dofs])
     )
-    n_steps = max(2, round(promp.duration_s / scene.control_dt) + 1)
+    n_steps = max(2, round(promp.duration_s / control_dt) + 1)
     return promp.trajectory(n_steps)[1:]
 
 

@@ -281,8 +281,20 @@ def record_and_learn(
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)  # before recording: a bad --out fails at once
     demos = record_demonstrations(task, n_demos, seed, progress)
-    demos_path = out / f"{task}.demos"
     comment = f"{n_demos} scripted {task} demonstrations in MuJoCo (seed {seed})"
+    return save_and_learn(task, demos, comment, out)
+
+
+def save_and_learn(task: str, demos: list[Demonstration], comment: str, out: Path) -> DemosOutput:
+    """Write the files of :func:`record_and_learn` for recorded ``demos`` into ``out``.
+
+    Args:
+        task: the task's name, the files' prefix.
+        demos: the recorded demonstrations.
+        comment: the DEMOS file's comment line (without the ``# ``).
+        out: an existing directory.
+    """
+    demos_path = out / f"{task}.demos"
     write_demos(demos_path, (d.labels for d in demos), comment)
     trajectories_path = out / f"{task}_trajectories.npz"
     save_trajectories(trajectories_path, task, demos)

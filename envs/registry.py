@@ -22,7 +22,7 @@ from typing import Any
 
 from envs.errors import EnvError
 
-TASK_PACKAGES: list[str] = ["envs.tictactoe", "envs.toolbox"]
+TASK_PACKAGES: list[str] = ["envs.tictactoe", "envs.toolbox", "envs.kitchen"]
 """The task folders, one line each."""
 
 NAMESPACE = "MPGrammar"
@@ -60,6 +60,9 @@ class TaskSpec:
         language_entry_point: ``module:function`` of ``() -> tuple of sequences``: every
             primitive sequence that succeeds from at least one situation the task can reset to
             (the task's rule, without wasted primitives); ``""``: the ``demonstrations``.
+        recorder: ``module:function`` with the signature of ``envs.recording.record_and_learn``
+            (``task, n_demos, seed, out_dir, progress -> DemosOutput``), for a task recorded by
+            its own demonstrator (``""``: ``envs.recording.record_and_learn``).
         n_demos: the default number of demonstrations (the paper's count where it has one).
         comparison: ``compare``'s budget per budget name (``ci``, ``full``).
         env_kwargs: default keyword arguments of ``gym.make``.
@@ -73,6 +76,7 @@ class TaskSpec:
     demonstrations: tuple[tuple[str, ...], ...] = ()
     demonstration_chooser: str = ""
     language_entry_point: str = ""
+    recorder: str = ""
     n_demos: int = 1
     comparison: Mapping[str, ComparisonBudget] = field(default_factory=dict)
     env_kwargs: Mapping[str, Any] = field(default_factory=dict)
@@ -102,6 +106,17 @@ class TaskSpec:
         if self.demonstration_chooser or not self.demonstrations:
             raise EnvError(f"task {self.name!r} chooses its demonstrations per situation")
         return [self.demonstrations[i % len(self.demonstrations)] for i in range(n_demos)]
+
+    @property
+    def recordable(self) -> bool:
+        """``mpgrammar demos`` can record it (it has a scene of ours or its own recorder)."""
+        return bool(self.scene_entry_point or self.recorder)
+
+    def record_and_learn(self, *args: Any, **kwargs: Any) -> Any:
+        """Record demonstrations and learn the library: the task's ``recorder``, else
+        ``envs.recording.record_and_learn`` (same arguments after the task's name)."""
+        recorder = load_entry_point(self.recorder or "envs.recording:record_and_learn")
+        return recorder(self.name, *args, **kwargs)
 
     def budget(self, name: str) -> ComparisonBudget:
         """``compare``'s budget of this task at budget ``name``.

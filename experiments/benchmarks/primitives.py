@@ -121,7 +121,9 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=3)
     args = parser.parse_args([] if argv is None else argv)
-    names = [name for name, spec in tasks().items() if spec.scene_entry_point]
+    names = [
+        name for name, spec in tasks().items() if spec.scene_entry_point and spec.demonstrations
+    ]
     rows = {task: measure(task, args.repeats) for task in names}
     print(format_table(rows))
     return 0

@@ -54,7 +54,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
     )
     evaluate.set_defaults(handler=evaluate_command)
 
-    from agents.compare import BUDGETS
+    from agents.compare import BUDGETS, compared_tasks
     from envs.registry import task_names
 
     compare = subparsers.add_parser(
@@ -68,7 +68,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
         "--workers", type=positive_int, help="local processes (default: CPU count)"
     )
     compare.add_argument(
-        "--tasks", nargs="+", default=list(task_names()), help=f"of {', '.join(task_names())}"
+        "--tasks", nargs="+", default=list(compared_tasks()), help=f"of {', '.join(task_names())}"
     )
     compare.add_argument(
         "--agents", nargs="+", default=list(agent_names()), help=f"of {', '.join(agent_names())}"

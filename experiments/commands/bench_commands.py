@@ -28,6 +28,12 @@ def _induction() -> int:
     return max(induction.main(), induction_memory.main())
 
 
+def _kitchen() -> int:
+    from experiments.benchmarks.kitchen import main
+
+    return main([])
+
+
 def _primitives() -> int:
     from experiments.benchmarks import object_offset, primitives
 
@@ -48,6 +54,7 @@ BENCHMARKS: dict[str, Callable[[], int]] = {
     "primitives": _primitives,
     "induction": _induction,
     "ppo": _ppo,
+    "kitchen": _kitchen,
 }
 
 

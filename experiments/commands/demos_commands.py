@@ -12,7 +12,7 @@ from experiments.cli_checks import positive_int, seed
 def register(subparsers: argparse._SubParsersAction) -> None:
     from envs.registry import tasks
 
-    recordable = {name: spec for name, spec in tasks().items() if spec.scene_entry_point}
+    recordable = {name: spec for name, spec in tasks().items() if spec.recordable}
     parser = subparsers.add_parser(
         "demos",
         help="record task demonstrations in physics and learn the primitive library",
@@ -48,7 +48,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from envs.recording import record_and_learn
     from envs.registry import get_task
 
     n_demos = get_task(args.task).n_demos if args.n is None else args.n
@@ -58,7 +57,7 @@ def run(args: argparse.Namespace) -> int:
         elapsed = time.perf_counter() - start
         print(f"[{done}/{total}] {elapsed:6.1f} s  {' '.join(sequence)[:70]}", file=sys.stderr)
 
-    output = record_and_learn(args.task, n_demos, args.seed, args.out, progress)
+    output = get_task(args.task).record_and_learn(n_demos, args.seed, args.out, progress)
     print(f"demonstrations: {output.demos_path}")
     print(f"trajectories:   {output.trajectories_path}")
     print(f"library:        {output.library_path} ({', '.join(output.library.names)})")

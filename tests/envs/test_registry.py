@@ -14,14 +14,20 @@ import numpy as np
 import pytest
 
 import envs  # noqa: F401 - registers the MPGrammar IDs
+from envs.kitchen.logic import KITCHEN_PRIMITIVES
 from envs.tictactoe.logic import PRIMITIVES as TICTACTOE_PRIMITIVES
 from envs.toolbox.logic import PRIMITIVES as TOOLBOX_PRIMITIVES
 
 ENV_IDS = sorted(env_id for env_id in gym.registry if env_id.startswith("MPGrammar/"))
-MAX_PRIMITIVES = {"MPGrammar/TicTacToeTurn-v0": 10, "MPGrammar/ToolboxAssembly-v0": 60}
+MAX_PRIMITIVES = {
+    "MPGrammar/TicTacToeTurn-v0": 10,
+    "MPGrammar/ToolboxAssembly-v0": 60,
+    "MPGrammar/KitchenPrimitives-v0": 24,
+}
 PRIMITIVES = {
     "MPGrammar/TicTacToeTurn-v0": TICTACTOE_PRIMITIVES,
     "MPGrammar/ToolboxAssembly-v0": TOOLBOX_PRIMITIVES,
+    "MPGrammar/KitchenPrimitives-v0": KITCHEN_PRIMITIVES,
 }
 SECTIONS = (
     "## Description",
@@ -210,7 +216,7 @@ def test_library_file_errors_name_the_file(tmp_path: Path) -> None:
 THROWAWAY_INIT = """
 from pathlib import Path
 
-from envs.registry import TaskSpec
+from envs.registry import ComparisonBudget, TaskSpec
 
 TASKS = (
     TaskSpec(
@@ -219,6 +225,7 @@ TASKS = (
         env_entry_point="mpg_throwaway.env:ThrowawayEnv",
         folder=Path(__file__).parent,
         demonstrations=(("a", "b"),),
+        comparison={"ci": ComparisonBudget(64, 64)},
     ),
 )
 """

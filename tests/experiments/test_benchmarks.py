@@ -126,3 +126,17 @@ def test_ppo_benchmark_measures_training_through_each_backend() -> None:
             "MPGrammar/TicTacToeTurn-v0", backend, n_envs, workers, 128, seed=0
         )
         assert env_steps == 128 and physics_steps > 100 * 128 and seconds > 0
+
+
+@pytest.mark.slow
+def test_kitchen_benchmark_replays_the_same_physics() -> None:
+    """One episode, one repeat: the replay ends where the step ended (else it raises)."""
+    from experiments.benchmarks import kitchen
+
+    row = kitchen.step_over_raw(episodes=1, repeats=1, n_tasks=1)
+    assert row.successes == 1 and row.primitives == 5 and row.kitchen_steps > 5
+    assert row.step_s > row.kitchen_s > 0 and row.raw_s > 0
+    rate = kitchen.control_rate(40, repeats=1)
+    assert rate.tracking_error_rad < 0.01
+    table = kitchen.format_tables(row, [rate])
+    assert table.count("\n| 40 | 80 ms |") == 1
