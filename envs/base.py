@@ -35,6 +35,9 @@ from primitives.library import PrimitiveLibrary
 #: The arm is "at home" when the point between the fingers is this close to where it is in the
 #: home keyframe (a hand pose: the redundant joints may differ).
 HOME_RADIUS_M = 0.05
+#: With ``PrimitiveEnv.closed_from_fingers``, fingers measured below this fraction of fully open
+#: are closed: an open hand settles at the full opening, a hand closed on a 4 cm stone at half.
+MEASURED_OPEN_FRACTION = 0.9
 
 
 @cache
@@ -111,6 +114,9 @@ class PrimitiveEnv(gym.Env[NDArray[np.float64], np.int64]):
     closeup_lookat: ClassVar[tuple[float, float, float]] = (0.5, 0.0, 0.2)
     #: Its distance (m), azimuth and elevation (degrees).
     closeup_view: ClassVar[tuple[float, float, float]] = (1.5, 120.0, -30.0)
+    #: Read "gripper closed" from the measured finger opening (below
+    #: ``MEASURED_OPEN_FRACTION`` of fully open) instead of from the command (the v0 tasks).
+    closed_from_fingers: ClassVar[bool] = False
     #: MjModel arrays a scene changes while it runs (the toolbox takes items out of play).
     mutable_model_fields: ClassVar[tuple[str, ...]] = (
         "geom_contype",
@@ -350,7 +356,12 @@ class PrimitiveEnv(gym.Env[NDArray[np.float64], np.int64]):
         out[lay["progress"]] = self._n_primitives / self.max_primitives
 
     def _gripper_closed(self) -> bool:
-        """The gripper's command is below half open (the last hand primitive closed it)."""
+        """The gripper is closed: with ``closed_from_fingers``, the measured finger opening is
+        below ``MEASURED_OPEN_FRACTION`` of fully open (closed on nothing, or on an object);
+        otherwise the command is below half open (the last hand primitive closed it)."""
+        if self.closed_from_fingers:
+            opening = self.data.qpos[self.scene.finger_qpos_adr].sum()
+            return bool(opening < MEASURED_OPEN_FRACTION * GRIPPER_OPEN_M)
         return bool(self.data.ctrl[7] + self.data.ctrl[8] < 0.5 * GRIPPER_OPEN_M)
 
     def _at_home(self) -> bool:

@@ -27,6 +27,7 @@ succeeded (``Scene.replay_succeeded``) and hears of displaced objects
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
+from pathlib import Path
 from typing import Any
 
 import mujoco
@@ -35,7 +36,13 @@ from numpy.typing import NDArray
 
 from envs.errors import EnvError
 from envs.executor import PrimitiveExecutor
-from envs.recording import Demonstration, fit_library, record_demonstrations
+from envs.recording import (
+    Demonstration,
+    DemosOutput,
+    fit_library,
+    record_demonstrations,
+    save_and_learn,
+)
 from envs.registry import get_task, load_entry_point, make_scene
 from envs.scenes import Scene
 from envs.supply import Supply
@@ -127,6 +134,32 @@ def record_contextual_demonstrations(
     return record_demonstrations(
         task, count, seed, progress, object_jitter_m=object_jitter_m, context=scene_context
     )
+
+
+def record_and_learn_contextual(
+    task: str,
+    n_demos: int,
+    seed: int,
+    out_dir: str | Path,
+    progress: Callable[[int, int, tuple[str, ...]], None] | None = None,
+) -> DemosOutput:
+    """``envs.recording.record_and_learn`` for a task whose own reset randomises the objects
+    (a ``-v1`` task, ``TaskSpec.recorder``): the demonstrations are recorded in the scene's own
+    randomisation with each primitive's context, and the library is contextual.
+
+    Writes the files of ``record_and_learn``; the trajectories file holds the contexts.
+
+    Raises:
+        EnvError: bad task or count, or a demonstration keeps failing in physics.
+        OSError: ``out_dir`` cannot be written.
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    demos = record_demonstrations(
+        task, n_demos, seed, progress, object_jitter_m=None, context=scene_context
+    )
+    comment = f"{n_demos} scripted {task} demonstrations in MuJoCo, with contexts (seed {seed})"
+    return save_and_learn(task, demos, comment, out, context_names(task))
 
 
 def fit_contextual_library(

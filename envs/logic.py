@@ -51,7 +51,10 @@ class HandState:
 
 
 def feasible_mask(
-    names: Sequence[str], hand: HandState, supply: Mapping[str, bool] | None = None
+    names: Sequence[str],
+    hand: HandState,
+    supply: Mapping[str, bool] | None = None,
+    targets: Mapping[str, bool] | None = None,
 ) -> NDArray[np.bool_]:
     """Which primitives are physically feasible now (MaskablePPO's ``action_masks``).
 
@@ -59,7 +62,8 @@ def feasible_mask(
 
     - ``pick_*`` / ``take_*``: the gripper is open, holds nothing, and its supply has an object
       (``supply[name]``; a missing entry counts as stocked);
-    - ``place_*`` / ``give_*``: the gripper holds an object;
+    - ``place_*`` / ``give_*``: the gripper holds an object and the target is free
+      (``targets[name]``; a missing entry counts as free);
     - ``close*``: the gripper is open and holds nothing (no close while holding);
     - ``open*``: the gripper is closed;
     - ``home``: always.
@@ -68,6 +72,7 @@ def feasible_mask(
         names: the primitive names in action order.
         hand: the hand's state.
         supply: for each ``pick_*``/``take_*`` name, whether its supply still has an object.
+        targets: for each ``place_*``/``give_*`` name, whether its target can take an object.
 
     Returns:
         (len(names),) bool mask, True where the primitive is feasible.
@@ -76,13 +81,14 @@ def feasible_mask(
         ValueError: a name none of the rules knows.
     """
     supply = supply or {}
+    targets = targets or {}
     empty_open = not hand.gripper_closed and not hand.holding
     mask = np.zeros(len(names), dtype=bool)
     for index, name in enumerate(names):
         if name.startswith(("pick_", "take_")):
             mask[index] = empty_open and supply.get(name, True)
         elif name.startswith(("place_", "give_")):
-            mask[index] = hand.holding
+            mask[index] = hand.holding and targets.get(name, True)
         elif name.startswith("close"):
             mask[index] = empty_open
         elif name.startswith("open"):

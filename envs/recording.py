@@ -117,7 +117,7 @@ def record_demonstrations(
     progress: Callable[[int, int, tuple[str, ...]], None] | None = None,
     max_attempts_per_demo: int = 5,
     *,
-    object_jitter_m: float = 0.01,
+    object_jitter_m: float | None = 0.01,
     context: ContextFunction | None = None,
 ) -> list[Demonstration]:
     """Record ``n_demos`` successful demonstrations of ``task``: cycling through its
@@ -125,7 +125,8 @@ def record_demonstrations(
     ``demonstration_chooser``, one sequence valid in each reset's situation.
 
     A demonstration that fails in physics (a slipped grasp) is discarded and redone with fresh
-    noise, as a teacher would redo it. ``object_jitter_m`` is the scene's reset jitter;
+    noise, as a teacher would redo it. ``object_jitter_m`` is the scene's reset jitter (None:
+    the scene's own default, e.g. the wider randomisation of a ``-v1`` task);
     ``context`` records each primitive's context (see :func:`record_demonstration`).
 
     Raises:
@@ -137,7 +138,8 @@ def record_demonstrations(
     if seed < 0:
         raise EnvError(f"the seed must be a non-negative integer, got {seed}")
     rng = np.random.default_rng(seed)
-    scene = make_scene(task, object_jitter_m=object_jitter_m)
+    jitter = {} if object_jitter_m is None else {"object_jitter_m": object_jitter_m}
+    scene = make_scene(task, **jitter)
     plans: list[tuple[str, ...] | SequenceChooser]
     if spec.demonstration_chooser:
         plans = [load_entry_point(spec.demonstration_chooser)] * n_demos
@@ -285,7 +287,13 @@ def record_and_learn(
     return save_and_learn(task, demos, comment, out)
 
 
-def save_and_learn(task: str, demos: list[Demonstration], comment: str, out: Path) -> DemosOutput:
+def save_and_learn(
+    task: str,
+    demos: list[Demonstration],
+    comment: str,
+    out: Path,
+    context_names: dict[str, tuple[str, ...]] | None = None,
+) -> DemosOutput:
     """Write the files of :func:`record_and_learn` for recorded ``demos`` into ``out``.
 
     Args:
@@ -293,12 +301,14 @@ def save_and_learn(task: str, demos: list[Demonstration], comment: str, out: Pat
         demos: the recorded demonstrations.
         comment: the DEMOS file's comment line (without the ``# ``).
         out: an existing directory.
+        context_names: for a contextual library (demonstrations recorded with contexts), the
+            context entries of each contextual primitive (``envs.contexts.context_names``).
     """
     demos_path = out / f"{task}.demos"
     write_demos(demos_path, (d.labels for d in demos), comment)
     trajectories_path = out / f"{task}_trajectories.npz"
     save_trajectories(trajectories_path, task, demos)
-    library = fit_library(demos)
+    library = fit_library(demos, context_names=context_names)
     library_path = out / f"{task}_library.npz"
     library.save(library_path)
     follow_path = out / f"{task}.follow"

@@ -3,7 +3,9 @@
 The folder holds the task whole: ``tictactoe.xml`` (the scene's MJCF, including the shared
 Panda and table of ``envs/assets``), ``scene.py`` (the MuJoCo scene), ``demonstration.py``
 (the scripted demonstration of each primitive), ``logic.py`` (primitives, demonstrated turns,
-outcome), ``env.py`` (``MPGrammar/TicTacToeTurn-v0``) and ``data/`` (the shipped library).
+outcome), ``env.py`` (``MPGrammar/TicTacToeTurn-v0``), ``tictactoe_v1.xml`` and ``env_v1.py``
+(``MPGrammar/TicTacToeTurn-v1``: the full board, randomised situations, contextual picks) and
+``data/`` (the shipped libraries).
 This module is what the registry (``envs.registry``) reads: plain data, no MuJoCo import.
 """
 
@@ -12,12 +14,14 @@ from pathlib import Path
 from envs.registry import ComparisonBudget, TaskSpec
 from envs.tictactoe.logic import DEMONSTRATED_TURNS
 
+FOLDER = Path(__file__).parent
+
 TASKS = (
     TaskSpec(
         name="tictactoe",
         env_id="MPGrammar/TicTacToeTurn-v0",
         env_entry_point="envs.tictactoe.env:TicTacToeTurnEnv",
-        folder=Path(__file__).parent,
+        folder=FOLDER,
         scene_entry_point="envs.tictactoe.scene:TicTacToeScene",
         demonstrations=DEMONSTRATED_TURNS,
         n_demos=16,
@@ -25,5 +29,21 @@ TASKS = (
             "ci": ComparisonBudget(ppo_steps=3072, eval_every=512),
             "full": ComparisonBudget(ppo_steps=10_240, eval_every=512),
         },
+    ),
+    TaskSpec(
+        name="tictactoe-v1",
+        env_id="MPGrammar/TicTacToeTurn-v1",
+        env_entry_point="envs.tictactoe.env_v1:TicTacToeTurnV1Env",
+        folder=FOLDER,
+        scene_entry_point="envs.tictactoe.scene:TicTacToeV1Scene",
+        demonstration_chooser="envs.tictactoe.demonstration:choose_turn_v1",
+        language_entry_point="envs.tictactoe.logic:valid_turns_v1",
+        recorder="envs.contexts:record_and_learn_contextual",
+        n_demos=16,
+        comparison={
+            "ci": ComparisonBudget(ppo_steps=3072, eval_every=512),
+            "full": ComparisonBudget(ppo_steps=10_240, eval_every=512),
+        },
+        library_file="library_v1.npz",
     ),
 )

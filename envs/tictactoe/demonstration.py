@@ -13,7 +13,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from envs.demonstrator import ScriptedDemonstrator
-from envs.tictactoe.scene import BOARD_TOP_M, TicTacToeScene
+from envs.errors import EnvError
+from envs.supply import Supply
+from envs.tictactoe.logic import CELLS, SOURCES, turn
+from envs.tictactoe.scene import BOARD_TOP_M, TicTacToeScene, TicTacToeV1Scene
 from primitives.hand import GRIPPER_CLOSED_M, GRIPPER_OPEN_M
 
 
@@ -35,3 +38,33 @@ def scripted_motions(
         "close": lambda: demo.gripper(closed_m),
         "open": lambda: demo.gripper(open_m),
     }
+
+
+def scripted_motions_v1(
+    scene: TicTacToeV1Scene, demo: ScriptedDemonstrator
+) -> dict[str, Callable[[], NDArray[np.float64]]]:
+    """The v1 primitives: a pick per source (the stone lying there now), a place per cell."""
+
+    def pick(supply: Supply) -> Callable[[], NDArray[np.float64]]:
+        return lambda: demo.pick(supply.body(scene), "stone")
+
+    def place(cell: str) -> Callable[[], NDArray[np.float64]]:
+        target = scene.site_position(cell)
+        return lambda: demo.place(target, "stone", BOARD_TOP_M)
+
+    motions = {supply.primitive: pick(supply) for supply in scene.supplies}
+    motions.update({f"place_{cell}": place(cell) for cell in CELLS})
+    motions["home"] = demo.home
+    motions["close"] = lambda: demo.gripper(GRIPPER_CLOSED_M)
+    motions["open"] = lambda: demo.gripper(GRIPPER_OPEN_M)
+    return motions
+
+
+def choose_turn_v1(scene: TicTacToeV1Scene, rng: np.random.Generator) -> tuple[str, ...]:
+    """A turn valid in the scene's situation, uniformly among them: a source holding a stone
+    and a free cell, each uniformly (read from the stones' poses)."""
+    sources = [source for source in SOURCES if scene.stone_at_source(source) is not None]
+    free = [cell for cell in CELLS if not scene.cell_taken(cell)]
+    if not sources or not free:
+        raise EnvError("tictactoe-v1: no valid turn in this situation")
+    return turn(str(rng.choice(sources)), str(rng.choice(free)))

@@ -83,3 +83,77 @@ def tictactoe_outcome(
     if placed and hand_open and arm_at_home:
         return Outcome({"turn": 1.0}, terminated=True, success=True, reason="valid_turn")
     return Outcome({"turn": 0.0})
+
+
+# --- MPGrammar/TicTacToeTurn-v1: the full board, sources that may be empty ----------------------
+
+SOURCES: tuple[str, ...] = ("near", "far")
+"""The stone sources of v1 (``pick_near``, ``pick_far``)."""
+
+CELLS: tuple[str, ...] = tuple(f"cell{i}" for i in range(9))
+"""The board cells of v1, row-major over (board x, board y): ``cell0`` is nearest the robot on
+its right, ``cell4`` the centre, ``cell8`` farthest on its left (v0's ``right`` is ``cell3``,
+its ``left`` ``cell5``)."""
+
+PRIMITIVES_V1: tuple[str, ...] = (
+    *(f"pick_{source}" for source in SOURCES),
+    *(f"place_{cell}" for cell in CELLS),
+    "home",
+    "close",
+    "open",
+)
+"""The action order of ``MPGrammar/TicTacToeTurn-v1``."""
+
+
+def turn(source: str, cell: str) -> tuple[str, ...]:
+    """The turn that moves the stone of ``source`` into ``cell``."""
+    return (f"pick_{source}", "close", f"place_{cell}", "open", "home")
+
+
+def valid_turns_v1() -> tuple[tuple[str, ...], ...]:
+    """The language of v1: the 18 turns ``pick_S close place_C open home``.
+
+    Each succeeds from the situations in which source ``S`` holds a stone and cell ``C`` is
+    free, and every situation v1 resets to has some such pair; no other sequence succeeds
+    without a wasted primitive (one whose removal leaves a sequence that succeeds from the same
+    situation). ``tests/envs/tictactoe/test_logic_v1.py`` checks this against a search over the
+    primitives' symbolic effects.
+    """
+    return tuple(turn(source, cell) for source in SOURCES for cell in CELLS)
+
+
+def tictactoe_v1_outcome(
+    robot_stones: Sequence[StoneState],
+    other_stones: Sequence[StoneState],
+    free_cells: Sequence[str],
+    hand_open: bool,
+    arm_at_home: bool,
+) -> Outcome:
+    """Reward and ending of ``TicTacToeTurn-v1`` for one primitive.
+
+    A valid turn (+1, terminated): one of the robot's stones (those at a source at reset) rests
+    in a cell that was free at reset, the hand is open and the arm is at home. Failure (0,
+    terminated): a stone fell off the table (``stone_off_table``); a robot stone that left its
+    source rests outside the board's cells (``stone_outside_board``: on the table, or on top of
+    another stone); a stone that was not the robot's to move (on the board, or spare) rests away
+    from where it lay at reset (``stone_disturbed``).
+
+    Args:
+        robot_stones: the stones at a source at reset; ``at_supply``: still at that source.
+        other_stones: every other stone; ``at_supply``: still where it lay at reset (a board
+            stone in its cell).
+        free_cells: the cells free at reset.
+        hand_open: the fingers are open and hold nothing.
+        arm_at_home: the hand is at its home position.
+    """
+    if any(not stone.on_table for stone in (*robot_stones, *other_stones)):
+        return Outcome({"turn": 0.0}, terminated=True, reason="stone_off_table")
+    if any(s.at_rest and not s.held and not s.at_supply for s in other_stones):
+        return Outcome({"turn": 0.0}, terminated=True, reason="stone_disturbed")
+    resting = [stone for stone in robot_stones if stone.at_rest and not stone.held]
+    if any(stone.cell is None and not stone.at_supply for stone in resting):
+        return Outcome({"turn": 0.0}, terminated=True, reason="stone_outside_board")
+    placed = any(stone.cell in free_cells for stone in resting)
+    if placed and hand_open and arm_at_home:
+        return Outcome({"turn": 1.0}, terminated=True, success=True, reason="valid_turn")
+    return Outcome({"turn": 0.0})

@@ -1,5 +1,6 @@
-"""The tic-tac-toe scene: two stones at the ``near`` and ``far`` supply positions, a 3x3 board
-whose cells ``left`` and ``right`` are the targets of a turn."""
+"""The tic-tac-toe scenes. v0: two stones at the ``near`` and ``far`` supply positions, a 3x3
+board whose cells ``left`` and ``right`` are the targets of a turn. v1
+(:class:`TicTacToeV1Scene`): the nine cells, sources that may be empty, cells taken at reset."""
 
 from __future__ import annotations
 
@@ -75,3 +76,145 @@ class TicTacToeScene(Scene):
         stone = "stone_" + sequence[0].removeprefix("pick_")
         cell = sequence[2].removeprefix("place_")
         return bool(self.stones_in_cell(cell) == [stone] and not self.is_grasped(stone))
+
+
+# --- MPGrammar/TicTacToeTurn-v1 ----------------------------------------------------------------
+
+ROBOT_STONES = ("stone_near", "stone_far")
+BOARD_STONES = tuple(f"board_stone{i}" for i in range(6))
+V1_CELLS = tuple(f"cell{i}" for i in range(9))
+#: Half-width (each axis) of the uniform jitter of a stone about its source.
+SOURCE_JITTER_M = 0.05
+#: A stone lying on the table within this (each axis) of a source's nominal place is at it.
+SOURCE_HALF_WIDTH_M = 0.065
+#: Half-width (each axis) of the jitter of a board stone about its cell's centre.
+BOARD_STONE_JITTER_M = 0.01
+#: At most this many cells are taken at reset.
+MAX_TAKEN_CELLS = 6
+#: Where stones not in play wait: a row on the table out of the arm's way.
+SPARE_XY = tuple((0.30 + 0.08 * i, 0.6) for i in range(8))
+#: A stone within this height (m) of lying flat lies flat.
+FLAT_TOLERANCE_M = 0.01
+
+
+def _source(source: str) -> Supply:
+    def body(scene: TicTacToeV1Scene) -> str:
+        return scene.stone_at_source(source) or f"stone_{source}"
+
+    return Supply(f"stone_{source}", f"pick_{source}", lambda s: s.site_position(source)[:2], body)
+
+
+class TicTacToeV1Scene(TicTacToeScene):
+    """The v1 scene: the full board, sources that may be empty, cells taken by earlier stones.
+
+    ``reset`` draws the situation from the scene's generator: which sources hold a stone (each
+    of the three non-empty subsets of ``near``/``far`` with probability 1/3), each such stone
+    uniformly within +-``object_jitter_m`` (default 5 cm) of its source on each axis with a
+    random yaw; how many cells are taken (0-6, uniformly) and which (uniformly), each by a blue
+    stone lying flat within +-1 cm of the cell's centre. Stones not in play wait at rest in a
+    spare row (y = 0.6 m). ``stocked_at_reset`` and ``taken_at_reset`` record the draw; every
+    check of the task reads the stones' poses, not these.
+    """
+
+    task = "tictactoe-v1"
+    mjcf = Path(__file__).parent / "tictactoe_v1.xml"
+    demonstration = "envs.tictactoe.demonstration:scripted_motions_v1"
+    objects: tuple[str, ...] = ROBOT_STONES + BOARD_STONES  # type: ignore[assignment]
+    supplies = (_source("near"), _source("far"))
+
+    def __init__(self, object_jitter_m: float = SOURCE_JITTER_M) -> None:
+        super().__init__(object_jitter_m)
+        self.stocked_at_reset: tuple[str, ...] = SUPPLY
+        self.taken_at_reset: tuple[str, ...] = ()
+        board = self.model.body("board").id
+        self._board_xy = self.model.body_pos[board][:2].copy()
+
+    def _reset_objects(self) -> None:
+        rng = self.rng
+        subset = int(rng.integers(1, 4))  # bit 0: near, bit 1: far
+        self.stocked_at_reset = tuple(s for i, s in enumerate(SUPPLY) if subset >> i & 1)
+        n_taken = int(rng.integers(0, MAX_TAKEN_CELLS + 1))
+        taken = sorted(int(i) for i in rng.choice(len(V1_CELLS), n_taken, replace=False))
+        self.taken_at_reset = tuple(V1_CELLS[i] for i in taken)
+        spare = iter(SPARE_XY)
+        for stone, source in zip(ROBOT_STONES, SUPPLY, strict=True):
+            if source in self.stocked_at_reset:
+                jitter = rng.uniform(-self.object_jitter_m, self.object_jitter_m, 2)
+                xy = self.site_position(source)[:2] + jitter
+                yaw = rng.uniform(-np.pi, np.pi)
+                self.place_free_body(stone, np.array([*xy, STONE_HALF_HEIGHT_M]), yaw)
+            else:
+                self.place_free_body(stone, np.array([*next(spare), STONE_HALF_HEIGHT_M]))
+        for i, stone in enumerate(BOARD_STONES):
+            if i < n_taken:
+                jitter = rng.uniform(-BOARD_STONE_JITTER_M, BOARD_STONE_JITTER_M, 2)
+                xy = self.site_position(self.taken_at_reset[i])[:2] + jitter
+                z = BOARD_TOP_M + STONE_HALF_HEIGHT_M
+                self.place_free_body(stone, np.array([*xy, z]), rng.uniform(-np.pi, np.pi))
+            else:
+                self.place_free_body(stone, np.array([*next(spare), STONE_HALF_HEIGHT_M]))
+
+    def stone_at_source(self, source: str) -> str | None:
+        """The stone lying flat on the table at ``source`` (``near``/``far``), if any."""
+        centre = self.site_position(source)[:2]
+        for stone in self.objects:
+            position = self.data.xpos[self.model.body(stone).id]
+            if abs(position[2] - STONE_HALF_HEIGHT_M) > FLAT_TOLERANCE_M:
+                continue
+            if np.max(np.abs(position[:2] - centre)) < SOURCE_HALF_WIDTH_M:
+                return stone
+        return None
+
+    def board_cell(self, xy: NDArray[np.float64]) -> str | None:
+        """The board cell above which the point ``xy`` (world, m) lies, or None."""
+        offset = xy - self._board_xy
+        if np.max(np.abs(offset)) >= 3 * CELL_HALF_WIDTH_M:
+            return None
+        row, col = ((offset + 3 * CELL_HALF_WIDTH_M) // (2 * CELL_HALF_WIDTH_M)).astype(int)
+        return V1_CELLS[3 * min(int(row), 2) + min(int(col), 2)]
+
+    def stone_cell(self, stone: str) -> str | None:
+        """The cell in which ``stone`` lies flat on the board, or None."""
+        position = self.data.xpos[self.model.body(stone).id]
+        if abs(position[2] - (BOARD_TOP_M + STONE_HALF_HEIGHT_M)) > FLAT_TOLERANCE_M:
+            return None
+        return self.board_cell(position[:2])
+
+    def stones_in_cell(self, cell: str) -> list[str]:
+        """The stones that lie flat in ``cell``."""
+        return [stone for stone in self.objects if self.stone_cell(stone) == cell]
+
+    def cell_taken(self, cell: str, held: str | None = None) -> bool:
+        """A stone other than ``held`` is on the board above ``cell`` (flat, tipped or stacked)."""
+        for stone in self.objects:
+            position = self.data.xpos[self.model.body(stone).id]
+            if stone != held and position[2] < 0.1 and self.board_cell(position[:2]) == cell:
+                return True
+        return False
+
+    def _board_in_place(self) -> bool:
+        placed = BOARD_STONES[: len(self.taken_at_reset)]
+        return all(
+            self.stone_cell(stone) == cell
+            for stone, cell in zip(placed, self.taken_at_reset, strict=True)
+        )
+
+    def is_success(self) -> bool:
+        """A robot stone lies in a cell free at reset, none is grasped, the board stones are in
+        their cells."""
+        free = set(V1_CELLS) - set(self.taken_at_reset)
+        placed = any(self.stone_cell(stone) in free for stone in ROBOT_STONES)
+        grasped = any(self.is_grasped(stone) for stone in self.objects)
+        return placed and not grasped and self._board_in_place()
+
+    def replay_succeeded(self, sequence: tuple[str, ...]) -> bool:
+        """The picked stone, and only it, lies in the cell placed on, released; the board
+        stones are in their cells."""
+        stone = "stone_" + sequence[0].removeprefix("pick_")
+        cell = sequence[2].removeprefix("place_")
+        return bool(
+            cell not in self.taken_at_reset
+            and self.stones_in_cell(cell) == [stone]
+            and not self.is_grasped(stone)
+            and self._board_in_place()
+        )
