@@ -41,13 +41,22 @@ class TicTacToeTurnV1Env(PrimitiveEnv):
     ## Action Space
     ``Discrete(14)``; action ``i`` executes ``env.unwrapped.primitive_names[i]``:
 
-    | Num  | Primitive                    | Motion                                        |
-    |------|------------------------------|-----------------------------------------------|
-    | 0, 1 | `pick_near`, `pick_far`      | open hand to the stone lying at that source   |
-    | 2-10 | `place_cell0`..`place_cell8` | arm (with stone) down onto that board cell    |
-    | 11   | `home`                       | lift, then back to the home posture           |
-    | 12   | `close`                      | close the gripper                             |
-    | 13   | `open`                       | open the gripper                              |
+    | Num | Primitive     | Motion                                          |
+    |-----|---------------|-------------------------------------------------|
+    | 0   | `pick_near`   | open hand to the stone lying at the near source |
+    | 1   | `pick_far`    | open hand to the stone lying at the far source  |
+    | 2   | `place_cell0` | arm (with stone) down onto cell 0               |
+    | 3   | `place_cell1` | arm (with stone) down onto cell 1               |
+    | 4   | `place_cell2` | arm (with stone) down onto cell 2               |
+    | 5   | `place_cell3` | arm (with stone) down onto cell 3               |
+    | 6   | `place_cell4` | arm (with stone) down onto cell 4               |
+    | 7   | `place_cell5` | arm (with stone) down onto cell 5               |
+    | 8   | `place_cell6` | arm (with stone) down onto cell 6               |
+    | 9   | `place_cell7` | arm (with stone) down onto cell 7               |
+    | 10  | `place_cell8` | arm (with stone) down onto cell 8               |
+    | 11  | `home`        | lift, then back to the home posture             |
+    | 12  | `close`       | close the gripper                               |
+    | 13  | `open`        | open the gripper                                |
 
     Cells are row-major over (board x, board y), 9 cm apart: ``cell0`` at (0.41, -0.09) nearest
     the robot on its right, ``cell4`` the centre (0.5, 0), ``cell8`` at (0.59, 0.09).
@@ -63,8 +72,10 @@ class TicTacToeTurnV1Env(PrimitiveEnv):
 
     | Index | Name                 | Meaning                                                 |
     |-------|----------------------|---------------------------------------------------------|
-    | 0-15  | robot fields         | `arm_qpos`, `arm_qvel`, `gripper_opening`, `gripper_command` |
-    |       |                      | as in v0                                                |
+    | 0-6   | `arm_qpos`           | arm joint positions, rad                                |
+    | 7-13  | `arm_qvel`           | arm joint velocities, rad/s                             |
+    | 14    | `gripper_opening`    | measured finger separation, m (0 closed .. 0.08 open)   |
+    | 15    | `gripper_command`    | commanded finger separation, m                          |
     | 16-71 | `stone_poses`        | 8 stones (`stone_near`, `stone_far`, `board_stone0..5`): |
     |       |                      | position (m) and quaternion (w x y z) each              |
     | 72-73 | `held`               | 1 if the gripper holds the near / far stone             |

@@ -128,6 +128,19 @@ class TicTacToeV1Scene(TicTacToeScene):
         self.taken_at_reset: tuple[str, ...] = ()
         board = self.model.body("board").id
         self._board_xy = self.model.body_pos[board][:2].copy()
+        self._stone_qpos = {
+            stone: int(self.model.jnt_qposadr[self.model.body(stone).jntadr[0]])
+            for stone in self.objects
+        }
+
+    def body_position(self, body: str) -> NDArray[np.float64]:
+        """(3,) world position of a body; a stone's from its joint's ``qpos``, which is current
+        after ``mj_step`` (``xpos`` is one physics step behind it then, so a pickled copy of the
+        env, whose ``xpos`` is recomputed, would see the stones 1e-6 m elsewhere)."""
+        adr = self._stone_qpos.get(body)
+        if adr is None:
+            return super().body_position(body)
+        return self.data.qpos[adr : adr + 3].copy()
 
     def _reset_objects(self) -> None:
         rng = self.rng
@@ -158,7 +171,7 @@ class TicTacToeV1Scene(TicTacToeScene):
         """The stone lying flat on the table at ``source`` (``near``/``far``), if any."""
         centre = self.site_position(source)[:2]
         for stone in self.objects:
-            position = self.data.xpos[self.model.body(stone).id]
+            position = self.body_position(stone)
             if abs(position[2] - STONE_HALF_HEIGHT_M) > FLAT_TOLERANCE_M:
                 continue
             if np.max(np.abs(position[:2] - centre)) < SOURCE_HALF_WIDTH_M:
@@ -175,7 +188,7 @@ class TicTacToeV1Scene(TicTacToeScene):
 
     def stone_cell(self, stone: str) -> str | None:
         """The cell in which ``stone`` lies flat on the board, or None."""
-        position = self.data.xpos[self.model.body(stone).id]
+        position = self.body_position(stone)
         if abs(position[2] - (BOARD_TOP_M + STONE_HALF_HEIGHT_M)) > FLAT_TOLERANCE_M:
             return None
         return self.board_cell(position[:2])
@@ -187,7 +200,7 @@ class TicTacToeV1Scene(TicTacToeScene):
     def cell_taken(self, cell: str, held: str | None = None) -> bool:
         """A stone other than ``held`` is on the board above ``cell`` (flat, tipped or stacked)."""
         for stone in self.objects:
-            position = self.data.xpos[self.model.body(stone).id]
+            position = self.body_position(stone)
             if stone != held and position[2] < 0.1 and self.board_cell(position[:2]) == cell:
                 return True
         return False

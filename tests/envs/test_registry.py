@@ -16,16 +16,19 @@ import pytest
 import envs  # noqa: F401 - registers the MPGrammar IDs
 from envs.kitchen.logic import KITCHEN_PRIMITIVES
 from envs.tictactoe.logic import PRIMITIVES as TICTACTOE_PRIMITIVES
+from envs.tictactoe.logic import PRIMITIVES_V1 as TICTACTOE_V1_PRIMITIVES
 from envs.toolbox.logic import PRIMITIVES as TOOLBOX_PRIMITIVES
 
 ENV_IDS = sorted(env_id for env_id in gym.registry if env_id.startswith("MPGrammar/"))
 MAX_PRIMITIVES = {
     "MPGrammar/TicTacToeTurn-v0": 10,
+    "MPGrammar/TicTacToeTurn-v1": 10,
     "MPGrammar/ToolboxAssembly-v0": 60,
     "MPGrammar/KitchenPrimitives-v0": 24,
 }
 PRIMITIVES = {
     "MPGrammar/TicTacToeTurn-v0": TICTACTOE_PRIMITIVES,
+    "MPGrammar/TicTacToeTurn-v1": TICTACTOE_V1_PRIMITIVES,
     "MPGrammar/ToolboxAssembly-v0": TOOLBOX_PRIMITIVES,
     "MPGrammar/KitchenPrimitives-v0": KITCHEN_PRIMITIVES,
 }
