@@ -91,8 +91,11 @@ class ScriptedDemonstrator:
         jitter = self.rng.uniform(1 - self.duration_jitter, 1 + self.duration_jitter)
         return max(2, round(duration_s * jitter / self.scene.control_dt))
 
-    def _noisy(self, position: NDArray, scale: float = 1.0) -> NDArray:
+    def noisy(self, position: NDArray, scale: float = 1.0) -> NDArray:
+        """``position`` (3,) with the demonstrator's via-point noise (``scale`` times it)."""
         return position + self.rng.normal(0.0, self.via_noise_m * scale, 3)
+
+    _noisy = noisy
 
     def reach(self, via_points: list[tuple[NDArray, float]]) -> NDArray[np.float64]:
         """Control rows through Cartesian hand via-points ``[(position (3,), duration_s), ...]``.

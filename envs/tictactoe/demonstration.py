@@ -12,8 +12,10 @@ from collections.abc import Callable
 import numpy as np
 from numpy.typing import NDArray
 
-from envs.demonstrator import ScriptedDemonstrator
+from envs.demonstrator import GRASP_HEIGHT_M, TRANSFER_HEIGHT_M, ScriptedDemonstrator
 from envs.errors import EnvError
+from envs.ik import HAND_DOWN
+from envs.scenes import HOME_QPOS
 from envs.supply import Supply
 from envs.tictactoe.logic import CELLS, SOURCES, turn
 from envs.tictactoe.scene import BOARD_TOP_M, TicTacToeScene, TicTacToeV1Scene
@@ -40,21 +42,49 @@ def scripted_motions(
     }
 
 
+#: v1's carry and lift pause this long at the corners of their paths (above the target cell,
+#: above the released stone). Demonstrations differ in timing, so a ProMP's mean blends the
+#: corners of its demonstrations and cuts them; with the pause the blend stays near the corner,
+#: and the learned place descends vertically onto a cell beside taken ones instead of sweeping
+#: the held stone across them (measured: without it, 1 of 30 replays pushed a stone aside).
+CORNER_PAUSE_S = 0.3
+
+
 def scripted_motions_v1(
     scene: TicTacToeV1Scene, demo: ScriptedDemonstrator
 ) -> dict[str, Callable[[], NDArray[np.float64]]]:
-    """The v1 primitives: a pick per source (the stone lying there now), a place per cell."""
+    """The v1 primitives: a pick per source (the stone lying there now), a place per cell (up,
+    across, pause, straight down), and a home that lifts straight up and pauses first."""
 
     def pick(supply: Supply) -> Callable[[], NDArray[np.float64]]:
         return lambda: demo.pick(supply.body(scene), "stone")
 
     def place(cell: str) -> Callable[[], NDArray[np.float64]]:
         target = scene.site_position(cell)
-        return lambda: demo.place(target, "stone", BOARD_TOP_M)
+
+        def motion() -> NDArray[np.float64]:
+            start = scene.hand_position()
+            lift = np.array([start[0], start[1], TRANSFER_HEIGHT_M])
+            above = demo.noisy(np.array([target[0], target[1], TRANSFER_HEIGHT_M]), 1.0)
+            down = np.array([target[0], target[1], BOARD_TOP_M + GRASP_HEIGHT_M["stone"] + 0.006])
+            down[:2] += demo.rng.normal(0.0, 0.002, 2)
+            return demo.reach(
+                [(demo.noisy(lift), 0.5), (above, 0.9), (above, CORNER_PAUSE_S), (down, 0.7)]
+            )
+
+        return motion
+
+    def home() -> NDArray[np.float64]:
+        start = scene.hand_position()
+        up = demo.ik.solve(
+            np.array([start[0], start[1], TRANSFER_HEIGHT_M]), HAND_DOWN, scene.robot_state()[:7]
+        )
+        home_qpos = HOME_QPOS + demo.rng.normal(0.0, 0.005, 7)
+        return demo.move_joints([(up.qpos, 0.5), (up.qpos, CORNER_PAUSE_S), (home_qpos, 1.0)])
 
     motions = {supply.primitive: pick(supply) for supply in scene.supplies}
     motions.update({f"place_{cell}": place(cell) for cell in CELLS})
-    motions["home"] = demo.home
+    motions["home"] = home
     motions["close"] = lambda: demo.gripper(GRIPPER_CLOSED_M)
     motions["open"] = lambda: demo.gripper(GRIPPER_OPEN_M)
     return motions

@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import os
 import time
+from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import cast
 
@@ -37,7 +38,7 @@ import mujoco
 import numpy as np
 
 from envs.base import PrimitiveEnv
-from envs.registry import task_for_env, tasks
+from envs.registry import get_task, load_entry_point, tasks
 from envs.vector import GroupedVectorEnv
 
 
@@ -56,19 +57,26 @@ def _unwrapped(env_id: str) -> PrimitiveEnv:
     return cast(PrimitiveEnv, gym.make(env_id).unwrapped)
 
 
-def _demonstrated_actions(env_id: str, n_primitives: int) -> list[tuple[int | None, int]]:
-    """``(seed or None, action)`` pairs: demonstrated sequences cycled, a seed at each start."""
-    names = _unwrapped(env_id).primitive_names
-    task = task_for_env(env_id)
-    assert task is not None, env_id
+def _demonstrated_actions(env: PrimitiveEnv, n_primitives: int) -> Iterator[int | None]:
+    """Actions of demonstrated sequences, ``None`` where a new episode starts (the caller then
+    resets with seed = the episode's index): the task's sequences cycled, or for a task with a
+    ``demonstration_chooser`` one valid in each episode's situation (the chooser's generator
+    seeded with the episode's index)."""
+    names = env.primitive_names
+    task = get_task(env.task)
+    chooser = load_entry_point(task.demonstration_chooser) if task.demonstration_chooser else None
     sequences = sorted(set(task.demonstrations))
-    plan: list[tuple[int | None, int]] = []
-    episode = 0
-    while len(plan) < n_primitives:
-        for i, name in enumerate(sequences[episode % len(sequences)]):
-            plan.append((episode if i == 0 else None, names.index(name)))
+    done = episode = 0
+    while done < n_primitives:
+        yield None
+        if chooser is not None:
+            sequence = chooser(env.scene, np.random.default_rng(episode))
+        else:
+            sequence = sequences[episode % len(sequences)]
+        for name in sequence[: n_primitives - done]:
+            yield names.index(name)
+            done += 1
         episode += 1
-    return plan[:n_primitives]
 
 
 def step_over_raw(env_id: str, n_primitives: int) -> tuple[float, float, float]:
@@ -82,9 +90,12 @@ def step_over_raw(env_id: str, n_primitives: int) -> tuple[float, float, float]:
     state = np.empty(mujoco.mj_stateSize(model, spec))
     step_time = raw_time = 0.0
     physics_steps = 0
-    for seed, action in _demonstrated_actions(env_id, n_primitives):
-        if seed is not None:
-            env.reset(seed=seed)
+    episode = 0
+    for action in _demonstrated_actions(env, n_primitives):
+        if action is None:
+            env.reset(seed=episode)
+            episode += 1
+            continue
         mujoco.mj_getState(model, data, state, spec)
         feasible = env.action_masks()[action]
         # Planning reads the state only; the rows are those the step is about to execute.
@@ -210,7 +221,11 @@ def run(n_primitives: int = 200, vector_primitives: int = 960, repeats: int = 3)
     """One row per task; each speed-up is the best 2-process rate over the best 1-process rate
     of ``repeats`` alternating runs, the most stable figure on a shared machine."""
     rows = []
-    for env_id in (spec.env_id for spec in tasks().values() if spec.demonstrations):
+    for env_id in (
+        spec.env_id
+        for spec in tasks().values()
+        if spec.demonstrations or spec.demonstration_chooser
+    ):
         steps_per_s, per_primitive, ratio = step_over_raw(env_id, n_primitives)
         rows.append(
             Row(

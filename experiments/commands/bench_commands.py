@@ -48,6 +48,12 @@ def _ppo() -> int:
     return main([])
 
 
+def _situations() -> int:
+    from experiments.benchmarks.situations import main
+
+    return main([])
+
+
 BENCHMARKS: dict[str, Callable[[], int]] = {
     "parser": _parser,
     "envs": _envs,
@@ -55,6 +61,7 @@ BENCHMARKS: dict[str, Callable[[], int]] = {
     "induction": _induction,
     "ppo": _ppo,
     "kitchen": _kitchen,
+    "situations": _situations,
 }
 
 
