@@ -40,10 +40,7 @@ TASKS = (
         language_entry_point="envs.tictactoe.logic:valid_turns_v1",
         recorder="envs.contexts:record_and_learn_contextual",
         n_demos=16,
-        comparison={
-            "ci": ComparisonBudget(ppo_steps=3072, eval_every=512),
-            "full": ComparisonBudget(ppo_steps=10_240, eval_every=512),
-        },
+        # No comparison budgets yet: ``compare`` cycles fixed demonstrations (v0's way).
         library_file="library_v1.npz",
     ),
 )

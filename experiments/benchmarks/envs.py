@@ -27,9 +27,10 @@ processes on the machine share the cores. Run: ``python -m experiments.benchmark
 
 from __future__ import annotations
 
+import argparse
 import os
 import time
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from typing import cast
 
@@ -217,26 +218,26 @@ def speedups(env_id: str, n_primitives: int, repeats: int) -> dict[str, float]:
     }
 
 
-def run(n_primitives: int = 200, vector_primitives: int = 960, repeats: int = 3) -> list[Row]:
-    """One row per task; each speed-up is the best 2-process rate over the best 1-process rate
-    of ``repeats`` alternating runs, the most stable figure on a shared machine."""
+def run(
+    n_primitives: int = 200,
+    vector_primitives: int = 960,
+    repeats: int = 3,
+    env_ids: Sequence[str] | None = None,
+) -> list[Row]:
+    """One row per task (or per env of ``env_ids``); each speed-up is the best 2-process rate
+    over the best 1-process rate of ``repeats`` alternating runs, the most stable figure on a
+    shared machine (``vector_primitives=0``: no speed-ups)."""
     rows = []
-    for env_id in (
-        spec.env_id
-        for spec in tasks().values()
-        if spec.demonstrations or spec.demonstration_chooser
-    ):
+    if env_ids is None:
+        env_ids = [
+            spec.env_id
+            for spec in tasks().values()
+            if spec.demonstrations or spec.demonstration_chooser
+        ]
+    for env_id in env_ids:
         steps_per_s, per_primitive, ratio = step_over_raw(env_id, n_primitives)
-        rows.append(
-            Row(
-                env_id,
-                n_primitives,
-                steps_per_s,
-                per_primitive,
-                ratio,
-                speedups(env_id, vector_primitives, repeats),
-            )
-        )
+        vector = speedups(env_id, vector_primitives, repeats) if vector_primitives else {}
+        rows.append(Row(env_id, n_primitives, steps_per_s, per_primitive, ratio, vector))
     return rows
 
 
@@ -248,7 +249,9 @@ def format_table(rows: list[Row]) -> str:
         "|---|---|---|---|---|" + "---|" * len(MODES),
     ]
     for row in rows:
-        ratios = " | ".join(f"{row.speedups[label]:.2f}x" for label, _, _ in MODES)
+        ratios = " | ".join(
+            f"{row.speedups[label]:.2f}x" if label in row.speedups else "-" for label, _, _ in MODES
+        )
         lines.append(
             f"| {row.env_id} | {row.primitives} | {row.steps_per_s:.1f} | "
             f"{row.physics_steps_per_primitive:.0f} | {row.step_over_raw:.3f} | {ratios} |"
@@ -256,8 +259,13 @@ def format_table(rows: list[Row]) -> str:
     return "\n".join(lines)
 
 
-def main() -> int:
-    rows = run()
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description="env.step cost and 2-process vector envs")
+    parser.add_argument("--envs", nargs="+", help="env IDs (default: every task's)")
+    parser.add_argument("--primitives", type=int, default=200, help="env steps timed per env")
+    parser.add_argument("--no-vector", action="store_true", help="skip the 2-process speed-ups")
+    args = parser.parse_args(argv)
+    rows = run(args.primitives, 0 if args.no_vector else 960, env_ids=args.envs)
     print(format_table(rows))
     load = os.getloadavg()
     print(f"\nload average during the run: {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}")

@@ -19,7 +19,7 @@ def _parser() -> int:
 def _envs() -> int:
     from experiments.benchmarks.envs import main
 
-    return main()
+    return main([])
 
 
 def _induction() -> int:
