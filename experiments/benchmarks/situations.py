@@ -72,7 +72,8 @@ def demonstrator_success(task: str, episodes: int, seeds: Sequence[int]) -> Rate
             for name in sequence:
                 demonstrator.demonstrate(name)
             warned = sum(w.number for w in scene.data.warning) > 0
-            rate.add(bool(scene.is_success()) and not warned, "mujoco_warning" if warned else "")
+            reason = "mujoco_warning" if warned else "scene_not_successful"
+            rate.add(bool(scene.is_success()) and not warned, reason)
     return rate
 
 

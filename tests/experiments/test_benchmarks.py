@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from experiments.benchmarks import induction, induction_memory, parser
@@ -140,3 +141,17 @@ def test_kitchen_benchmark_replays_the_same_physics() -> None:
     assert rate.tracking_error_rad < 0.01
     table = kitchen.format_tables(row, [rate])
     assert table.count("\n| 40 | 80 ms |") == 1
+
+
+@pytest.mark.slow
+def test_situations_benchmark_counts_episodes_and_the_step_ratio_of_a_chooser_task() -> None:
+    from experiments.benchmarks import envs as env_bench
+    from experiments.benchmarks.situations import demonstrator_success, replay_success
+
+    demonstrated = demonstrator_success("tictactoe-v1", 2, [5])
+    replayed = replay_success("tictactoe-v1", 2, [5])
+    for rate in (demonstrated, replayed):
+        assert rate.episodes == 2 and rate.successes + sum(rate.failures.values()) == 2
+        assert "Wilson" in str(rate)
+    _, per_primitive, ratio = env_bench.step_over_raw("MPGrammar/TicTacToeTurn-v1", 6)
+    assert per_primitive > 0 and np.isfinite(ratio) and ratio > 0
