@@ -46,8 +46,8 @@
       <site name="cell7" pos="0.09 0.00 0.008" size="0.03 0.0005" type="cylinder" material="cell"/>
       <site name="cell8" pos="0.09 0.09 0.008" size="0.03 0.0005" type="cylinder" material="cell"/>
     </body>
-    <site name="near" pos="0.35 -0.32 0" size="0.05 0.0005" type="box" material="supply"/>
-    <site name="far" pos="0.6 -0.32 0" size="0.05 0.0005" type="box" material="supply"/>
+    <site name="near" pos="0.35 -0.32 0" size="0.05 0.05 0.0005" type="box" material="supply"/>
+    <site name="far" pos="0.6 -0.32 0" size="0.05 0.05 0.0005" type="box" material="supply"/>
 
     <!-- Stones: 4 cm wide, 4 cm high, 30 g; red: the robot's, blue: earlier moves. -->
     <body name="stone_near" pos="0.30 0.60 0.02">
