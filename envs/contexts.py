@@ -7,17 +7,24 @@ demonstrations with them, fits the contextual library, executes primitives in th
 objects by a chosen offset from their nominal places (to measure success against offset,
 ``experiments/benchmarks/object_offset.py``).
 
-| task        | primitive    | context (m, world)                                   |
-|-------------|--------------|------------------------------------------------------|
-| `tictactoe` | `pick_near`  | `stone_near.x`, `stone_near.y`: the near stone       |
-| `tictactoe` | `pick_far`   | `stone_far.x`, `stone_far.y`: the far stone          |
-| `toolbox`   | `take_board` | `board.x`, `board.y`: the board presented at its slot |
-| `toolbox`   | `take_screw` | `screw.x`, `screw.y`: the screw presented at its slot |
+| task           | primitive    | context (m, world)                                           |
+|----------------|--------------|--------------------------------------------------------------|
+| `tictactoe`    | `pick_near`  | `stone_near.x`, `stone_near.y`: the near stone               |
+| `tictactoe`    | `pick_far`   | `stone_far.x`, `stone_far.y`: the far stone                  |
+| `tictactoe-v1` | `pick_near`  | `stone_near.x`, `stone_near.y`: the stone at the near source |
+| `tictactoe-v1` | `pick_far`   | `stone_far.x`, `stone_far.y`: the stone at the far source    |
+| `toolbox`      | `take_board` | `board.x`, `board.y`: the board presented at its slot        |
+| `toolbox`      | `take_screw` | `screw.x`, `screw.y`: the screw presented at its slot        |
 
 The other primitives take no context: their targets (the board cells, the handover tray, home)
 do not move in these scenes, and the start-state conditioning of the executor already adapts
 them to wherever the primitive before them ended. Orientation is not part of a context here: the
 stones are symmetric cylinders and the v0 scenes do not turn the boards.
+
+A task whose own reset randomises the objects (a ``-v1`` task) records its demonstrations in
+that randomisation, each in a situation chosen by its ``demonstration_chooser``, and learns its
+contextual library with :func:`record_and_learn_contextual` (its ``TaskSpec.recorder``, so
+``mpgrammar demos TASK`` does this).
 
 Each task's scene names its contexts (``Scene.supplies``, ``envs.supply``), says when a replay
 succeeded (``Scene.replay_succeeded``) and hears of displaced objects
