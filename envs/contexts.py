@@ -38,7 +38,7 @@ from envs.executor import PrimitiveExecutor
 from envs.recording import Demonstration, fit_library, record_demonstrations
 from envs.registry import get_task, load_entry_point, make_scene
 from envs.scenes import Scene
-from envs.supply import Supply
+from envs.supply import Supply, half_turn_yaw
 from primitives.library import Primitive, PrimitiveLibrary
 
 #: Half-width of the uniform object jitter (each axis) of the recorded demonstrations: wider
@@ -70,11 +70,16 @@ def scene_context(scene: Scene, name: str) -> NDArray[np.float64] | None:
         name: the primitive.
 
     Returns:
-        (2,) the xy (m, world) of the object the primitive acts on, or None.
+        (2,) the xy (m, world) of the object the primitive acts on, or None; (3,) with its yaw
+        (rad) appended for a supply ``with_yaw``.
     """
     for supply in scene.supplies:
         if supply.primitive == name:
-            return scene.body_position(supply.body(scene))[:2]
+            body = supply.body(scene)
+            xy = scene.body_position(body)[:2]
+            if not supply.with_yaw:
+                return xy
+            return np.append(xy, half_turn_yaw(scene.data.xmat[scene.model.body(body).id]))
     return None
 
 

@@ -38,6 +38,12 @@ def minimum_jerk(start: NDArray, end: NDArray, n_steps: int) -> NDArray:
     return start + blend.reshape(-1, *([1] * np.ndim(start))) * (end - start)
 
 
+def yawed_hand_down(yaw: float) -> NDArray[np.float64]:
+    """(3, 3) the hand pointing down, turned by ``yaw`` (rad) about the world's vertical."""
+    c, s = np.cos(yaw), np.sin(yaw)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]) @ HAND_DOWN
+
+
 class ScriptedDemonstrator:
     """Demonstrates the primitives of a scene's task in physics and records them.
 
@@ -94,8 +100,11 @@ class ScriptedDemonstrator:
     def _noisy(self, position: NDArray, scale: float = 1.0) -> NDArray:
         return position + self.rng.normal(0.0, self.via_noise_m * scale, 3)
 
-    def reach(self, via_points: list[tuple[NDArray, float]]) -> NDArray[np.float64]:
-        """Control rows through Cartesian hand via-points ``[(position (3,), duration_s), ...]``.
+    def reach(
+        self, via_points: list[tuple[NDArray, float]], orientation: NDArray = HAND_DOWN
+    ) -> NDArray[np.float64]:
+        """Control rows through Cartesian hand via-points ``[(position (3,), duration_s), ...]``,
+        the hand held at ``orientation`` (3, 3) (default: pointing down).
 
         Raises:
             EnvError: a via-point is out of reach.
@@ -103,7 +112,7 @@ class ScriptedDemonstrator:
         q = self.scene.data.qpos[self.scene.arm_qpos_adr].copy()
         targets = []
         for position, duration_s in via_points:
-            result = self.ik.solve(position, HAND_DOWN, q)
+            result = self.ik.solve(position, orientation, q)
             if not result.converged:
                 raise EnvError(
                     f"{self.scene.task}: IK did not reach {np.round(position, 3)} "
@@ -129,14 +138,16 @@ class ScriptedDemonstrator:
         home = HOME_QPOS + self.rng.normal(0.0, 0.005, 7)
         return self.move_joints([(up.qpos, 0.5), (home, 1.0)])
 
-    def pick(self, body: str, kind: str) -> NDArray[np.float64]:
-        """Move the open hand from above to the grasp pose of ``body``."""
+    def pick(self, body: str, kind: str, yaw: float = 0.0) -> NDArray[np.float64]:
+        """Move the open hand from above to the grasp pose of ``body``, turned by ``yaw`` (rad)
+        about the vertical from pointing down (to grasp an object turned by as much)."""
         position = self.scene.body_position(body)
         base_z = position[2] - self.scene.half_height(kind)
         above = np.array([position[0], position[1], TRANSFER_HEIGHT_M])
         grasp = np.array([position[0], position[1], base_z + GRASP_HEIGHT_M[kind]])
         grasp[:2] += self.rng.normal(0.0, 0.002, 2)
-        return self.reach([(self._noisy(above, 1.5), 0.9), (grasp, 0.6)])
+        orientation = HAND_DOWN if yaw == 0.0 else yawed_hand_down(yaw)
+        return self.reach([(self._noisy(above, 1.5), 0.9), (grasp, 0.6)], orientation)
 
     def place(self, target: NDArray, kind: str, surface_z: float) -> NDArray[np.float64]:
         """Carry the held object up, over ``target`` (3,), and down onto ``surface_z``."""

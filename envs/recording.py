@@ -285,7 +285,9 @@ def record_and_learn(
     return save_and_learn(task, demos, comment, out)
 
 
-def save_and_learn(task: str, demos: list[Demonstration], comment: str, out: Path) -> DemosOutput:
+def save_and_learn(
+    task: str, demos: list[Demonstration], comment: str, out: Path, **fit_options: Any
+) -> DemosOutput:
     """Write the files of :func:`record_and_learn` for recorded ``demos`` into ``out``.
 
     Args:
@@ -293,12 +295,13 @@ def save_and_learn(task: str, demos: list[Demonstration], comment: str, out: Pat
         demos: the recorded demonstrations.
         comment: the DEMOS file's comment line (without the ``# ``).
         out: an existing directory.
+        fit_options: passed to :func:`fit_library` (e.g. ``context_names``).
     """
     demos_path = out / f"{task}.demos"
     write_demos(demos_path, (d.labels for d in demos), comment)
     trajectories_path = out / f"{task}_trajectories.npz"
     save_trajectories(trajectories_path, task, demos)
-    library = fit_library(demos)
+    library = fit_library(demos, **fit_options)
     library_path = out / f"{task}_library.npz"
     library.save(library_path)
     follow_path = out / f"{task}.follow"

@@ -66,6 +66,8 @@ class TaskSpec:
         n_demos: the default number of demonstrations (the paper's count where it has one).
         comparison: ``compare``'s budget per budget name (``ci``, ``full``).
         env_kwargs: default keyword arguments of ``gym.make``.
+        library_file: the shipped library's file name in ``folder/data`` (several versions of
+            a task share a folder).
     """
 
     name: str
@@ -80,11 +82,12 @@ class TaskSpec:
     n_demos: int = 1
     comparison: Mapping[str, ComparisonBudget] = field(default_factory=dict)
     env_kwargs: Mapping[str, Any] = field(default_factory=dict)
+    library_file: str = "library.npz"
 
     @property
     def library_path(self) -> Path:
         """The shipped primitive library of the task."""
-        return self.folder / "data" / "library.npz"
+        return self.folder / "data" / self.library_file
 
     @property
     def language(self) -> tuple[tuple[str, ...], ...]:

@@ -23,14 +23,26 @@ class Supply:
         primitive: the primitive that acts on the object there.
         nominal_xy: the place (xy, m) without jitter, in a scene.
         body: the body waiting there now, in a scene.
+        with_yaw: the context also holds the object's turn about the vertical
+            (``{name}.yaw``, rad, :func:`half_turn_yaw`), for an object placed at a random yaw.
     """
 
     name: str
     primitive: str
     nominal_xy: Callable[[Any], NDArray[np.float64]]
     body: Callable[[Any], str]
+    with_yaw: bool = False
 
     @property
-    def context_names(self) -> tuple[str, str]:
+    def context_names(self) -> tuple[str, ...]:
         """The names of the context entries."""
-        return (f"{self.name}.x", f"{self.name}.y")
+        names = (f"{self.name}.x", f"{self.name}.y")
+        return (*names, f"{self.name}.yaw") if self.with_yaw else names
+
+
+def half_turn_yaw(rotation: NDArray[np.float64]) -> float:
+    """The turn about the vertical (rad, in [-pi/2, pi/2)) of a body whose shape a half turn
+    maps onto itself (a box), from its (9,) or (3, 3) world rotation matrix."""
+    matrix = np.asarray(rotation).reshape(3, 3)
+    yaw = float(np.arctan2(matrix[1, 0], matrix[0, 0]))
+    return (yaw + np.pi / 2) % np.pi - np.pi / 2

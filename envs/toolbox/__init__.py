@@ -4,13 +4,17 @@ The folder holds the task whole: ``toolbox.xml`` (the scene's MJCF, including th
 and table of ``envs/assets``), ``scene.py`` (the MuJoCo scene with its dispenser and person),
 ``demonstration.py`` (the scripted demonstration of each primitive), ``logic.py`` (primitives,
 valid orders, outcome), ``env.py`` (``MPGrammar/ToolboxAssembly-v0``) and ``data/`` (the shipped
-library). This module is what the registry (``envs.registry``) reads: plain data, no MuJoCo.
+library). ``MPGrammar/ToolboxAssembly-v1`` (randomised situations, the ballot rule, the scene
+fixes) adds ``toolbox_v1.xml``, ``scene_v1.py``, ``logic_v1.py``, ``env_v1.py``,
+``recording_v1.py`` and ``data/library_v1.npz``. This module is what the registry
+(``envs.registry``) reads: plain data, no MuJoCo.
 """
 
 from pathlib import Path
 
 from envs.registry import ComparisonBudget, TaskSpec
 from envs.toolbox.logic import DEMONSTRATED_ASSEMBLIES
+from envs.toolbox.logic_v1 import ASSEMBLIES
 
 TASKS = (
     TaskSpec(
@@ -25,5 +29,18 @@ TASKS = (
             "ci": ComparisonBudget(ppo_steps=2048, eval_every=1024),
             "full": ComparisonBudget(ppo_steps=20_480, eval_every=2048),
         },
+    ),
+    TaskSpec(
+        name="toolbox-v1",
+        env_id="MPGrammar/ToolboxAssembly-v1",
+        env_entry_point="envs.toolbox.env_v1:ToolboxAssemblyV1Env",
+        folder=Path(__file__).parent,
+        scene_entry_point="envs.toolbox.scene_v1:ToolboxSceneV1",
+        demonstrations=ASSEMBLIES,
+        demonstration_chooser="envs.toolbox.logic_v1:choose_assembly",
+        language_entry_point="envs.toolbox.logic_v1:valid_sequences",
+        recorder="envs.toolbox.recording_v1:record_and_learn",
+        n_demos=16,
+        library_file="library_v1.npz",
     ),
 )

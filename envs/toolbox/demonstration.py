@@ -3,7 +3,8 @@
 The building blocks (reach, pick, place, gripper ramps, with the demonstrator's natural noise)
 are ``envs.demonstrator.ScriptedDemonstrator``'s; this module says which of them each
 primitive is, for the scene's current state (``take_*`` goes to the item the dispenser
-presents now).
+presents now). :func:`scripted_motions_v1` is ``ToolboxAssembly-v1``'s: the hand turns with the
+board it takes.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from envs.demonstrator import ScriptedDemonstrator
+from envs.supply import half_turn_yaw
 from envs.toolbox.scene import HANDOVER_CENTER, HANDOVER_TOP_M, ITEMS, ToolboxScene
 from primitives.hand import GRIPPER_CLOSED_M, GRIPPER_OPEN_M
 
@@ -42,3 +44,20 @@ def scripted_motions(
         "close_screw": lambda: demo.gripper(closed_m),
         "open_screw": lambda: demo.gripper(open_m),
     }
+
+
+def scripted_motions_v1(
+    scene: ToolboxScene, demo: ScriptedDemonstrator
+) -> dict[str, Callable[[], NDArray[np.float64]]]:
+    """``ToolboxAssembly-v1``'s primitives (``envs.toolbox.scene_v1``): as v0's, but
+    ``take_board`` turns the hand by the board's yaw. (The screw grasp is v0's: the pads close
+    on the screw's head, which collides in v1.)"""
+    motions = scripted_motions(scene, demo)
+
+    def take_board() -> NDArray[np.float64]:
+        body = ITEMS["board"][scene.presented["board"]]
+        yaw = half_turn_yaw(scene.data.xmat[scene.model.body(body).id])
+        return demo.pick(body, "board", yaw=yaw)
+
+    motions["take_board"] = take_board
+    return motions

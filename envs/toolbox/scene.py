@@ -128,13 +128,17 @@ class ToolboxScene(Scene):
         offset = np.abs(position[:2] - HANDOVER_CENTER)
         return bool(np.all(offset < HANDOVER_HALF_WIDTH_M) and position[2] < 0.1)
 
+    def person_can_take(self, item: str) -> bool:
+        """The person would take the item if no finger touched it: it is in the handover zone."""
+        return self.in_handover_zone(item)
+
     def after_primitive(self, name: str) -> None:
         """The person takes released items from the zone; the dispenser presents the next."""
         changed = False
         left, right = self.touched_bodies()
         for kind in KINDS:
             for item in ITEMS[kind][: self.presented[kind] + 1]:
-                if item in self.handed_items or not self.in_handover_zone(item):
+                if item in self.handed_items or not self.person_can_take(item):
                     continue
                 if self._body_ids[item] in left or self._body_ids[item] in right:
                     continue

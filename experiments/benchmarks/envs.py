@@ -73,6 +73,7 @@ def _demonstrated_actions(env_id: str, n_primitives: int) -> list[tuple[int | No
 
 def step_over_raw(env_id: str, n_primitives: int) -> tuple[float, float, float]:
     """(env steps per s, physics steps per primitive, env.step time / raw mj_step time)."""
+    from envs.contexts import primitive_context
     from envs.executor import plan_primitive
 
     env = _unwrapped(env_id)
@@ -88,7 +89,10 @@ def step_over_raw(env_id: str, n_primitives: int) -> tuple[float, float, float]:
         mujoco.mj_getState(model, data, state, spec)
         feasible = env.action_masks()[action]
         # Planning reads the state only; the rows are those the step is about to execute.
-        rows = plan_primitive(env.scene, env._primitives[action]) if feasible else None
+        # (A contextual primitive is planned in the context the step reads, as the env does.)
+        primitive = env._primitives[action]
+        context = primitive_context(env.scene, primitive)
+        rows = plan_primitive(env.scene, primitive, context) if feasible else None
         start = time.perf_counter()
         _, _, _, _, info = env.step(action)
         step_time += time.perf_counter() - start

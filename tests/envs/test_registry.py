@@ -22,11 +22,13 @@ ENV_IDS = sorted(env_id for env_id in gym.registry if env_id.startswith("MPGramm
 MAX_PRIMITIVES = {
     "MPGrammar/TicTacToeTurn-v0": 10,
     "MPGrammar/ToolboxAssembly-v0": 60,
+    "MPGrammar/ToolboxAssembly-v1": 60,
     "MPGrammar/KitchenPrimitives-v0": 24,
 }
 PRIMITIVES = {
     "MPGrammar/TicTacToeTurn-v0": TICTACTOE_PRIMITIVES,
     "MPGrammar/ToolboxAssembly-v0": TOOLBOX_PRIMITIVES,
+    "MPGrammar/ToolboxAssembly-v1": TOOLBOX_PRIMITIVES,
     "MPGrammar/KitchenPrimitives-v0": KITCHEN_PRIMITIVES,
 }
 SECTIONS = (
