@@ -48,6 +48,12 @@ def _ppo() -> int:
     return main([])
 
 
+def _toolbox_v1() -> int:
+    from experiments.benchmarks.toolbox_v1 import main
+
+    return main([])
+
+
 BENCHMARKS: dict[str, Callable[[], int]] = {
     "parser": _parser,
     "envs": _envs,
@@ -55,6 +61,7 @@ BENCHMARKS: dict[str, Callable[[], int]] = {
     "induction": _induction,
     "ppo": _ppo,
     "kitchen": _kitchen,
+    "toolbox-v1": _toolbox_v1,
 }
 
 
