@@ -13,11 +13,14 @@ objects by a chosen offset from their nominal places (to measure success against
 | `tictactoe` | `pick_far`   | `stone_far.x`, `stone_far.y`: the far stone          |
 | `toolbox`   | `take_board` | `board.x`, `board.y`: the board presented at its slot |
 | `toolbox`   | `take_screw` | `screw.x`, `screw.y`: the screw presented at its slot |
+| `toolbox-v1` | `take_board` | `board.x`, `board.y`, `board.yaw` (rad, `envs.supply.half_turn_yaw`) |
+| `toolbox-v1` | `take_screw` | `screw.x`, `screw.y`                                 |
 
 The other primitives take no context: their targets (the board cells, the handover tray, home)
 do not move in these scenes, and the start-state conditioning of the executor already adapts
-them to wherever the primitive before them ended. Orientation is not part of a context here: the
-stones are symmetric cylinders and the v0 scenes do not turn the boards.
+them to wherever the primitive before them ended. Orientation is part of a context only where a
+scene turns an object (``Supply.with_yaw``): the v1 toolbox turns its boards; the stones are
+symmetric cylinders and the v0 scenes do not turn the boards.
 
 Each task's scene names its contexts (``Scene.supplies``, ``envs.supply``), says when a replay
 succeeded (``Scene.replay_succeeded``) and hears of displaced objects
