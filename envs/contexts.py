@@ -13,7 +13,7 @@ objects by a chosen offset from their nominal places (to measure success against
 | `tictactoe` | `pick_far`   | `stone_far.x`, `stone_far.y`: the far stone          |
 | `toolbox`   | `take_board` | `board.x`, `board.y`: the board presented at its slot |
 | `toolbox`   | `take_screw` | `screw.x`, `screw.y`: the screw presented at its slot |
-| `toolbox-v1` | `take_board` | `board.x`, `board.y`, `board.yaw` (rad, `envs.supply.half_turn_yaw`) |
+| `toolbox-v1` | `take_board` | `board.x`, `board.y`, `board.yaw` (rad, `half_turn_yaw`) |
 | `toolbox-v1` | `take_screw` | `screw.x`, `screw.y`                                 |
 
 The other primitives take no context: their targets (the board cells, the handover tray, home)

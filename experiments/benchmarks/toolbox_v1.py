@@ -22,7 +22,6 @@ from __future__ import annotations
 import argparse
 import os
 import time
-import warnings
 from collections.abc import Callable, Sequence
 
 from agents.evaluation import wilson_interval
@@ -77,9 +76,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         episodes = run()
         print(summary(label, episodes, time.perf_counter() - start), flush=True)
     from experiments.benchmarks.envs import step_over_raw
-
-    # Gymnasium calls v0 "out of date" once v1 is registered; v0 is kept on purpose.
-    warnings.filterwarnings("ignore", message=".*is out of date", category=DeprecationWarning)
 
     print("\n| env | primitives | env steps/s | physics steps/primitive | env.step / raw mj_step |")
     print("|---|---|---|---|---|")
