@@ -34,7 +34,9 @@ class ToolboxAssemblyV1Env(ToolboxAssemblyEnv):
       orders, Catalan(4) = 14 of them (``envs.toolbox.logic_v1.VALID_ORDERS``), which include
       the paper's ``BSBSBSBS`` and ``BBSBSBSS`` but not ``SBSBSBSB`` (a screw first has nothing
       to fasten). ``env.unwrapped.valid_sequences()`` is the task's language: the 14 orders,
-      each item handed as demonstrated (``take_K close_K give_K open_K home``), 40 primitives.
+      each item handed as demonstrated (``take_K close_K give_K open_K home``), 40 primitives
+      (the hand-over unit is fixed by convention: a variant that skips a ``home`` might also
+      succeed in physics, but is not counted).
     - **Scene fixes.** A handover counts when the item has been released (no finger touches
       it) and rests in the zone (slower than 2 cm/s and 0.5 rad/s). The floor collides, the
       screws' heads collide (the screw grasp closes on the head), the screws have torsional and
