@@ -26,6 +26,7 @@ import mujoco
 import numpy as np
 from mujoco import rollout
 
+from envs.contexts import primitive_context
 from envs.executor import execute_primitive, plan_primitive
 from envs.registry import get_task, make_scene, tasks
 from envs.scenes import CONTROL_STEPS
@@ -55,8 +56,9 @@ def measure(task: str, repeats: int = 3, seed: int = 0) -> dict[str, float]:
             scene.reset(rng)
             for name in sequence:
                 primitive = library[name]
+                context = primitive_context(scene, primitive)  # None for a v0 library
                 mujoco.mj_getState(model, data, saved, state_spec)
-                controls = plan_primitive(scene, primitive)
+                controls = plan_primitive(scene, primitive, context)
                 steps = len(controls) * CONTROL_STEPS
                 per_step = np.repeat(controls, CONTROL_STEPS, axis=0)[None]
                 mujoco.mj_getState(model, data, full_state, full_spec)
@@ -80,7 +82,7 @@ def measure(task: str, repeats: int = 3, seed: int = 0) -> dict[str, float]:
                 held_s += time.perf_counter() - start
                 mujoco.mj_setState(model, data, saved, state_spec)
                 start = time.perf_counter()
-                result = execute_primitive(scene, primitive)
+                result = execute_primitive(scene, primitive, context)
                 execute_s += time.perf_counter() - start
                 n_primitives += 1
                 n_steps += result.physics_steps
