@@ -8,14 +8,6 @@ neither MuJoCo nor a primitive library; ``gym.make`` does, and
 ``gym.make("envs:MPGrammar/TicTacToeTurn-v0")`` imports this package itself.
 """
 
-import warnings
-
 from envs.registry import register_envs
 
 register_envs()
-
-# Gymnasium calls an env "out of date" when a higher version is registered; the MPGrammar v0
-# tasks are the paper's reproduction, kept beside their v1 on purpose.
-warnings.filterwarnings(
-    "ignore", message=r".*The environment MPGrammar/\S+ is out of date", category=DeprecationWarning
-)

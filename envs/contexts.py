@@ -13,14 +13,11 @@ objects by a chosen offset from their nominal places (to measure success against
 | `tictactoe` | `pick_far`   | `stone_far.x`, `stone_far.y`: the far stone          |
 | `toolbox`   | `take_board` | `board.x`, `board.y`: the board presented at its slot |
 | `toolbox`   | `take_screw` | `screw.x`, `screw.y`: the screw presented at its slot |
-| `toolbox-v1` | `take_board` | `board.x`, `board.y`, `board.yaw` (rad, `half_turn_yaw`) |
-| `toolbox-v1` | `take_screw` | `screw.x`, `screw.y`                                 |
 
 The other primitives take no context: their targets (the board cells, the handover tray, home)
 do not move in these scenes, and the start-state conditioning of the executor already adapts
-them to wherever the primitive before them ended. Orientation is part of a context only where a
-scene turns an object (``Supply.with_yaw``): the v1 toolbox turns its boards; the stones are
-symmetric cylinders and the v0 scenes do not turn the boards.
+them to wherever the primitive before them ended. Orientation is not part of a context here: the
+stones are symmetric cylinders and the v0 scenes do not turn the boards.
 
 Each task's scene names its contexts (``Scene.supplies``, ``envs.supply``), says when a replay
 succeeded (``Scene.replay_succeeded``) and hears of displaced objects
@@ -41,7 +38,7 @@ from envs.executor import PrimitiveExecutor
 from envs.recording import Demonstration, fit_library, record_demonstrations
 from envs.registry import get_task, load_entry_point, make_scene
 from envs.scenes import Scene
-from envs.supply import Supply, half_turn_yaw
+from envs.supply import Supply
 from primitives.library import Primitive, PrimitiveLibrary
 
 #: Half-width of the uniform object jitter (each axis) of the recorded demonstrations: wider
@@ -73,16 +70,12 @@ def scene_context(scene: Scene, name: str) -> NDArray[np.float64] | None:
         name: the primitive.
 
     Returns:
-        (2,) the xy (m, world) of the object the primitive acts on, or None; (3,) with its yaw
-        (rad) appended for a supply ``with_yaw``.
+        (2,) the xy (m, world) of the object the primitive acts on (``Supply.context``; (3,)
+        with its yaw for a supply ``with_yaw``), or None.
     """
     for supply in scene.supplies:
         if supply.primitive == name:
-            body = supply.body(scene)
-            xy = scene.body_position(body)[:2]
-            if not supply.with_yaw:
-                return xy
-            return np.append(xy, half_turn_yaw(scene.data.xmat[scene.model.body(body).id]))
+            return supply.context(scene)
     return None
 
 

@@ -100,15 +100,23 @@ class ScriptedDemonstrator:
     def _noisy(self, position: NDArray, scale: float = 1.0) -> NDArray:
         return position + self.rng.normal(0.0, self.via_noise_m * scale, 3)
 
-    def reach(
-        self, via_points: list[tuple[NDArray, float]], orientation: NDArray = HAND_DOWN
-    ) -> NDArray[np.float64]:
-        """Control rows through Cartesian hand via-points ``[(position (3,), duration_s), ...]``,
-        the hand held at ``orientation`` (3, 3) (default: pointing down).
+    def reach(self, via_points: list[tuple[NDArray, float]]) -> NDArray[np.float64]:
+        """Control rows through Cartesian hand via-points ``[(position (3,), duration_s), ...]``.
 
         Raises:
             EnvError: a via-point is out of reach.
         """
+        return self.reach_turned(via_points, 0.0)
+
+    def reach_turned(
+        self, via_points: list[tuple[NDArray, float]], yaw: float
+    ) -> NDArray[np.float64]:
+        """As :meth:`reach`, the hand pointing down turned by ``yaw`` (rad) about the vertical.
+
+        Raises:
+            EnvError: a via-point is out of reach.
+        """
+        orientation = HAND_DOWN if yaw == 0.0 else yawed_hand_down(yaw)
         q = self.scene.data.qpos[self.scene.arm_qpos_adr].copy()
         targets = []
         for position, duration_s in via_points:
@@ -146,8 +154,7 @@ class ScriptedDemonstrator:
         above = np.array([position[0], position[1], TRANSFER_HEIGHT_M])
         grasp = np.array([position[0], position[1], base_z + GRASP_HEIGHT_M[kind]])
         grasp[:2] += self.rng.normal(0.0, 0.002, 2)
-        orientation = HAND_DOWN if yaw == 0.0 else yawed_hand_down(yaw)
-        return self.reach([(self._noisy(above, 1.5), 0.9), (grasp, 0.6)], orientation)
+        return self.reach_turned([(self._noisy(above, 1.5), 0.9), (grasp, 0.6)], yaw)
 
     def place(self, target: NDArray, kind: str, surface_z: float) -> NDArray[np.float64]:
         """Carry the held object up, over ``target`` (3,), and down onto ``surface_z``."""

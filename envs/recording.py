@@ -286,7 +286,11 @@ def record_and_learn(
 
 
 def save_and_learn(
-    task: str, demos: list[Demonstration], comment: str, out: Path, **fit_options: Any
+    task: str,
+    demos: list[Demonstration],
+    comment: str,
+    out: Path,
+    context_names: dict[str, tuple[str, ...]] | None = None,
 ) -> DemosOutput:
     """Write the files of :func:`record_and_learn` for recorded ``demos`` into ``out``.
 
@@ -295,13 +299,14 @@ def save_and_learn(
         demos: the recorded demonstrations.
         comment: the DEMOS file's comment line (without the ``# ``).
         out: an existing directory.
-        fit_options: passed to :func:`fit_library` (e.g. ``context_names``).
+        context_names: for a contextual library (demonstrations recorded with contexts), the
+            context entries of each contextual primitive (``envs.contexts.context_names``).
     """
     demos_path = out / f"{task}.demos"
     write_demos(demos_path, (d.labels for d in demos), comment)
     trajectories_path = out / f"{task}_trajectories.npz"
     save_trajectories(trajectories_path, task, demos)
-    library = fit_library(demos, **fit_options)
+    library = fit_library(demos, context_names=context_names)
     library_path = out / f"{task}_library.npz"
     library.save(library_path)
     follow_path = out / f"{task}.follow"

@@ -67,7 +67,7 @@ class TaskSpec:
         comparison: ``compare``'s budget per budget name (``ci``, ``full``).
         env_kwargs: default keyword arguments of ``gym.make``.
         library_file: the shipped library's file name in ``folder/data`` (several versions of
-            a task share a folder).
+            a task may ship different libraries).
     """
 
     name: str
@@ -189,8 +189,15 @@ def task_for_env(env_id: str) -> TaskSpec | None:
 
 def register_envs(specs: Sequence[TaskSpec] | None = None) -> None:
     """Register the envs of ``specs`` (default: every task) with Gymnasium, once each."""
+    import warnings
+
     import gymnasium as gym
 
+    # Gymnasium warns that a -v0 is "out of date" once a -v1 of the same name exists; here the
+    # versions are different tasks (the v0s reproduce the paper) and none is deprecated.
+    warnings.filterwarnings(
+        "ignore", message=rf".*{NAMESPACE}/\w+-v\d+ is out of date", category=DeprecationWarning
+    )
     for spec in tasks().values() if specs is None else specs:
         if spec.env_id not in gym.registry:
             gym.register(

@@ -1,7 +1,8 @@
 """Where the object of a contextual primitive waits: a scene's ``supplies`` name its contexts.
 
 A scene lists one :class:`Supply` per contextual primitive (``Scene.supplies``); the context of
-the primitive is then the xy of the body waiting there (``envs.contexts.scene_context``).
+the primitive is then the xy of the body waiting there (``envs.contexts.scene_context``), and
+its yaw for an object a scene turns at random (``with_yaw``: the v1 toolbox's boards).
 """
 
 from __future__ import annotations
@@ -38,6 +39,15 @@ class Supply:
         """The names of the context entries."""
         names = (f"{self.name}.x", f"{self.name}.y")
         return (*names, f"{self.name}.yaw") if self.with_yaw else names
+
+    def context(self, scene: Any) -> NDArray[np.float64]:
+        """The context in a scene now: (2,) the xy (m, world) of the body waiting here, and its
+        yaw (rad, :func:`half_turn_yaw`) after them for a supply ``with_yaw``."""
+        body = self.body(scene)
+        xy = scene.body_position(body)[:2]
+        if not self.with_yaw:
+            return xy
+        return np.append(xy, half_turn_yaw(scene.data.xmat[scene.model.body(body).id]))
 
 
 def half_turn_yaw(rotation: NDArray[np.float64]) -> float:
