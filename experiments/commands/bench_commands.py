@@ -34,6 +34,12 @@ def _kitchen() -> int:
     return main([])
 
 
+def _toolbox_v1() -> int:
+    from experiments.benchmarks.toolbox_v1 import main
+
+    return main([])
+
+
 def _primitives() -> int:
     from experiments.benchmarks import object_offset, primitives
 
@@ -48,20 +54,14 @@ def _ppo() -> int:
     return main([])
 
 
-def _toolbox_v1() -> int:
-    from experiments.benchmarks.toolbox_v1 import main
-
-    return main([])
-
-
 BENCHMARKS: dict[str, Callable[[], int]] = {
     "parser": _parser,
     "envs": _envs,
     "primitives": _primitives,
+    "toolbox-v1": _toolbox_v1,
     "induction": _induction,
     "ppo": _ppo,
     "kitchen": _kitchen,
-    "toolbox-v1": _toolbox_v1,
 }
 
 
