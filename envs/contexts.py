@@ -84,11 +84,12 @@ def scene_context(scene: Scene, name: str) -> NDArray[np.float64] | None:
         name: the primitive.
 
     Returns:
-        (2,) the xy (m, world) of the object the primitive acts on, or None.
+        (2,) the xy (m, world) of the object the primitive acts on (``Supply.context``; (3,)
+        with its yaw for a supply ``with_yaw``), or None.
     """
     for supply in scene.supplies:
         if supply.primitive == name:
-            return scene.body_position(supply.body(scene))[:2]
+            return supply.context(scene)
     return None
 
 

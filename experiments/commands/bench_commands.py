@@ -34,6 +34,12 @@ def _kitchen() -> int:
     return main([])
 
 
+def _toolbox_v1() -> int:
+    from experiments.benchmarks.toolbox_v1 import main
+
+    return main([])
+
+
 def _primitives() -> int:
     from experiments.benchmarks import object_offset, primitives
 
@@ -58,6 +64,7 @@ BENCHMARKS: dict[str, Callable[[], int]] = {
     "parser": _parser,
     "envs": _envs,
     "primitives": _primitives,
+    "toolbox-v1": _toolbox_v1,
     "induction": _induction,
     "ppo": _ppo,
     "kitchen": _kitchen,

@@ -24,12 +24,14 @@ MAX_PRIMITIVES = {
     "MPGrammar/TicTacToeTurn-v0": 10,
     "MPGrammar/TicTacToeTurn-v1": 10,
     "MPGrammar/ToolboxAssembly-v0": 60,
+    "MPGrammar/ToolboxAssembly-v1": 60,
     "MPGrammar/KitchenPrimitives-v0": 24,
 }
 PRIMITIVES = {
     "MPGrammar/TicTacToeTurn-v0": TICTACTOE_PRIMITIVES,
     "MPGrammar/TicTacToeTurn-v1": TICTACTOE_V1_PRIMITIVES,
     "MPGrammar/ToolboxAssembly-v0": TOOLBOX_PRIMITIVES,
+    "MPGrammar/ToolboxAssembly-v1": TOOLBOX_PRIMITIVES,
     "MPGrammar/KitchenPrimitives-v0": KITCHEN_PRIMITIVES,
 }
 SECTIONS = (
