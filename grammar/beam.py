@@ -14,16 +14,14 @@ import json
 import math
 from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from grammar.files import open_trace
 from grammar.initial import initial_grammar
 from grammar.mcmc import write_best
 from grammar.operators import chunk, chunk_domain, merge, merge_domain, sequence_occurrences
+from grammar.settings import InductionResult, InductionSettings, make_posterior
 from grammar.structure import Structure, structure_problem
-
-if TYPE_CHECKING:
-    from grammar.induction import InductionResult, InductionSettings
 
 MAX_CHUNKS_PER_STATE = 200
 
@@ -48,8 +46,6 @@ def beam_search(
     max_steps: int | None = None,
 ) -> InductionResult:
     """Run the beam search; ``settings.iterations`` bounds the number of steps."""
-    from grammar.induction import InductionResult, make_posterior
-
     posterior = make_posterior(demos, settings)
     start = Structure.from_grammar(initial_grammar(demos))
     start_score = posterior.score(start)

@@ -10,111 +10,21 @@ from __future__ import annotations
 import multiprocessing
 import os
 import signal
-from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from grammar.beam import beam_search
 from grammar.demos import check_induction_size
-from grammar.errors import GrammarError
 from grammar.initial import initial_grammar
-from grammar.mcmc import ChainResult, MetropolisHastings, TemperatureSchedule, write_best
-from grammar.model import Grammar
-from grammar.operators import CanFollow
-from grammar.posterior import Posterior
-from grammar.priors import make_prior
+from grammar.mcmc import ChainResult, MetropolisHastings, write_best
 from grammar.proposal import ProposalDistribution
+from grammar.settings import InductionResult, InductionSettings, make_posterior
 from grammar.structure import Structure
 
-
-@dataclass(frozen=True, slots=True)
-class InductionSettings:
-    """Everything that defines a run besides the demonstrations.
-
-    Args:
-        prior: a name of :data:`grammar.priors.PRIORS`.
-        eta_rules: eta_calR, the desired number of rules.
-        eta_productions: eta_R, the desired number of productions per rule.
-        eta_length: eta_r, the desired production length.
-        operator_weights: eta_op for merge, split, chunk, insert.
-        iterations: proposals per chain.
-        seed: the root seed.
-        chains: independent chains.
-        search: ``"mcmc"`` or ``"beam"``.
-        schedule: the temperature schedule of eq. (15).
-        average: the paper's average over parse trees in the likelihood (False: plain inside).
-        can_follow: the merge continuity relation (a set of pairs or a picklable callable).
-        beam_width: states kept per step of the beam search.
-        min_occurrences: restrict chunk and insert to what occurs this often (1: the paper's
-            domains; 2, the default, see :data:`grammar.reproduce.MIN_OCCURRENCES`).
-        duplicate_probability: the probability that a split keeps two variants of a production.
-
-    Raises:
-        GrammarError: an unknown search, fewer than 0 iterations, 1 chain, 1 beam state or
-            1 occurrence, or bad operator weights (see :class:`ProposalDistribution`).
-    """
-
-    prior: str = "grammar-poisson"
-    eta_rules: float = 5.0
-    eta_productions: float = 2.0
-    eta_length: float = 3.0
-    operator_weights: Mapping[str, float] = field(
-        default_factory=lambda: {"merge": 1.0, "split": 1.0, "chunk": 1.0, "insert": 1.0}
-    )
-    iterations: int = 400
-    seed: int = 0
-    chains: int = 1
-    search: str = "mcmc"
-    schedule: TemperatureSchedule = field(default_factory=TemperatureSchedule)
-    average: bool = True
-    can_follow: CanFollow | None = None
-    beam_width: int = 3
-    min_occurrences: int = 2
-    duplicate_probability: float = 0.25
-
-    def __post_init__(self) -> None:
-        if self.search not in ("mcmc", "beam"):
-            raise GrammarError(f"unknown search {self.search!r} (mcmc or beam)")
-        for label, value, least in (
-            ("iterations", self.iterations, 0),
-            ("chains", self.chains, 1),
-            ("beam_width", self.beam_width, 1),
-            ("min_occurrences", self.min_occurrences, 1),
-        ):
-            if value < least:
-                raise GrammarError(f"{label} must be >= {least}, got {value}")
-        # Checks the operator weights and the duplicate probability (before any worker starts).
-        ProposalDistribution(self.operator_weights, None, self.duplicate_probability)
-
-
-@dataclass(frozen=True, slots=True)
-class InductionResult:
-    """The best grammar and how it was found.
-
-    Attributes:
-        grammar: the best grammar (probabilities re-estimated; internal nonterminal names).
-        log_posterior: its log posterior.
-        accepted: accepted proposals of the chain that found it (beam: expanded states).
-        iterations: iterations per chain (beam: the steps run, at most ``settings.iterations``).
-        chains: the result of every chain (empty for beam search).
-        seconds: timings of the chain that found the best grammar.
-    """
-
-    grammar: Grammar
-    log_posterior: float
-    accepted: int
-    iterations: int
-    chains: tuple[ChainResult, ...] = ()
-    seconds: dict[str, float] = field(default_factory=dict)
-
-
-def make_posterior(demos: Sequence[Sequence[str]], settings: InductionSettings) -> Posterior:
-    prior = make_prior(
-        settings.prior, settings.eta_rules, settings.eta_productions, settings.eta_length
-    )
-    return Posterior(demos, prior, average=settings.average)
+__all__ = ["InductionResult", "InductionSettings", "chain_paths", "induce", "make_posterior"]
 
 
 def chain_paths(path: str | Path | None, chain: int, chains: int) -> Path | None:
@@ -224,8 +134,6 @@ def induce(
     demos = [tuple(d) for d in demos]
     check_induction_size(list(enumerate(demos, start=1)))
     if settings.search == "beam":
-        from grammar.beam import beam_search
-
         return beam_search(demos, settings, trace_path=trace_path, best_path=best_path)
     seeds = np.random.SeedSequence(settings.seed).spawn(settings.chains)
     arguments = [

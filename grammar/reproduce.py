@@ -15,7 +15,13 @@ from pathlib import Path
 from grammar.demos import read_demos
 from grammar.errors import GrammarError
 from grammar.files import read_text_file
-from grammar.induction import InductionResult, InductionSettings, chain_paths, induce
+from grammar.induction import (
+    InductionResult,
+    InductionSettings,
+    chain_paths,
+    induce,
+    make_posterior,
+)
 from grammar.mcmc import TemperatureSchedule
 from grammar.model import Grammar
 from grammar.naming import name_nonterminals
@@ -160,8 +166,6 @@ def reproduce(
     named = name_nonterminals(result.grammar)
     if best_path is not None:
         write_grammar(named, best_path)
-    from grammar.induction import make_posterior
-
     reference = make_posterior(demos, settings).score(
         Structure.from_grammar(read_grammar(data_dir / experiment.reference_file))
     )
