@@ -237,7 +237,7 @@ def merge_domain(
     pairs = [(a, b) for i, a in enumerate(names) for b in names[i + 1 :]]
     if can_follow is None:
         return pairs
-    follows = can_follow if callable(can_follow) else _relation(can_follow)
+    follows = follow_predicate(can_follow)
     first, last, precede, follow = boundary_sets(structure)
 
     def allowed(a: str, b: str) -> bool:
@@ -250,8 +250,11 @@ def merge_domain(
     return [(a, b) for a, b in pairs if allowed(a, b)]
 
 
-def _relation(pairs: Collection[tuple[str, str]]) -> Callable[[str, str], bool]:
-    allowed = frozenset(pairs)
+def follow_predicate(can_follow: CanFollow) -> Callable[[str, str], bool]:
+    """``can_follow`` as a predicate (a set of pairs becomes a membership test)."""
+    if callable(can_follow):
+        return can_follow
+    allowed = frozenset(can_follow)
     return lambda a, b: (a, b) in allowed
 
 

@@ -40,18 +40,15 @@ from typing import Any
 
 import numpy as np
 
+from grammar.domains import DomainRules, Domains
 from grammar.errors import GrammarError
 from grammar.operators import (
     CanFollow,
     chunk,
-    chunk_domain,
     insert,
-    insert_domain,
     involved_productions,
     merge,
-    merge_domain,
     split,
-    split_domain,
     variant_count,
 )
 from grammar.structure import Rhs, Structure, isomorphism, structure_problem
@@ -81,18 +78,6 @@ class Proposal:
     log_forward: float
     log_reverse: float
     description: str
-
-
-@dataclass(frozen=True, slots=True)
-class Domains:
-    merge: list[tuple[str, str]]
-    split: list[str]
-    chunk: list[Rhs]
-    chunk_set: frozenset[Rhs]
-    insert: list[str]
-
-    def size(self, operator: str) -> int:
-        return len(getattr(self, operator))
 
 
 def parse_operator_weights(text: str) -> dict[str, float]:
@@ -126,12 +111,18 @@ class ProposalDistribution:
         operator_weights: eta_op for each operator (missing ones get 1; 0 disables one).
         can_follow: the continuity relation restricting merge (None: every merge allowed).
         duplicate_probability: the probability that a split keeps two variants of a production.
-        min_occurrences: chunk only sequences, and insert only nonterminals, that occur at least
-            this often (1: the paper's domains).
+        min_occurrences: the ``reversible`` domains chunk only sequences that occur at least
+            this often (or whole productions of rules with several; see :mod:`grammar.domains`).
+        domains: ``"reversible"`` (default) or ``"paper"`` (see :mod:`grammar.domains`).
+        distinct: the validity rule "no two nonterminals derive alike" (not in the paper).
+
+    The domains and operator probabilities of a structure are cached by this proposal, keyed by
+    the structure with its names (every other input is fixed for the proposal's life); the
+    probabilities of moves by the canonical keys of source and target.
 
     Raises:
-        GrammarError: an unknown operator, a negative or infinite weight, all weights 0, or a
-            duplicate probability outside [0, 1).
+        GrammarError: an unknown operator, a negative or infinite weight, all weights 0, a
+            duplicate probability outside [0, 1), unknown domains or min_occurrences < 1.
     """
 
     def __init__(
@@ -140,6 +131,8 @@ class ProposalDistribution:
         can_follow: CanFollow | None = None,
         duplicate_probability: float = DEFAULT_DUPLICATE_PROBABILITY,
         min_occurrences: int = 1,
+        domains: str = "reversible",
+        distinct: bool = True,
     ) -> None:
         weights = dict.fromkeys(OPERATORS, 1.0)
         for name, weight in (operator_weights or {}).items():
@@ -156,38 +149,43 @@ class ProposalDistribution:
         self.can_follow = can_follow
         self.duplicate_probability = duplicate_probability
         self.min_occurrences = min_occurrences
+        self.distinct = distinct
+        self.rules = DomainRules(
+            domains, can_follow, min_occurrences, duplicate_probability > 0.0, distinct
+        )
         self._probabilities: dict[tuple[str, Any, Any], float] = {}
+        self._domains: dict[Any, Domains] = {}
+        self._mixtures: dict[Any, dict[str, float]] = {}
 
     # -- domains and the mixture ----------------------------------------------------------------
 
     def domains(self, structure: Structure) -> Domains:
-        # Domains name nonterminals, so they are cached per object, not per canonical key.
-        found = structure.memo.get("domains")
+        """The operator domains of ``structure`` (:mod:`grammar.domains`)."""
+        key = structure.named_key
+        found = self._domains.get(key)
         if found is None:
-            chunks = chunk_domain(structure, self.min_occurrences)
-            found = Domains(
-                merge_domain(structure, self.can_follow),
-                split_domain(structure),
-                list(chunks),
-                frozenset(chunks),
-                insert_domain(structure, self.min_occurrences),
-            )
-            structure.memo["domains"] = found
+            if len(self._domains) > _CACHE_LIMIT:
+                self._domains.clear()
+            found = self._domains[key] = self.rules.domains(structure)
         return found
 
     def operator_probabilities(self, structure: Structure) -> dict[str, float]:
         """Eq. (10): ``p(op | G)`` for every operator."""
-        found = structure.memo.get("operator_probabilities")
-        if found is not None:
-            return dict(found)
-        domains = self.domains(structure)
-        raw = {op: self.operator_weights[op] if domains.size(op) > 0 else 0.0 for op in OPERATORS}
-        total = sum(raw.values())
-        if total <= 0:
-            found = dict.fromkeys(OPERATORS, 0.0)
-        else:
-            found = {op: weight / total for op, weight in raw.items()}
-        structure.memo["operator_probabilities"] = found
+        key = structure.named_key
+        found = self._mixtures.get(key)
+        if found is None:
+            domains = self.domains(structure)
+            raw = {
+                op: self.operator_weights[op] if domains.size(op) > 0 else 0.0 for op in OPERATORS
+            }
+            total = sum(raw.values())
+            if total <= 0:
+                found = dict.fromkeys(OPERATORS, 0.0)
+            else:
+                found = {op: weight / total for op, weight in raw.items()}
+            if len(self._mixtures) > _CACHE_LIMIT:
+                self._mixtures.clear()
+            self._mixtures[key] = found
         return dict(found)
 
     # -- sampling ------------------------------------------------------------------------------
@@ -230,7 +228,7 @@ class ProposalDistribution:
                     "split", structure, "no usable split", -math.inf, -math.inf, description
                 )
             proposed = split(structure, target, variants)
-        problem = structure_problem(proposed)
+        problem = structure_problem(proposed, self.distinct)
         if problem is not None:
             return Proposal(operator, proposed, problem, -math.inf, -math.inf, description)
         return Proposal(
@@ -302,7 +300,7 @@ class ProposalDistribution:
             return found
         mixture = self.operator_probabilities(source)[operator]
         value = -math.inf
-        if mixture > 0.0 and structure_problem(target) is None:
+        if mixture > 0.0 and structure_problem(target, self.distinct) is None:
             component = getattr(self, f"_q_{operator}")(source, target)
             if component > 0.0:
                 value = math.log(mixture) + math.log(component)
@@ -324,7 +322,8 @@ class ProposalDistribution:
 
     def _q_split(self, source: Structure, target: Structure) -> float:
         """Every ordered pair (A_j, A_k) of ``target`` whose merge gives back ``source``."""
-        domain_size = len(self.domains(source).split)
+        splittable = self.domains(source).split
+        domain_size = len(splittable)
         wanted = _skeleton_sets(source)
         skeletons = _rule_skeletons(target)
         names = [lhs for lhs in target.rules if lhs != target.start]
@@ -335,7 +334,10 @@ class ProposalDistribution:
                     continue
                 merged_name = target.fresh_name()
                 merged = merge(target, a, b, merged_name)
-                if merged.key != source.key or len(merged.rules[merged_name]) < 2:
+                if merged.key != source.key:
+                    continue
+                renaming = isomorphism(merged, source)
+                if renaming is None or renaming[merged_name] not in splittable:
                     continue
                 counts = [
                     (lhs == merged_name, rhs.count(merged_name))
@@ -374,7 +376,7 @@ class ProposalDistribution:
     def _q_chunk(self, source: Structure, target: Structure) -> float:
         domains = self.domains(source)
         sequences: set[Rhs] = set()
-        for name in insert_domain(target, self.min_occurrences):
+        for name in self.domains(target).insert:
             (body,) = target.rules[name]
             if len(body) < 2:
                 continue

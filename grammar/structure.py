@@ -10,9 +10,14 @@ from its terminal skeleton (and whether it is START), and is then repeatedly rec
 set of its productions written in the colours of their symbols. The refinement is name-free, so
 isomorphic structures get the same key. When the final colouring gives every nonterminal its own
 colour ("discrete"), equal keys also imply isomorphism, and the colours give the isomorphism.
-A structure whose colouring is not discrete has two nonterminals that derive exactly alike
-(e.g. ``A -> x y`` and ``B -> x y``); :func:`structure_problem` declares it invalid, which keeps
-every state of the chain identified exactly by its key.
+A structure whose colouring is not discrete has nonterminals that the refinement cannot tell
+apart (e.g. ``A -> x y`` and ``B -> x y``, which derive exactly alike); its key is then the
+smallest renamed form over individualisation-refinement (the textbook canonical-labelling search:
+individualise each member of the first tied colour class in turn, refine, recurse), so equal keys
+mean isomorphic structures in both cases. :func:`structure_problem` declares such structures
+invalid by default (``distinct=True``, a rule not in the paper; ``distinct=False`` drops it).
+
+Terminals enter the key by name, so keys are the same in every process.
 """
 
 from __future__ import annotations
@@ -26,15 +31,13 @@ from grammar.rule_graph import productive, reachable, unit_cycle
 
 Rhs = tuple[str, ...]
 
-_TERMINAL_IDS: dict[str, int] = {}
+_NONTERMINAL = (1, -1)
+"""A nonterminal in a terminal skeleton; terminals are ``(0, name)``."""
 
 
-def _terminal_id(symbol: str) -> int:
-    """A process-wide integer for a terminal (keys compare within one process only)."""
-    found = _TERMINAL_IDS.get(symbol)
-    if found is None:
-        found = _TERMINAL_IDS[symbol] = len(_TERMINAL_IDS)
-    return found
+def _symbol(symbol: str, colors: Mapping[str, int]) -> tuple[int, Any]:
+    color = colors.get(symbol)
+    return (0, symbol) if color is None else (1, color)
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -110,35 +113,21 @@ class Structure:
         rules = self.rules
         skeletons = {
             name: tuple(
-                sorted(tuple(-1 if s in rules else _terminal_id(s) for s in rhs) for rhs in rhss)
+                sorted(tuple(_NONTERMINAL if s in rules else (0, s) for s in rhs) for rhs in rhss)
             )
             for name, rhss in rules.items()
         }
         signatures: dict[str, Any] = {
             name: (name == self.start, skeleton) for name, skeleton in skeletons.items()
         }
-        colors = _rank(signatures)
-        count = len(set(colors.values()))
-        while True:
-            signatures = {
-                name: (
-                    colors[name],
-                    tuple(
-                        sorted(
-                            tuple(-2 - colors[s] if s in rules else _terminal_id(s) for s in rhs)
-                            for rhs in rhss
-                        )
-                    ),
-                )
-                for name, rhss in rules.items()
-            }
-            colors = _rank(signatures)
-            new_count = len(set(colors.values()))
-            if new_count == count:
-                break
-            count = new_count
+        colors, signatures = _refine_colors(rules, _rank(signatures))
+        key: Any = tuple(sorted(signatures.values()))
+        if len(set(colors.values())) < len(rules):
+            form, order = _canonical_form(rules, colors)
+            key = ("individualised", form)
+            colors = order
         object.__setattr__(self, "_colors", colors)
-        object.__setattr__(self, "_key", tuple(sorted(signatures.values())))
+        object.__setattr__(self, "_key", key)
 
     @property
     def key(self) -> Any:
@@ -149,15 +138,21 @@ class Structure:
 
     @property
     def colors(self) -> Mapping[str, int]:
-        """The canonical colour of every nonterminal (see the module docstring)."""
+        """The canonical colour of every nonterminal (see the module docstring); for a structure
+        that is not discrete, its position in the canonical order found by individualisation."""
         if self._colors is None:
             self._refine()
         return self._colors
 
     @property
     def is_discrete(self) -> bool:
-        """Whether every nonterminal has its own canonical colour."""
-        return len(set(self.colors.values())) == len(self.rules)
+        """Whether colour refinement alone gives every nonterminal its own colour."""
+        return not (isinstance(self.key, tuple) and self.key[:1] == ("individualised",))
+
+    @property
+    def named_key(self) -> tuple[str, tuple[tuple[str, tuple[Rhs, ...]], ...]]:
+        """The structure with its names (hashable): the key of name-dependent caches."""
+        return (self.start, tuple(self.rules.items()))
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, Structure):
@@ -179,28 +174,82 @@ def _rank(signatures: Mapping[str, Any]) -> dict[str, int]:
     return {name: order[signature] for name, signature in signatures.items()}
 
 
-def isomorphism(source: Structure, target: Structure) -> dict[str, str] | None:
-    """The renaming of nonterminals that turns ``source`` into ``target``, or None.
+def _refine_colors(
+    rules: Mapping[str, tuple[Rhs, ...]], colors: dict[str, int]
+) -> tuple[dict[str, int], dict[str, Any]]:
+    """Colour refinement from ``colors`` until the number of colours is stable."""
+    count = len(set(colors.values()))
+    while True:
+        signatures = {
+            name: (
+                colors[name],
+                tuple(sorted(tuple(_symbol(s, colors) for s in rhs) for rhs in rhss)),
+            )
+            for name, rhss in rules.items()
+        }
+        colors = _rank(signatures)
+        new_count = len(set(colors.values()))
+        if new_count == count:
+            return colors, signatures
+        count = new_count
 
-    Only defined for discrete structures (valid ones, see :func:`structure_problem`).
-    """
-    if source.key != target.key or not source.is_discrete or not target.is_discrete:
+
+def _canonical_form(
+    rules: Mapping[str, tuple[Rhs, ...]], colors: dict[str, int]
+) -> tuple[Any, dict[str, int]]:
+    """The smallest renamed form over individualisation-refinement, and its order."""
+    if len(set(colors.values())) == len(rules):
+        form = tuple(
+            sorted(
+                (
+                    colors[name],
+                    tuple(sorted(tuple(_symbol(s, colors) for s in rhs) for rhs in rhss)),
+                )
+                for name, rhss in rules.items()
+            )
+        )
+        return form, colors
+    sizes: dict[int, int] = {}
+    for color in colors.values():
+        sizes[color] = sizes.get(color, 0) + 1
+    tied = min(color for color, size in sizes.items() if size > 1)
+    best: tuple[Any, dict[str, int]] | None = None
+    for member in sorted(name for name, color in colors.items() if color == tied):
+        # Individualise ``member``: it alone keeps the tied colour, the rest of the class moves
+        # just above it (ranks are doubled so that the new colour fits in between).
+        start = {
+            name: 2 * color + (name != member and color == tied) for name, color in colors.items()
+        }
+        refined, _ = _refine_colors(rules, _rank(start))
+        found = _canonical_form(rules, refined)
+        if best is None or found[0] < best[0]:
+            best = found
+    assert best is not None
+    return best
+
+
+def isomorphism(source: Structure, target: Structure) -> dict[str, str] | None:
+    """The renaming of nonterminals that turns ``source`` into ``target``, or None."""
+    if source.key != target.key:
         return None
     by_color = {color: name for name, color in target.colors.items()}
     return {name: by_color[color] for name, color in source.colors.items()}
 
 
-def structure_problem(structure: Structure) -> str | None:
+def structure_problem(structure: Structure, distinct: bool = True) -> str | None:
     """Why ``structure`` is not a valid state of the induction, or None if it is.
 
     A valid structure: has START; every rule has a production and every production a symbol;
     every nonterminal is reachable from START and derives a terminal string; there is no cycle of
-    unit productions; and no two nonterminals derive exactly alike (a discrete canonical colouring).
-    The answer is memoised on the structure.
+    unit productions; and, with ``distinct`` (the default, not a rule of the paper), no two
+    nonterminals derive exactly alike (a discrete canonical colouring). The answer is memoised on
+    the structure.
     """
     if "problem" not in structure.memo:
         structure.memo["problem"] = _problem(structure)
     found: str | None = structure.memo["problem"]
+    if found is None and distinct and not structure.is_discrete:
+        return "two nonterminals derive exactly alike"
     return found
 
 
@@ -224,6 +273,4 @@ def _problem(structure: Structure) -> str | None:
     cycle = unit_cycle(rules)
     if cycle:
         return "unit-production cycle " + " -> ".join(cycle)
-    if not structure.is_discrete:
-        return "two nonterminals derive exactly alike"
     return None

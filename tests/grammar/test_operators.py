@@ -80,7 +80,9 @@ def test_merge_and_split_undo_each_other() -> None:
     proposal = ProposalDistribution()
     assert proposal.log_probability("split", merged, original) > -math.inf
     assert proposal.log_probability("merge", original, merged) == pytest.approx(
-        math.log(1 / 4)  # eq. 10: merge, split (B), chunk (A x, B y), insert (A); one pair
+        # eq. 10: merge, split (B), chunk (A x, B y); one pair. Inserting A -> a has no
+        # reverse (a chunk has length >= 2), so the insert domain is empty.
+        math.log(1 / 3)
     )
 
 
