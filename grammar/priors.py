@@ -1,6 +1,6 @@
 """Grammar priors p(G) (paper Section IV-A.2/3 and V), selectable by name.
 
-All four take the same hyper-parameters so that a trace can record every prior for every grammar:
+All take the same hyper-parameters so that a trace can record every prior for every grammar:
 ``eta_rules`` (eta_calR, number of rules), ``eta_productions`` (eta_R, productions per rule) and
 ``eta_length`` (eta_r, symbols per production). A *rule* is a nonterminal with all its
 productions, so the number of rules |calR| is the number of nonterminals, START included.
@@ -8,6 +8,8 @@ Poisson(k; eta) = eta^k e^-eta / k! with k >= 0 (no shift: a rule has at least o
 and a production at least one symbol, so k = 0 simply never occurs).
 
 - ``grammar-poisson`` (:class:`GrammarPoissonPrior`, eqs. 7-9).
+- ``grammar-poisson-product`` (:class:`GrammarPoissonProductPrior`): eq. 7 with the product of
+  the per-rule terms in place of their average (not in the paper; see the class).
 - ``mdl`` (:class:`MDLPrior`): uniform Dirichlet densities times ``2^-MDL``.
 - ``poisson-mdl`` (:class:`PoissonMDLPrior`): as ``mdl`` with every production's description
   length extended by the log of a Poisson over its length (ref. [20]).
@@ -61,17 +63,48 @@ class GrammarPoissonPrior:
     name = "grammar-poisson"
 
     def log_prob(self, grammar: Grammar) -> float:
-        rules = grammar.rules()
-        gammas = []
-        for productions in rules.values():
-            weighted = math.fsum(
-                p.prob * math.exp(log_poisson(len(p.rhs), self.eta_length)) for p in productions
-            )
-            gammas.append(math.exp(log_poisson(len(productions), self.eta_productions)) * weighted)
+        gammas = rule_terms(grammar, self.eta_productions, self.eta_length)
         total = math.fsum(gammas)
         if total <= 0.0:
             return -math.inf
-        return log_poisson(len(rules), self.eta_rules) - math.log(len(rules)) + math.log(total)
+        return log_poisson(len(gammas), self.eta_rules) - math.log(len(gammas)) + math.log(total)
+
+
+def rule_terms(grammar: Grammar, eta_productions: float, eta_length: float) -> list[float]:
+    """Eq. (8)-(9)'s per-rule term of every rule:
+    ``Pois(|R_A|; eta_productions) * sum_{r in R_A} rho_r Pois(|r|; eta_length)``."""
+    gammas = []
+    for productions in grammar.rules().values():
+        weighted = math.fsum(
+            p.prob * math.exp(log_poisson(len(p.rhs), eta_length)) for p in productions
+        )
+        gammas.append(math.exp(log_poisson(len(productions), eta_productions)) * weighted)
+    return gammas
+
+
+@dataclass(frozen=True, slots=True)
+class GrammarPoissonProductPrior:
+    """Eq. (7) with a product over the rules instead of the average:
+
+    ``p(G) = Pois(|calR|; eta_rules) * prod_A Pois(|R_A|; eta_productions)
+    * sum_{r in R_A} rho_r Pois(|r|; eta_length)``.
+
+    Under the paper's average, one rule that fits well outweighs many that fit badly: on the
+    toolbox a grammar of one flat rule holding the three demonstrations beside short
+    one-production chunks beats Fig. 8. Under the product every rule has to fit, and Fig. 8 wins.
+    Not in the paper; a probability mass (<= 1) like eq. (7), but not normalised over grammars.
+    """
+
+    eta_rules: float = 5.0
+    eta_productions: float = 2.0
+    eta_length: float = 3.0
+    name = "grammar-poisson-product"
+
+    def log_prob(self, grammar: Grammar) -> float:
+        gammas = rule_terms(grammar, self.eta_productions, self.eta_length)
+        if min(gammas) <= 0.0:
+            return -math.inf
+        return log_poisson(len(gammas), self.eta_rules) + math.fsum(math.log(g) for g in gammas)
 
 
 @dataclass(frozen=True, slots=True)
@@ -127,10 +160,17 @@ class AveragePoissonPrior:
         )
 
 
-Prior = GrammarPoissonPrior | MDLPrior | PoissonMDLPrior | AveragePoissonPrior
+Prior = (
+    GrammarPoissonPrior
+    | GrammarPoissonProductPrior
+    | MDLPrior
+    | PoissonMDLPrior
+    | AveragePoissonPrior
+)
 
 PRIORS: dict[str, Callable[..., Prior]] = {
     "grammar-poisson": GrammarPoissonPrior,
+    "grammar-poisson-product": GrammarPoissonProductPrior,
     "mdl": MDLPrior,
     "poisson-mdl": PoissonMDLPrior,
     "avg-poisson": AveragePoissonPrior,

@@ -118,6 +118,7 @@ def test_runs_are_reproducible_and_the_trace_is_complete(tmp_path: Path) -> None
     assert sum(r["accepted"] for r in records[1:]) == result.accepted
     assert set(records[1]["log_prior"] or {}) <= {
         "grammar-poisson",
+        "grammar-poisson-product",
         "mdl",
         "poisson-mdl",
         "avg-poisson",

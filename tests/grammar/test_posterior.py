@@ -37,7 +37,13 @@ def test_reestimation_uses_demo_frequencies_and_scores_are_cached() -> None:
     assert score.log_likelihood == pytest.approx(3 * math.log(0.75) + math.log(0.25))
     renamed = Structure.from_grammar(parse_grammar("START -> b | a"))
     assert posterior.score(renamed) is score
-    assert set(score.log_priors) == {"grammar-poisson", "mdl", "poisson-mdl", "avg-poisson"}
+    assert set(score.log_priors) == {
+        "grammar-poisson",
+        "grammar-poisson-product",
+        "mdl",
+        "poisson-mdl",
+        "avg-poisson",
+    }
 
 
 def test_a_demonstration_outside_the_language_scores_minus_infinity() -> None:

@@ -54,6 +54,28 @@ def test_grammar_poisson_weights_by_probability() -> None:
     assert make_prior("grammar-poisson", 5, 2, 3).log_prob(MIXED) <= 0.0
 
 
+def test_grammar_poisson_product_by_hand() -> None:
+    # Pois(|R| = 5; 5) times the product (not the average) of the five rule terms of eq. (8).
+    gammas = [
+        pois(1, 2) * pois(1, 3),
+        pois(2, 2) * pois(2, 3),
+        pois(2, 2) * pois(2, 3),
+        pois(1, 2) * pois(3, 3),
+        pois(1, 2) * pois(3, 3),
+    ]
+    expected = math.log(pois(5, 5) * math.prod(gammas))
+    prior = make_prior("grammar-poisson-product", 5, 2, 3)
+    assert prior.log_prob(FIG4B) == pytest.approx(expected)
+    start = pois(3, 2) * (0.4 * pois(2, 3) + 0.4 * pois(1, 3) + 0.2 * pois(4, 3))
+    rule_a = pois(2, 2) * (0.25 * pois(1, 3) + 0.75 * pois(2, 3))
+    assert prior.log_prob(MIXED) == pytest.approx(math.log(pois(2, 5) * start * rule_a))
+    # One rule: the product and the average agree.
+    single = parse_grammar("START -> a b c")
+    assert prior.log_prob(single) == pytest.approx(
+        make_prior("grammar-poisson", 5, 2, 3).log_prob(single)
+    )
+
+
 def test_mdl_by_hand() -> None:
     # 7 terminals + 5 nonterminals; (1 + |r|) summed over productions = 2+3+3+3+3+4+4 = 22.
     # Every rule has <= 2 productions: Dirichlet densities 0! or 1! = 1.
@@ -90,7 +112,13 @@ def test_log_poisson_continuation_matches_pmf_at_integers() -> None:
 
 
 def test_registry_and_errors() -> None:
-    assert set(PRIORS) == {"grammar-poisson", "mdl", "poisson-mdl", "avg-poisson"}
+    assert set(PRIORS) == {
+        "grammar-poisson",
+        "grammar-poisson-product",
+        "mdl",
+        "poisson-mdl",
+        "avg-poisson",
+    }
     values = all_log_priors(FIG4B, 5, 2, 3)
     assert set(values) == set(PRIORS)
     with pytest.raises(GrammarError, match="unknown prior"):
