@@ -9,8 +9,8 @@
 - chunk: every contiguous subsequence of length >= 2 of every production;
 - insert: every nonterminal other than START with exactly one production.
 
-``reversible`` (the default) differs in split (one occurrence suffices: the split can keep two
-variants of it, see :mod:`grammar.proposal`) and chunk: a sequence must occur at least
+``reversible`` (the default) has the same merge, split and insert sets and differs in chunk: a
+sequence must occur at least
 ``min_occurrences`` times (chunking a sequence that occurs once compresses nothing), or be a
 whole production of a rule with several productions (the reverse of inserting a nonterminal that
 occurs once, e.g. ``START -> DEMO1`` -> ``START -> pick_far close ...``; this is what lets START
@@ -30,9 +30,17 @@ would only waste the proposal):
 - split(A) only, when a continuity relation is given, if A's own boundaries are continuous
   (the merge of the two halves is then in the merge domain of the result).
 
-Chunks need no filter: the new nonterminal is always in the result's insert domain and its
-insertion gives back the grammar. The proposal counts what is left (a merge whose merged rule's
-boundaries grew past continuity) as an irreversible proposal.
+The default variant also leaves out merges and inserts whose result is not a valid grammar
+(most often a merge of ``A`` with ``B`` where ``A -> B``: a unit cycle; the rule "derive alike"
+excepted for merges, for speed); the paper's keeps them (they are rejections). Chunks need no
+filter: the new nonterminal is always in the result's insert domain and its insertion gives back
+the grammar. The proposal counts what is left (a merge
+whose merged rule's boundaries grew past continuity) as an irreversible proposal.
+
+The split domain matters most for one chain of 400 iterations: with one occurrence allowed
+(this package's earlier default) about a quarter of the proposals were splits of rules used
+once, almost all rejected, and one tic-tac-toe chain reached Fig. 4b's posterior on 1 of 5 seeds;
+with the paper's two occurrences on 5 of 5 (README, "Reproduction").
 """
 
 from __future__ import annotations
@@ -130,7 +138,7 @@ class DomainRules:
     def in_base_split(self, structure: Structure, name: str) -> bool:
         if name == structure.start or len(structure.rules.get(name, ())) < 2:
             return False
-        return self.kind != "paper" or structure.occurrences(name) >= 2
+        return structure.occurrences(name) >= 2
 
     # -- the domains ----------------------------------------------------------------------------
 
@@ -156,23 +164,26 @@ class DomainRules:
 
     def _merge_reversible(self, structure: Structure, first: str, second: str) -> bool:
         name = structure.fresh_name()
-        merged = merge(structure, first, second, name)
-        if structure_problem(merged, self.distinct) is not None:
-            return True  # a rejection: it needs no reverse
-        if not self.in_base_split(merged, name):
-            return False
-        limit = 2 if self.duplicates else 1
-        images: dict[tuple[str, Rhs], int] = {}
         mapping = {first: name, second: name}
+        images: dict[tuple[str, Rhs], int] = {}
         for lhs, rhs in structure.pairs():
-            image = (mapping.get(lhs, lhs), tuple(mapping.get(s, s) for s in rhs))
-            images[image] = images.get(image, 0) + 1
-        return max(images.values()) <= limit
+            if lhs in mapping or first in rhs or second in rhs:
+                image = (mapping.get(lhs, lhs), tuple(mapping.get(s, s) for s in rhs))
+                images[image] = images.get(image, 0) + 1
+        own = sum(1 for lhs, _ in images if lhs == name)
+        occurrences = sum(rhs.count(name) for _, rhs in images)
+        if own < 2 or occurrences < 2 or max(images.values()) > (2 if self.duplicates else 1):
+            return False  # the split domain of the result lacks it, or no split can undo it
+        if self.kind == "paper":
+            return True
+        # Leave out merges to invalid grammars (unit cycles, unreachable rules); the rule
+        # "derive alike" is left to the rejection (checking it costs a canonical key per pair).
+        return structure_problem(merge(structure, first, second, name), distinct=False) is None
 
     def _insert_reversible(self, structure: Structure, target: str) -> bool:
         inserted = insert(structure, target)
         if structure_problem(inserted, self.distinct) is not None:
-            return True  # a rejection: it needs no reverse
+            return self.kind == "paper"
         (body,) = structure.rules[target]
         if not self.in_base_chunk(inserted, body):
             return False

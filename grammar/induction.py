@@ -20,7 +20,6 @@ from grammar.beam import beam_search
 from grammar.demos import check_induction_size
 from grammar.initial import initial_grammar
 from grammar.mcmc import ChainResult, MetropolisHastings, write_best
-from grammar.proposal import ProposalDistribution
 from grammar.settings import InductionResult, InductionSettings, make_posterior
 from grammar.structure import Structure
 
@@ -69,12 +68,7 @@ def run_chain(
 ) -> ChainResult:
     """One chain (also the body of a worker process)."""
     posterior = make_posterior(demos, settings)
-    proposal = ProposalDistribution(
-        settings.operator_weights,
-        settings.can_follow,
-        settings.duplicate_probability,
-        settings.min_occurrences,
-    )
+    proposal = settings.proposal()
     sampler = MetropolisHastings(posterior, proposal, settings.schedule)
     initial = Structure.from_grammar(initial_grammar(demos))
     bar: Any = None
@@ -174,4 +168,5 @@ def induce(
         settings.iterations,
         tuple(results),
         best.seconds,
+        best.irreversible,
     )

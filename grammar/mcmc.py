@@ -71,6 +71,8 @@ class ChainResult:
         best_log_posterior: its log posterior.
         best_iteration: the iteration at which it was first seen (0: the initial grammar).
         accepted: the number of accepted proposals.
+        irreversible: valid proposals without a reverse move (log q_reverse = -inf): always
+            rejected; 0 when every move has a reverse (see :mod:`grammar.domains`).
         iterations: the number of iterations run.
         final: the structure of the chain's last state.
         visits: how many iterations ended in each state (keyed by canonical key) if recorded.
@@ -84,6 +86,7 @@ class ChainResult:
     accepted: int
     iterations: int
     final: Structure
+    irreversible: int = 0
     visits: dict[Any, int] = field(default_factory=dict)
     seconds: dict[str, float] = field(default_factory=dict)
 
@@ -144,7 +147,7 @@ class MetropolisHastings:
         if current_score.grammar is None:
             raise ValueError("the initial grammar does not parse every demonstration")
         best, best_score, best_iteration = current, current_score, 0
-        accepted = 0
+        accepted = irreversible = 0
         visits: dict[Any, int] = {}
         trace: LineLog | None = None
         if trace_path is not None:
@@ -161,6 +164,7 @@ class MetropolisHastings:
                 score: Score | None = None
                 accept = False
                 if proposal.problem is None:
+                    irreversible += proposal.log_reverse == -math.inf
                     score = self.posterior.score(proposal.structure)
                     if score.grammar is None:
                         # A split may lose a demonstration: likelihood 0, a rejection.
@@ -204,6 +208,7 @@ class MetropolisHastings:
             accepted,
             iterations,
             current,
+            irreversible,
             visits,
             seconds,
         )

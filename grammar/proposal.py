@@ -3,10 +3,10 @@
 One proposal: pick an operator with the mixture of eq. (10), ``p(op|G) = eta_op [|Omega_op| > 0]
 / sum``, then one random element of its domain uniformly, then (split only) the variants:
 
-- **merge**: an unordered pair of :func:`~grammar.operators.merge_domain` uniformly (eq. 12).
-- **chunk**: a sequence of :func:`~grammar.operators.chunk_domain` uniformly (eq. 13).
-- **insert**: a nonterminal of :func:`~grammar.operators.insert_domain` uniformly (eq. 14).
-- **split**: a nonterminal of :func:`~grammar.operators.split_domain` uniformly; then,
+- **merge**: an unordered pair of the merge domain uniformly (eq. 12).
+- **chunk**: a sequence of the chunk domain uniformly (eq. 13).
+- **insert**: a nonterminal of the insert domain uniformly (eq. 14).
+- **split**: a nonterminal of the split domain (:mod:`grammar.domains`) uniformly; then,
   independently for each production it involves (with ``V`` variants, see
   :mod:`grammar.operators`): with probability ``1 - duplicate`` one variant uniformly
   (probability ``(1 - duplicate) / V`` each), else two distinct variants uniformly

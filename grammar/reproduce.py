@@ -11,10 +11,11 @@ import json
 import math
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import Any
 
 from grammar.demos import read_demos
 from grammar.errors import GrammarError
-from grammar.files import read_text_file
+from grammar.files import read_text_file, write_text_file
 from grammar.induction import (
     InductionResult,
     InductionSettings,
@@ -28,19 +29,11 @@ from grammar.naming import name_nonterminals
 from grammar.posterior import Score
 from grammar.priors import PRIORS
 from grammar.structure import Structure
-from grammar.text import read_grammar, write_grammar
-
-REPRODUCE_CHAINS = {"tictactoe": 16, "toolbox": 2}
-"""Independent chains of 400 iterations each per reproduction (the best is reported). One
-chain of this exact sampler reaches a grammar at least as good as the paper's in about 1 of 5
-tic-tac-toe runs (it usually ends in a local optimum 0.055 nats below, two rules of two turns
-each) and in every toolbox run we tried (10 of 10); 16 chains make a tic-tac-toe failure rare
-(about 0.8^16 = 3 %)."""
+from grammar.text import format_grammar, read_grammar, write_grammar
 
 MIN_OCCURRENCES = 2
-"""Chunk only sequences, and insert only nonterminals, that occur at least twice (the paper's
-domains: 1). Chunking a sequence that occurs once compresses nothing; with the paper's domains
-most of the 400 proposals go to such chunks and the chain rarely reaches the paper's grammars."""
+"""The default domains chunk a sequence only if it occurs at least twice (or is a whole
+production of a rule with several, see :mod:`grammar.domains`); the paper's chunk any."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -77,7 +70,6 @@ EXPERIMENTS = {
             operator_weights={"merge": 1, "split": 1, "chunk": 1, "insert": 1},
             iterations=400,
             schedule=SCHEDULE,
-            chains=REPRODUCE_CHAINS["tictactoe"],
             min_occurrences=MIN_OCCURRENCES,
         ),
         324,
@@ -93,7 +85,6 @@ EXPERIMENTS = {
             operator_weights={"merge": 1, "split": 1, "chunk": 2, "insert": 2},
             iterations=400,
             schedule=SCHEDULE,
-            chains=REPRODUCE_CHAINS["toolbox"],
             min_occurrences=MIN_OCCURRENCES,
         ),
         303,
@@ -112,6 +103,8 @@ class Reproduction:
         reference: the paper's grammar re-estimated on the same demonstrations, and its score.
         trace_path: the trace of the chain that found the best grammar.
         demos: the demonstrations.
+        settings: the settings of the run.
+        equals_paper_structure: the best grammar is the paper's up to renaming nonterminals.
     """
 
     experiment: Experiment
@@ -120,6 +113,8 @@ class Reproduction:
     reference: Score
     trace_path: Path | None
     demos: list[tuple[str, ...]] = field(default_factory=list)
+    settings: InductionSettings = field(default_factory=InductionSettings)
+    equals_paper_structure: bool = False
 
 
 def reproduce(
@@ -128,34 +123,42 @@ def reproduce(
     seed: int = 0,
     out_dir: str | Path | None = None,
     iterations: int | None = None,
-    chains: int | None = None,
+    chains: int = 1,
     progress: bool = False,
+    **overrides: Any,
 ) -> Reproduction:
-    """Run experiment ``name`` with the paper's settings.
+    """Run experiment ``name`` with the paper's settings: one chain of 400 iterations.
 
     Args:
         name: ``tictactoe`` or ``toolbox``.
         data_dir: the directory with the demonstrations and the paper's grammars.
         seed: the root seed.
-        out_dir: where to write ``NAME.trace.jsonl`` (per chain) and ``NAME.best.pcfg``.
+        out_dir: where to write ``NAME.trace.jsonl`` (per chain), ``NAME.best.pcfg`` and
+            ``NAME.summary.json`` (:func:`summary`).
         iterations: override the paper's 400 (for quick checks).
-        chains: override :data:`REPRODUCE_CHAINS`.
+        chains: independent chains (the paper ran one).
         progress: show progress bars.
+        overrides: further :class:`InductionSettings` fields (``prior``, ``can_follow``,
+            ``domains``, ``distinct``, ``schedule``, ...).
 
     Raises:
-        GrammarError: an unknown experiment or missing data.
+        GrammarError: an unknown experiment, missing data or bad settings.
     """
     if name not in EXPERIMENTS:
         raise GrammarError(f"unknown experiment {name!r} (one of {', '.join(EXPERIMENTS)})")
     experiment = EXPERIMENTS[name]
     data_dir = Path(data_dir)
     demos = read_demos(data_dir / experiment.demos_file)
-    settings = replace(
-        experiment.settings,
-        seed=seed,
-        iterations=experiment.settings.iterations if iterations is None else iterations,
-        chains=experiment.settings.chains if chains is None else chains,
-    )
+    try:
+        settings = replace(
+            experiment.settings,
+            seed=seed,
+            iterations=experiment.settings.iterations if iterations is None else iterations,
+            chains=chains,
+            **overrides,
+        )
+    except TypeError as error:
+        raise GrammarError(f"reproduce: {error}") from None
     trace_path = best_path = None
     if out_dir is not None:
         out = Path(out_dir)
@@ -166,22 +169,58 @@ def reproduce(
     named = name_nonterminals(result.grammar)
     if best_path is not None:
         write_grammar(named, best_path)
-    reference = make_posterior(demos, settings).score(
-        Structure.from_grammar(read_grammar(data_dir / experiment.reference_file))
-    )
+    paper = read_grammar(data_dir / experiment.reference_file)
+    reference = make_posterior(demos, settings).score(Structure.from_grammar(paper))
     best_chain = 0
     if result.chains:
         best_chain = max(
             range(len(result.chains)), key=lambda k: result.chains[k].best_log_posterior
         )
-    return Reproduction(
+    run = Reproduction(
         experiment,
         result,
         named,
         reference,
         chain_paths(trace_path, best_chain, settings.chains),
         [tuple(d) for d in demos],
+        settings,
+        Structure.from_grammar(result.grammar) == Structure.from_grammar(paper),
     )
+    if out_dir is not None:
+        write_text_file(
+            Path(out_dir) / f"{name}.summary.json",
+            json.dumps(summary(run), indent=2) + "\n",
+            "summary",
+        )
+    return run
+
+
+def summary(run: Reproduction) -> dict[str, Any]:
+    """The reproduction's figures (``NAME.summary.json``): the best and the paper's log
+    posterior (the paper's grammar re-estimated and scored by the same posterior), whether the
+    best grammar is the paper's up to renaming of nonterminals (probabilities ignored), the
+    accepted and irreversible proposals of the chain that found it, the size of the continuity
+    relation (0: none) and the temperature schedule."""
+    settings = run.settings
+    relation = settings.can_follow
+    return {
+        "experiment": run.experiment.name,
+        "seed": settings.seed,
+        "chains": settings.chains,
+        "prior": settings.prior,
+        "domains": settings.domains,
+        "distinct": settings.distinct,
+        "best_log_posterior": run.result.log_posterior,
+        "paper_log_posterior": run.reference.log_posterior,
+        "equals_paper_structure": run.equals_paper_structure,
+        "accepted": run.result.accepted,
+        "paper_accepted": run.experiment.paper_accepted,
+        "iterations": run.result.iterations,
+        "irreversible_proposals": run.result.irreversible,
+        "continuity_pairs": 0 if relation is None or callable(relation) else len(relation),
+        "temperature": {"initial": settings.schedule.initial, "final": settings.schedule.final},
+        "grammar": format_grammar(run.grammar),
+    }
 
 
 def accepted_series(trace_path: str | Path) -> dict[str, list[float]]:

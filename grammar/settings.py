@@ -32,13 +32,16 @@ class InductionSettings:
         average: the paper's average over parse trees in the likelihood (False: plain inside).
         can_follow: the merge continuity relation (a set of pairs or a picklable callable).
         beam_width: states kept per step of the beam search.
-        min_occurrences: restrict chunk and insert to what occurs this often (1: the paper's
-            domains; 2, the default, see :data:`grammar.reproduce.MIN_OCCURRENCES`).
+        min_occurrences: the default domains chunk only what occurs this often, or whole
+            productions of rules with several (see :mod:`grammar.domains`).
         duplicate_probability: the probability that a split keeps two variants of a production.
+        domains: ``"reversible"`` (default) or ``"paper"`` (see :mod:`grammar.domains`).
+        distinct: reject grammars in which two nonterminals derive alike (not in the paper).
 
     Raises:
         GrammarError: an unknown search, fewer than 0 iterations, 1 chain, 1 beam state or
-            1 occurrence, or bad operator weights (see :class:`ProposalDistribution`).
+            1 occurrence, unknown domains, or bad operator weights (see
+            :class:`ProposalDistribution`).
     """
 
     prior: str = "grammar-poisson"
@@ -58,6 +61,8 @@ class InductionSettings:
     beam_width: int = 3
     min_occurrences: int = 2
     duplicate_probability: float = 0.25
+    domains: str = "reversible"
+    distinct: bool = True
 
     def __post_init__(self) -> None:
         if self.search not in ("mcmc", "beam"):
@@ -71,7 +76,18 @@ class InductionSettings:
             if value < least:
                 raise GrammarError(f"{label} must be >= {least}, got {value}")
         # Checks the operator weights and the duplicate probability (before any worker starts).
-        ProposalDistribution(self.operator_weights, None, self.duplicate_probability)
+        self.proposal()
+
+    def proposal(self) -> ProposalDistribution:
+        """The proposal distribution these settings define."""
+        return ProposalDistribution(
+            self.operator_weights,
+            self.can_follow,
+            self.duplicate_probability,
+            self.min_occurrences,
+            self.domains,
+            self.distinct,
+        )
 
 
 @dataclass(frozen=True, slots=True)
@@ -82,6 +98,7 @@ class InductionResult:
         grammar: the best grammar (probabilities re-estimated; internal nonterminal names).
         log_posterior: its log posterior.
         accepted: accepted proposals of the chain that found it (beam: expanded states).
+        irreversible: valid proposals of that chain without a reverse move (always rejected).
         iterations: iterations per chain (beam: the steps run, at most ``settings.iterations``).
         chains: the result of every chain (empty for beam search).
         seconds: timings of the chain that found the best grammar.
@@ -93,6 +110,7 @@ class InductionResult:
     iterations: int
     chains: tuple[ChainResult, ...] = ()
     seconds: dict[str, float] = field(default_factory=dict)
+    irreversible: int = 0
 
 
 def make_posterior(demos: Sequence[Sequence[str]], settings: InductionSettings) -> Posterior:

@@ -32,8 +32,8 @@ def test_domains_follow_each_proposals_settings_on_one_structure() -> None:
     assert ProposalDistribution().domains(context).merge == [("A", "B")]
     assert ProposalDistribution(can_follow=set()).domains(context).merge == []
     assert ProposalDistribution().domains(context).merge == [("A", "B")]
-    assert ProposalDistribution(domains="paper").domains(context).split == []
-    assert ProposalDistribution().domains(context).split == ["A", "B"]
+    assert ProposalDistribution(domains="paper").domains(flat).size("chunk") == 6
+    assert ProposalDistribution(min_occurrences=2).domains(flat).size("chunk") == 0
 
 
 def test_canonical_keys_are_the_same_in_another_process() -> None:

@@ -80,17 +80,18 @@ def test_merge_and_split_undo_each_other() -> None:
     proposal = ProposalDistribution()
     assert proposal.log_probability("split", merged, original) > -math.inf
     assert proposal.log_probability("merge", original, merged) == pytest.approx(
-        # eq. 10: merge, split (B), chunk (A x, B y); one pair. Inserting A -> a has no
-        # reverse (a chunk has length >= 2), so the insert domain is empty.
-        math.log(1 / 3)
+        # eq. 10: merge, chunk (A x, B y); one pair. B occurs once: no split (the paper's
+        # domain); inserting A -> a has no reverse (a chunk has length >= 2).
+        math.log(1 / 2)
     )
 
 
 def test_split_with_two_variants_undoes_a_collapsing_merge() -> None:
-    original = structure("START -> A | B\nA -> a\nB -> b")
+    original = structure("START -> A c | B c | d A\nA -> a\nB -> b")
     merged = merge(original, "A", "B", "M")
-    assert merged.rules["START"] == (("M",),)  # START -> M | M collapsed
-    back = split(merged, "M", [(0, 1), (0,), (1,)], names=("A", "B"))
+    assert merged.rules["START"] == (("M", "c"), ("d", "M"))  # START -> M c | M c collapsed
+    # Involved: START -> M c (two variants kept), START -> d M, M -> a, M -> b.
+    back = split(merged, "M", [(0, 1), (0,), (0,), (1,)], names=("A", "B"))
     assert back.rules == original.rules
     assert ProposalDistribution().log_probability("split", merged, original) > -math.inf
     # The paper's split (one variant per production) could never undo it.
