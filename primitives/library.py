@@ -29,6 +29,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.special import chdtri
 
+from mpgrammar.files import read_bytes
 from primitives._arrays import frozen_array
 from primitives._npzio import read_npz, write_npz
 from primitives.continuity import (
@@ -346,3 +347,43 @@ class PrimitiveLibrary:
             raise PrimitiveError(f"{source}: {error}") from error
         except ValueError as error:  # a header value of the wrong type, e.g. follow_prob "abc"
             raise PrimitiveError(f"{source}: malformed library entry ({error})") from error
+
+
+def parse_follow_relation(text: str, source: str = "<follow>") -> frozenset[tuple[str, str]]:
+    """The pairs of a follow relation in :meth:`PrimitiveLibrary.follow_relation_text`'s format.
+
+    Args:
+        text: one ``a b`` line per pair (b may follow a); ``#`` starts a comment.
+        source: the file name for messages.
+
+    Raises:
+        PrimitiveError: a line that is not two names.
+    """
+    pairs = set()
+    for number, line in enumerate(text.splitlines(), start=1):
+        fields = line.split("#", 1)[0].split()
+        if not fields:
+            continue
+        if len(fields) != 2:
+            raise PrimitiveError(f"{source}:{number}: expected 'a b' (b may follow a)")
+        pairs.add((fields[0], fields[1]))
+    return frozenset(pairs)
+
+
+def read_follow_relation(path: str | os.PathLike[str]) -> frozenset[tuple[str, str]]:
+    """The follow relation file ``path`` (``mpgrammar induce --follow``) as a set of pairs.
+
+    Raises:
+        PrimitiveError: the file cannot be read, is not UTF-8 text, or has a bad line.
+        LimitError: the file is larger than ``MPGRAMMAR_MAX_FILE_BYTES``.
+    """
+    data = read_bytes(path, "follow relation", PrimitiveError)
+    try:
+        text = data.decode("utf-8").removeprefix("\ufeff")
+    except UnicodeDecodeError as error:
+        line = data.count(b"\n", 0, error.start) + 1
+        raise PrimitiveError(
+            f"{path}:{line}: cannot read follow relation: not UTF-8 text "
+            f"(byte 0x{data[error.start]:02x})"
+        ) from None
+    return parse_follow_relation(text, str(path))

@@ -7,7 +7,6 @@ import json
 from pathlib import Path
 
 from experiments.cli_checks import non_negative_int, positive_int, seed
-from grammar.errors import GrammarError
 
 DATA_DIR = Path(__file__).resolve().parent.parent / "data"
 
@@ -24,6 +23,21 @@ def _add_prior_options(parser: argparse.ArgumentParser) -> None:
         choices=["average", "inside"],
         default="average",
         help="the paper's average over parse trees (default) or the plain inside probability",
+    )
+
+
+def _add_domain_options(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--domains",
+        choices=["reversible", "paper"],
+        default="reversible",
+        help="operator domains: the default (reversible moves, chunks of what occurs at least "
+        "--min-occurrences times) or the paper's (every subsequence); see grammar.domains",
+    )
+    parser.add_argument(
+        "--allow-alike",
+        action="store_true",
+        help="accept grammars in which two nonterminals derive alike (a rule not in the paper)",
     )
 
 
@@ -55,8 +69,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--min-occurrences",
         type=positive_int,
         default=2,
-        help="chunk/insert only what occurs this often (1: the paper's domains)",
+        help="the default domains chunk only what occurs this often (or whole productions "
+        "of rules with several); default 2",
     )
+    _add_domain_options(induce)
     induce.add_argument("--follow", help="file of 'a b' lines: terminal b may follow a (merge)")
     induce.add_argument("--names", choices=["readable", "index", "raw"], default="readable")
     induce.add_argument(
@@ -82,30 +98,38 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     score.add_argument("--json", action="store_true", help="print JSON")
     score.set_defaults(handler=score_command)
 
-    reproduce = subparsers.add_parser("reproduce", help="run one of the paper's experiments")
+    reproduce = subparsers.add_parser(
+        "reproduce",
+        help="run one of the paper's experiments (one chain of 400 iterations, continuity on)",
+    )
     reproduce.add_argument("experiment", choices=["tictactoe", "toolbox"])
     reproduce.add_argument("--seed", type=seed, default=0)
-    reproduce.add_argument("--out", default="results", help="output directory (results/)")
+    reproduce.add_argument(
+        "--out", default="results", help="output directory (results/): trace, best, summary"
+    )
     reproduce.add_argument("--iterations", type=non_negative_int, default=None, help="override 400")
     reproduce.add_argument(
-        "--chains", type=positive_int, default=None, help="override the chain count"
+        "--chains", type=positive_int, default=1, help="independent chains (the paper ran 1)"
     )
+    from grammar.priors import PRIORS
+
+    reproduce.add_argument("--prior", default="grammar-poisson", choices=list(PRIORS))
+    reproduce.add_argument(
+        "--temperature",
+        type=float,
+        nargs=2,
+        metavar=("INITIAL", "FINAL"),
+        default=None,
+        help="geometric temperature schedule (default 0.3 0.03)",
+    )
+    reproduce.add_argument(
+        "--no-follow",
+        action="store_true",
+        help="merge without the shipped library's continuity relation",
+    )
+    _add_domain_options(reproduce)
     reproduce.add_argument("--no-progress", action="store_true")
     reproduce.set_defaults(handler=reproduce_command)
-
-
-def _read_follow(path: str) -> frozenset[tuple[str, str]]:
-    pairs = set()
-    from grammar.files import read_text_file
-
-    for number, line in enumerate(read_text_file(path, "follow relation").splitlines(), start=1):
-        fields = line.split("#", 1)[0].split()
-        if not fields:
-            continue
-        if len(fields) != 2:
-            raise GrammarError(f"{path}:{number}: expected 'a b' (b may follow a)")
-        pairs.add((fields[0], fields[1]))
-    return frozenset(pairs)
 
 
 def induce_command(args: argparse.Namespace) -> int:
@@ -116,6 +140,7 @@ def induce_command(args: argparse.Namespace) -> int:
     from grammar.proposal import parse_operator_weights
     from grammar.reproduce import SCHEDULE
     from grammar.text import format_grammar, write_grammar
+    from primitives.library import read_follow_relation
 
     demos = read_demos(args.demos)
     schedule = TemperatureSchedule(*args.temperature) if args.temperature else SCHEDULE
@@ -131,9 +156,11 @@ def induce_command(args: argparse.Namespace) -> int:
         search=args.search,
         schedule=schedule,
         average=args.likelihood == "average",
-        can_follow=_read_follow(args.follow) if args.follow else None,
+        can_follow=read_follow_relation(args.follow) if args.follow else None,
         beam_width=args.beam_width,
         min_occurrences=args.min_occurrences,
+        domains=args.domains,
+        distinct=not args.allow_alike,
     )
     result = induce(
         demos, settings, trace_path=args.trace, best_path=args.out, progress=not args.no_progress
@@ -182,9 +209,15 @@ def score_command(args: argparse.Namespace) -> int:
 
 
 def reproduce_command(args: argparse.Namespace) -> int:
-    from grammar.reproduce import accepted_series, reproduce
+    from agents.induction import library_follow_relation
+    from envs.registry import get_task
+    from grammar.mcmc import TemperatureSchedule
+    from grammar.reproduce import SCHEDULE, accepted_series, reproduce
     from grammar.text import pretty
 
+    relation = None
+    if not args.no_follow:
+        relation = library_follow_relation(get_task(args.experiment).library_path)
     run = reproduce(
         args.experiment,
         DATA_DIR,
@@ -193,6 +226,11 @@ def reproduce_command(args: argparse.Namespace) -> int:
         iterations=args.iterations,
         chains=args.chains,
         progress=not args.no_progress,
+        prior=args.prior,
+        can_follow=relation,
+        domains=args.domains,
+        distinct=not args.allow_alike,
+        schedule=TemperatureSchedule(*args.temperature) if args.temperature else SCHEDULE,
     )
     print(pretty(run.grammar), end="")
     iterations = run.result.iterations
@@ -200,12 +238,17 @@ def reproduce_command(args: argparse.Namespace) -> int:
         f"# accepted {run.result.accepted}/{iterations} (paper: "
         f"{run.experiment.paper_accepted}/400); best log posterior "
         f"{run.result.log_posterior:.4f}; paper's grammar re-estimated: "
-        f"{run.reference.log_posterior:.4f}"
+        f"{run.reference.log_posterior:.4f}; the paper's structure: "
+        f"{'yes' if run.equals_paper_structure else 'no'}; irreversible proposals "
+        f"{run.result.irreversible}; continuity pairs {0 if relation is None else len(relation)}"
     )
     if run.trace_path is not None:
         from experiments.plots import plot_posteriors
 
         figure = Path(args.out) / f"{args.experiment}.posteriors.png"
         plot_posteriors(accepted_series(run.trace_path), figure, title=args.experiment)
-        print(f"# trace {run.trace_path}; plot {figure}")
+        print(
+            f"# trace {run.trace_path}; plot {figure}; "
+            f"summary {Path(args.out) / f'{args.experiment}.summary.json'}"
+        )
     return 0

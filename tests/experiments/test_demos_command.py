@@ -22,10 +22,10 @@ def test_demos_command_writes_its_files(tmp_path, capsys):
     captured = capsys.readouterr()
     assert "[2/2]" in captured.err and "tictactoe_library.npz" in captured.out
     # The follow file is what `induce --follow` reads; `mpgrammar library` prints the same.
-    from experiments.commands.induce_commands import _read_follow
+    from primitives.library import read_follow_relation
 
     follow = tmp_path / "tictactoe.follow"
-    assert _read_follow(str(follow)) == library.follow_relation()
+    assert read_follow_relation(follow) == library.follow_relation()
     assert ("home", "place_right") not in library.follow_relation()
     assert main(["library", str(tmp_path / "tictactoe_library.npz")]) == 0
     assert capsys.readouterr().out == follow.read_text()

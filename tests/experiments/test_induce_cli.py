@@ -86,6 +86,10 @@ def test_reproduce_writes_trace_and_plot(
     assert "\u2192" in printed and "(paper: 324/400)" in printed
     assert (tmp_path / "tictactoe.posteriors.png").stat().st_size > 1000
     assert (tmp_path / "tictactoe.trace.jsonl").exists()
+    written = json.loads((tmp_path / "tictactoe.summary.json").read_text())
+    assert written["continuity_pairs"] == 9  # the shipped library's relation
+    assert written["iterations"] == 30 and written["prior"] == "grammar-poisson"
+    assert written["temperature"] == {"initial": 0.3, "final": 0.03}
 
 
 @pytest.mark.parametrize(

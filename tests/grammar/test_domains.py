@@ -5,14 +5,18 @@ from __future__ import annotations
 import math
 import subprocess
 import sys
+from pathlib import Path
 
+import numpy as np
 import pytest
 
 from grammar.domains import DomainRules
+from grammar.earley import EarleyParser
 from grammar.errors import GrammarError
 from grammar.initial import initial_grammar
+from grammar.mcmc import TemperatureSchedule
 from grammar.operators import chunk, insert
-from grammar.proposal import ProposalDistribution
+from grammar.proposal import REVERSE, ProposalDistribution
 from grammar.structure import Structure, isomorphism, structure_problem
 from grammar.text import parse_grammar
 
@@ -83,3 +87,92 @@ def test_the_default_domains_insert_a_demonstration_into_start_and_chunk_it_back
     inner = structure("START -> x A y | z\nA -> p q")
     assert proposal.domains(inner).insert == []
     assert ProposalDistribution(min_occurrences=1).domains(inner).insert == ["A"]
+
+
+LIBRARIES = Path(__file__).resolve().parents[2] / "envs"
+DATA = Path(__file__).resolve().parents[2] / "experiments" / "data"
+
+
+def _follow(task: str) -> frozenset[tuple[str, str]]:
+    from primitives.library import PrimitiveLibrary
+
+    return PrimitiveLibrary.load(LIBRARIES / task / "data" / "library.npz").follow_relation()
+
+
+def _walk(
+    start: Structure, proposal: ProposalDistribution, steps: int, seed: int
+) -> tuple[int, int]:
+    """Take every valid proposal (a random walk over the grammar space) and check that each one
+    has a reverse the proposal can make; returns (valid proposals, operators seen)."""
+    rng = np.random.default_rng(seed)
+    current, valid, seen = start, 0, set()
+    for _ in range(steps):
+        move = proposal.sample(current, rng)
+        if move.problem is not None:
+            continue
+        valid += 1
+        seen.add(move.operator)
+        assert move.log_reverse > -math.inf, (move.description, str(current))
+        assert move.log_reverse == proposal.log_probability(
+            REVERSE[move.operator], move.structure, current
+        )
+        if move.operator != "split" or all(
+            EarleyParser(move.structure.to_grammar()).parse(d).parse_count > 0 for d in DEMOS
+        ):
+            current = move.structure
+    return valid, len(seen)
+
+
+DEMOS: list[tuple[str, ...]] = []
+
+
+@pytest.mark.parametrize(
+    ("task", "domains"),
+    [
+        ("tictactoe", "reversible"),
+        ("toolbox", "reversible"),
+        ("tictactoe", "paper"),
+        pytest.param("toolbox", "paper", marks=pytest.mark.slow),
+    ],
+)
+def test_every_move_of_a_long_chain_has_a_reverse(task: str, domains: str) -> None:
+    """400 iterations at T = 1 with the shipped library's continuity: no irreversible proposal."""
+    from grammar.reproduce import reproduce
+
+    run = reproduce(
+        task,
+        DATA,
+        seed=5,
+        can_follow=_follow(task),
+        domains=domains,
+        schedule=TemperatureSchedule(1.0, 1.0),
+    )
+    assert run.result.irreversible == 0
+    assert run.result.accepted > 50
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_every_move_on_random_grammars_has_a_reverse(seed: int) -> None:
+    """Random demonstrations over 4 terminals, random continuity relations that hold for them,
+    both kinds of domains, with and without the rule "derive alike": a random walk of 150 steps
+    that takes every valid move never meets a move without a reverse."""
+    rng = np.random.default_rng(seed)
+    alphabet = ["a", "b", "c", "d"]
+    demos = [
+        tuple(str(s) for s in rng.choice(alphabet, size=int(rng.integers(3, 8))))
+        for _ in range(int(rng.integers(2, 5)))
+    ]
+    DEMOS[:] = sorted(set(demos))
+    pairs = {(x, y) for x in alphabet for y in alphabet if rng.random() < 0.4}
+    pairs |= {(d[i], d[i + 1]) for d in demos for i in range(len(d) - 1)}
+    start = Structure.from_grammar(initial_grammar(demos))
+    for domains in ("reversible", "paper"):
+        for distinct in (True, False):
+            proposal = ProposalDistribution(
+                can_follow=pairs if seed % 2 else None,
+                min_occurrences=2,
+                domains=domains,
+                distinct=distinct,
+            )
+            valid, operators = _walk(start, proposal, 150, seed)
+            assert valid > 20 and operators >= 3
