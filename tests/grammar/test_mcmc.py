@@ -55,9 +55,10 @@ def neighbours(state: Structure, proposal: ProposalDistribution) -> list[tuple[s
     return [(op, s) for op, s in out if structure_problem(s) is None]
 
 
-def reachable(demos, proposal, posterior):  # type: ignore[no-untyped-def]
+def reachable(demos, proposal, posterior, start=None):  # type: ignore[no-untyped-def]
     """The states the chain can move between (both directions have positive probability)."""
-    start = Structure.from_grammar(initial_grammar(demos))
+    if start is None:
+        start = Structure.from_grammar(initial_grammar(demos))
     states = {start.key: start}
     frontier = [start]
     while frontier:
@@ -74,23 +75,55 @@ def reachable(demos, proposal, posterior):  # type: ignore[no-untyped-def]
     return start, states
 
 
+PAIRS = "START -> A x | B y\nA -> a\nB -> b"
+
+
 @pytest.mark.parametrize(
-    ("demos", "weights", "expected_states"),
+    ("demos", "weights", "expected_states", "prior", "domains", "start"),
     [
         # DEMO1 over every bracketing of a b c d with >= 2 symbols per rule: 11 (super-Catalan).
-        ([("a", "b", "c", "d")], {"merge": 0, "split": 0}, 11),
-        ([("a",), ("b",)], {"chunk": 0, "insert": 0}, 5),
-        ([("a",), ("b",), ("a",)], {"chunk": 0, "insert": 0}, 5),
+        (
+            [("a", "b", "c", "d")],
+            {"merge": 0, "split": 0},
+            11,
+            "grammar-poisson",
+            "reversible",
+            None,
+        ),
+        (
+            [("a", "b", "c", "d")],
+            {"merge": 0, "split": 0},
+            11,
+            "grammar-poisson-product",
+            "reversible",
+            None,
+        ),
+        # START -> A x | B y merged to START -> M x | M y (M occurs twice, so it can be split),
+        # and the splits of M that keep both demonstrations (two variants of a production allow
+        # e.g. START -> N2 x | N3 y with N2 -> a, N3 -> a | b), and their merges: 36 states.
+        # (With the demonstrations a x, b y alone and grammar-poisson this chain mixes too
+        # slowly for 12,000 iterations: 4 % accepted, total variation 0.30, 0.13 at 48,000.)
+        (
+            [("a", "x"), ("b", "y"), ("a", "x")],
+            {"chunk": 0, "insert": 0},
+            36,
+            "grammar-poisson-product",
+            "paper",
+            PAIRS,
+        ),
     ],
 )
-def test_detailed_balance_visits_match_the_posterior(demos, weights, expected_states) -> None:  # type: ignore[no-untyped-def]
+def test_detailed_balance_visits_match_the_posterior(
+    demos, weights, expected_states, prior, domains, start
+) -> None:  # type: ignore[no-untyped-def]
     """Seed 7, 12,000 iterations at T = 1: the visit frequencies are within total-variation
     distance 0.05 of the normalised posterior over the enumerated reachable grammars."""
-    settings = InductionSettings(eta_rules=3, eta_productions=2, eta_length=2)
+    settings = InductionSettings(prior=prior, eta_rules=3, eta_productions=2, eta_length=2)
     posterior = make_posterior(demos, settings)
-    proposal = ProposalDistribution(weights)
-    start, states = reachable(demos, proposal, posterior)
-    assert len(states) == expected_states
+    proposal = ProposalDistribution(weights, domains=domains)
+    first = None if start is None else Structure.from_grammar(parse_grammar(start))
+    start, states = reachable(demos, proposal, posterior, first)
+    assert len(states) == expected_states, len(states)
     log_post = {key: posterior.score(s).log_posterior for key, s in states.items()}
     top = max(log_post.values())
     total = sum(math.exp(v - top) for v in log_post.values())

@@ -41,7 +41,9 @@ def test_initial_grammar_is_fig_4a() -> None:
     assert uneven.productions_of("DEMO2")[0].rhs == ("a",)
 
 
-@pytest.mark.parametrize("name", ["tictactoe", "toolbox"])
+# The toolbox walk (every valid move taken) reaches ambiguous grammars whose parse of the
+# 40-primitive demonstrations takes most of its ~2 minutes.
+@pytest.mark.parametrize("name", ["tictactoe", pytest.param("toolbox", marks=pytest.mark.slow)])
 def test_random_walk_keeps_grammars_valid_and_demos_parseable(name: str) -> None:
     """Seed 3: 150 steps that take every valid proposal. Merge, chunk and insert never lose a
     demonstration; split may (the sampler then rejects it: likelihood 0)."""

@@ -33,17 +33,23 @@ def structure(text: str) -> Structure:
 
 
 @pytest.mark.parametrize(
-    ("text", "duplicate", "min_occurrences"),
-    [(SMALL, 0.25, 1), (SMALL, 0.0, 2), (SYMMETRIC, 0.25, 1)],
+    ("text", "duplicate", "min_occurrences", "domains"),
+    [
+        (SMALL, 0.25, 1, "reversible"),
+        (SMALL, 0.0, 2, "reversible"),
+        (SYMMETRIC, 0.25, 1, "reversible"),
+        (SMALL, 0.25, 2, "paper"),
+        (SYMMETRIC, 0.25, 2, "paper"),
+    ],
 )
 def test_reported_probability_matches_sampling_frequency(
-    text: str, duplicate: float, min_occurrences: int
+    text: str, duplicate: float, min_occurrences: int, domains: str
 ) -> None:
     """Seed 0, 15,000 proposals: every valid grammar's frequency lies within 4.5 binomial
     standard deviations (+0.002) of the reported total probability exp(log_forward)."""
     source = structure(text)
     proposal = ProposalDistribution(
-        duplicate_probability=duplicate, min_occurrences=min_occurrences
+        duplicate_probability=duplicate, min_occurrences=min_occurrences, domains=domains
     )
     rng = np.random.default_rng(0)
     draws = 15_000
