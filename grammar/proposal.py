@@ -51,6 +51,12 @@ from grammar.operators import (
     split,
     variant_count,
 )
+from grammar.split_choice import (
+    rule_skeletons,
+    skeleton_sets,
+    split_condition_probability,
+    split_is_usable,
+)
 from grammar.structure import Rhs, Structure, isomorphism, structure_problem
 
 OPERATORS = ("merge", "split", "chunk", "insert")
@@ -145,17 +151,41 @@ class ProposalDistribution:
             raise GrammarError("every operator weight is 0: nothing could ever be proposed")
         if not 0.0 <= duplicate_probability < 1.0:
             raise GrammarError("duplicate_probability must be in [0, 1)")
-        self.operator_weights = weights
-        self.can_follow = can_follow
-        self.duplicate_probability = duplicate_probability
-        self.min_occurrences = min_occurrences
-        self.distinct = distinct
-        self.rules = DomainRules(
+        self._operator_weights = weights
+        self._duplicate_probability = duplicate_probability
+        self._rules = DomainRules(
             domains, can_follow, min_occurrences, duplicate_probability > 0.0, distinct
         )
         self._probabilities: dict[tuple[str, Any, Any], float] = {}
         self._domains: dict[Any, Domains] = {}
         self._mixtures: dict[Any, dict[str, float]] = {}
+
+    # The settings are read-only: the caches depend on them.
+    @property
+    def operator_weights(self) -> dict[str, float]:
+        """eta_op of every operator (a copy)."""
+        return dict(self._operator_weights)
+
+    @property
+    def rules(self) -> DomainRules:
+        """How this proposal's domains are computed."""
+        return self._rules
+
+    @property
+    def can_follow(self) -> CanFollow | None:
+        return self._rules.can_follow
+
+    @property
+    def min_occurrences(self) -> int:
+        return self._rules.min_occurrences
+
+    @property
+    def distinct(self) -> bool:
+        return self._rules.distinct
+
+    @property
+    def duplicate_probability(self) -> float:
+        return self._duplicate_probability
 
     # -- domains and the mixture ----------------------------------------------------------------
 
@@ -176,7 +206,7 @@ class ProposalDistribution:
         if found is None:
             domains = self.domains(structure)
             raw = {
-                op: self.operator_weights[op] if domains.size(op) > 0 else 0.0 for op in OPERATORS
+                op: self._operator_weights[op] if domains.size(op) > 0 else 0.0 for op in OPERATORS
             }
             total = sum(raw.values())
             if total <= 0:
@@ -255,40 +285,14 @@ class ProposalDistribution:
         """Variants for each involved production ``(own, occurrences)``, drawn independently
         and conditioned (by rejection) on both new nonterminals having a production and an
         occurrence; None if that has probability 0."""
-        if self._split_condition_probability(counts) <= 0.0:
+        if split_condition_probability(counts, self._duplicate_probability) <= 0.0:
             return None
         sizes = [(2 if own else 1) << n for own, n in counts]
         for _ in range(1_000_000):
             variants = [self._sample_variants(size, rng) for size in sizes]
-            if _split_is_usable(counts, variants):
+            if split_is_usable(counts, variants):
                 return variants
         return None  # pragma: no cover - only for absurdly small condition probabilities
-
-    def _split_condition_probability(self, counts: list[tuple[bool, int]]) -> float:
-        """P(both new nonterminals have a production and an occurrence), by inclusion-exclusion
-        over the events "no occurrence of A_j / of A_k", "no production of A_j / of A_k"."""
-        duplicate = self.duplicate_probability
-        total = 0.0
-        for events in range(16):
-            no_j, no_k, no_rule_j, no_rule_k = (bool(events >> bit & 1) for bit in range(4))
-            product = 1.0
-            for own, occurrences in counts:
-                if occurrences == 0:
-                    labels = 1
-                elif no_j and no_k:
-                    labels = 0
-                elif no_j or no_k:
-                    labels = 1
-                else:
-                    labels = 1 << occurrences
-                sides = (2 - no_rule_j - no_rule_k) if own else 1
-                allowed = labels * sides
-                size = (2 if own else 1) << occurrences
-                product *= (1.0 - duplicate) * allowed / size + duplicate * (
-                    allowed * (allowed - 1) / (size * (size - 1))
-                )
-            total += (-1) ** bin(events).count("1") * product
-        return max(total, 0.0)
 
     # -- exact probabilities -------------------------------------------------------------------
 
@@ -311,8 +315,8 @@ class ProposalDistribution:
 
     def _q_merge(self, source: Structure, target: Structure) -> float:
         pairs = self.domains(source).merge
-        wanted = _skeleton_sets(target)
-        skeletons = _rule_skeletons(source)
+        wanted = skeleton_sets(target)
+        skeletons = rule_skeletons(source)
         hits = sum(
             1
             for a, b in pairs
@@ -324,8 +328,8 @@ class ProposalDistribution:
         """Every ordered pair (A_j, A_k) of ``target`` whose merge gives back ``source``."""
         splittable = self.domains(source).split
         domain_size = len(splittable)
-        wanted = _skeleton_sets(source)
-        skeletons = _rule_skeletons(target)
+        wanted = skeleton_sets(source)
+        skeletons = rule_skeletons(target)
         names = [lhs for lhs in target.rules if lhs != target.start]
         total = 0.0
         for index, a in enumerate(names):
@@ -343,7 +347,7 @@ class ProposalDistribution:
                     (lhs == merged_name, rhs.count(merged_name))
                     for lhs, rhs in involved_productions(merged, merged_name)
                 ]
-                condition = self._split_condition_probability(counts)
+                condition = split_condition_probability(counts, self._duplicate_probability)
                 if condition > 0.0:
                     choice = self._variant_probability(target, merged, merged_name, (a, b))
                     total += 2.0 * choice / condition
@@ -393,31 +397,3 @@ class ProposalDistribution:
         names = self.domains(source).insert
         hits = sum(1 for name in names if insert(source, name).key == target.key)
         return hits / len(names)
-
-
-def _split_is_usable(counts: list[tuple[bool, int]], variants: list[tuple[int, ...]]) -> bool:
-    """Whether both new names get a production and an occurrence (name 0 / name 1 bits)."""
-    rules = [False, False]
-    used = [False, False]
-    for (own, occurrences), chosen in zip(counts, variants, strict=True):
-        for variant in chosen:
-            if own:
-                rules[variant & 1] = True
-                variant >>= 1
-            for _ in range(occurrences):
-                used[variant & 1] = True
-                variant >>= 1
-    return all(rules) and all(used)
-
-
-def _rule_skeletons(structure: Structure) -> dict[str, frozenset[Rhs]]:
-    rules = structure.rules
-    return {
-        lhs: frozenset(tuple("" if s in rules else s for s in rhs) for rhs in rhss)
-        for lhs, rhss in rules.items()
-    }
-
-
-def _skeleton_sets(structure: Structure) -> set[frozenset[Rhs]]:
-    """The skeleton sets (nonterminals masked) of the rules other than START."""
-    return {sk for lhs, sk in _rule_skeletons(structure).items() if lhs != structure.start}
