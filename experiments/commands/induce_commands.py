@@ -173,7 +173,7 @@ def induce_command(args: argparse.Namespace) -> int:
     print(format_grammar(grammar), end="")
     print(
         f"# search={args.search} iterations={result.iterations} accepted={result.accepted} "
-        f"best_log_posterior={result.log_posterior:.6f}"
+        f"best_log_posterior={result.log_posterior:.6f} irreversible={result.irreversible}"
     )
     return 0
 
