@@ -3,10 +3,10 @@
 One proposal: pick an operator with the mixture of eq. (10), ``p(op|G) = eta_op [|Omega_op| > 0]
 / sum``, then one random element of its domain uniformly, then (split only) the variants:
 
-- **merge**: an unordered pair of :func:`~grammar.operators.merge_domain` uniformly (eq. 12).
-- **chunk**: a sequence of :func:`~grammar.operators.chunk_domain` uniformly (eq. 13).
-- **insert**: a nonterminal of :func:`~grammar.operators.insert_domain` uniformly (eq. 14).
-- **split**: a nonterminal of :func:`~grammar.operators.split_domain` uniformly; then,
+- **merge**: an unordered pair of the merge domain uniformly (eq. 12).
+- **chunk**: a sequence of the chunk domain uniformly (eq. 13).
+- **insert**: a nonterminal of the insert domain uniformly (eq. 14).
+- **split**: a nonterminal of the split domain (:mod:`grammar.domains`) uniformly; then,
   independently for each production it involves (with ``V`` variants, see
   :mod:`grammar.operators`): with probability ``1 - duplicate`` one variant uniformly
   (probability ``(1 - duplicate) / V`` each), else two distinct variants uniformly
@@ -40,19 +40,22 @@ from typing import Any
 
 import numpy as np
 
+from grammar.domains import DomainRules, Domains
 from grammar.errors import GrammarError
 from grammar.operators import (
     CanFollow,
     chunk,
-    chunk_domain,
     insert,
-    insert_domain,
     involved_productions,
     merge,
-    merge_domain,
     split,
-    split_domain,
     variant_count,
+)
+from grammar.split_choice import (
+    rule_skeletons,
+    skeleton_sets,
+    split_condition_probability,
+    split_is_usable,
 )
 from grammar.structure import Rhs, Structure, isomorphism, structure_problem
 
@@ -81,18 +84,6 @@ class Proposal:
     log_forward: float
     log_reverse: float
     description: str
-
-
-@dataclass(frozen=True, slots=True)
-class Domains:
-    merge: list[tuple[str, str]]
-    split: list[str]
-    chunk: list[Rhs]
-    chunk_set: frozenset[Rhs]
-    insert: list[str]
-
-    def size(self, operator: str) -> int:
-        return len(getattr(self, operator))
 
 
 def parse_operator_weights(text: str) -> dict[str, float]:
@@ -126,12 +117,18 @@ class ProposalDistribution:
         operator_weights: eta_op for each operator (missing ones get 1; 0 disables one).
         can_follow: the continuity relation restricting merge (None: every merge allowed).
         duplicate_probability: the probability that a split keeps two variants of a production.
-        min_occurrences: chunk only sequences, and insert only nonterminals, that occur at least
-            this often (1: the paper's domains).
+        min_occurrences: the ``reversible`` domains chunk only sequences that occur at least
+            this often (or whole productions of rules with several; see :mod:`grammar.domains`).
+        domains: ``"reversible"`` (default) or ``"paper"`` (see :mod:`grammar.domains`).
+        distinct: the validity rule "no two nonterminals derive alike" (not in the paper).
+
+    The domains and operator probabilities of a structure are cached by this proposal, keyed by
+    the structure with its names (every other input is fixed for the proposal's life); the
+    probabilities of moves by the canonical keys of source and target.
 
     Raises:
-        GrammarError: an unknown operator, a negative or infinite weight, all weights 0, or a
-            duplicate probability outside [0, 1).
+        GrammarError: an unknown operator, a negative or infinite weight, all weights 0, a
+            duplicate probability outside [0, 1), unknown domains or min_occurrences < 1.
     """
 
     def __init__(
@@ -140,6 +137,8 @@ class ProposalDistribution:
         can_follow: CanFollow | None = None,
         duplicate_probability: float = DEFAULT_DUPLICATE_PROBABILITY,
         min_occurrences: int = 1,
+        domains: str = "reversible",
+        distinct: bool = True,
     ) -> None:
         weights = dict.fromkeys(OPERATORS, 1.0)
         for name, weight in (operator_weights or {}).items():
@@ -152,42 +151,71 @@ class ProposalDistribution:
             raise GrammarError("every operator weight is 0: nothing could ever be proposed")
         if not 0.0 <= duplicate_probability < 1.0:
             raise GrammarError("duplicate_probability must be in [0, 1)")
-        self.operator_weights = weights
-        self.can_follow = can_follow
-        self.duplicate_probability = duplicate_probability
-        self.min_occurrences = min_occurrences
+        self._operator_weights = weights
+        self._duplicate_probability = duplicate_probability
+        self._rules = DomainRules(
+            domains, can_follow, min_occurrences, duplicate_probability > 0.0, distinct
+        )
         self._probabilities: dict[tuple[str, Any, Any], float] = {}
+        self._domains: dict[Any, Domains] = {}
+        self._mixtures: dict[Any, dict[str, float]] = {}
+
+    # The settings are read-only: the caches depend on them.
+    @property
+    def operator_weights(self) -> dict[str, float]:
+        """eta_op of every operator (a copy)."""
+        return dict(self._operator_weights)
+
+    @property
+    def rules(self) -> DomainRules:
+        """How this proposal's domains are computed."""
+        return self._rules
+
+    @property
+    def can_follow(self) -> CanFollow | None:
+        return self._rules.can_follow
+
+    @property
+    def min_occurrences(self) -> int:
+        return self._rules.min_occurrences
+
+    @property
+    def distinct(self) -> bool:
+        return self._rules.distinct
+
+    @property
+    def duplicate_probability(self) -> float:
+        return self._duplicate_probability
 
     # -- domains and the mixture ----------------------------------------------------------------
 
     def domains(self, structure: Structure) -> Domains:
-        # Domains name nonterminals, so they are cached per object, not per canonical key.
-        found = structure.memo.get("domains")
+        """The operator domains of ``structure`` (:mod:`grammar.domains`)."""
+        key = structure.named_key
+        found = self._domains.get(key)
         if found is None:
-            chunks = chunk_domain(structure, self.min_occurrences)
-            found = Domains(
-                merge_domain(structure, self.can_follow),
-                split_domain(structure),
-                list(chunks),
-                frozenset(chunks),
-                insert_domain(structure, self.min_occurrences),
-            )
-            structure.memo["domains"] = found
+            if len(self._domains) > _CACHE_LIMIT:
+                self._domains.clear()
+            found = self._domains[key] = self.rules.domains(structure)
         return found
 
     def operator_probabilities(self, structure: Structure) -> dict[str, float]:
         """Eq. (10): ``p(op | G)`` for every operator."""
-        found = structure.memo.get("operator_probabilities")
-        if found is not None:
-            return dict(found)
-        domains = self.domains(structure)
-        raw = {op: self.operator_weights[op] if domains.size(op) > 0 else 0.0 for op in OPERATORS}
-        total = sum(raw.values())
-        if total <= 0:
-            found = dict.fromkeys(OPERATORS, 0.0)
-        else:
-            found = {op: weight / total for op, weight in raw.items()}
-        structure.memo["operator_probabilities"] = found
+        key = structure.named_key
+        found = self._mixtures.get(key)
+        if found is None:
+            domains = self.domains(structure)
+            raw = {
+                op: self._operator_weights[op] if domains.size(op) > 0 else 0.0 for op in OPERATORS
+            }
+            total = sum(raw.values())
+            if total <= 0:
+                found = dict.fromkeys(OPERATORS, 0.0)
+            else:
+                found = {op: weight / total for op, weight in raw.items()}
+            if len(self._mixtures) > _CACHE_LIMIT:
+                self._mixtures.clear()
+            self._mixtures[key] = found
         return dict(found)
 
     # -- sampling ------------------------------------------------------------------------------
@@ -230,7 +258,7 @@ class ProposalDistribution:
                     "split", structure, "no usable split", -math.inf, -math.inf, description
                 )
             proposed = split(structure, target, variants)
-        problem = structure_problem(proposed)
+        problem = structure_problem(proposed, self.distinct)
         if problem is not None:
             return Proposal(operator, proposed, problem, -math.inf, -math.inf, description)
         return Proposal(
@@ -257,40 +285,14 @@ class ProposalDistribution:
         """Variants for each involved production ``(own, occurrences)``, drawn independently
         and conditioned (by rejection) on both new nonterminals having a production and an
         occurrence; None if that has probability 0."""
-        if self._split_condition_probability(counts) <= 0.0:
+        if split_condition_probability(counts, self._duplicate_probability) <= 0.0:
             return None
         sizes = [(2 if own else 1) << n for own, n in counts]
         for _ in range(1_000_000):
             variants = [self._sample_variants(size, rng) for size in sizes]
-            if _split_is_usable(counts, variants):
+            if split_is_usable(counts, variants):
                 return variants
         return None  # pragma: no cover - only for absurdly small condition probabilities
-
-    def _split_condition_probability(self, counts: list[tuple[bool, int]]) -> float:
-        """P(both new nonterminals have a production and an occurrence), by inclusion-exclusion
-        over the events "no occurrence of A_j / of A_k", "no production of A_j / of A_k"."""
-        duplicate = self.duplicate_probability
-        total = 0.0
-        for events in range(16):
-            no_j, no_k, no_rule_j, no_rule_k = (bool(events >> bit & 1) for bit in range(4))
-            product = 1.0
-            for own, occurrences in counts:
-                if occurrences == 0:
-                    labels = 1
-                elif no_j and no_k:
-                    labels = 0
-                elif no_j or no_k:
-                    labels = 1
-                else:
-                    labels = 1 << occurrences
-                sides = (2 - no_rule_j - no_rule_k) if own else 1
-                allowed = labels * sides
-                size = (2 if own else 1) << occurrences
-                product *= (1.0 - duplicate) * allowed / size + duplicate * (
-                    allowed * (allowed - 1) / (size * (size - 1))
-                )
-            total += (-1) ** bin(events).count("1") * product
-        return max(total, 0.0)
 
     # -- exact probabilities -------------------------------------------------------------------
 
@@ -302,7 +304,7 @@ class ProposalDistribution:
             return found
         mixture = self.operator_probabilities(source)[operator]
         value = -math.inf
-        if mixture > 0.0 and structure_problem(target) is None:
+        if mixture > 0.0 and structure_problem(target, self.distinct) is None:
             component = getattr(self, f"_q_{operator}")(source, target)
             if component > 0.0:
                 value = math.log(mixture) + math.log(component)
@@ -313,8 +315,8 @@ class ProposalDistribution:
 
     def _q_merge(self, source: Structure, target: Structure) -> float:
         pairs = self.domains(source).merge
-        wanted = _skeleton_sets(target)
-        skeletons = _rule_skeletons(source)
+        wanted = skeleton_sets(target)
+        skeletons = rule_skeletons(source)
         hits = sum(
             1
             for a, b in pairs
@@ -324,9 +326,10 @@ class ProposalDistribution:
 
     def _q_split(self, source: Structure, target: Structure) -> float:
         """Every ordered pair (A_j, A_k) of ``target`` whose merge gives back ``source``."""
-        domain_size = len(self.domains(source).split)
-        wanted = _skeleton_sets(source)
-        skeletons = _rule_skeletons(target)
+        splittable = self.domains(source).split
+        domain_size = len(splittable)
+        wanted = skeleton_sets(source)
+        skeletons = rule_skeletons(target)
         names = [lhs for lhs in target.rules if lhs != target.start]
         total = 0.0
         for index, a in enumerate(names):
@@ -335,13 +338,16 @@ class ProposalDistribution:
                     continue
                 merged_name = target.fresh_name()
                 merged = merge(target, a, b, merged_name)
-                if merged.key != source.key or len(merged.rules[merged_name]) < 2:
+                if merged.key != source.key:
+                    continue
+                renaming = isomorphism(merged, source)
+                if renaming is None or renaming[merged_name] not in splittable:
                     continue
                 counts = [
                     (lhs == merged_name, rhs.count(merged_name))
                     for lhs, rhs in involved_productions(merged, merged_name)
                 ]
-                condition = self._split_condition_probability(counts)
+                condition = split_condition_probability(counts, self._duplicate_probability)
                 if condition > 0.0:
                     choice = self._variant_probability(target, merged, merged_name, (a, b))
                     total += 2.0 * choice / condition
@@ -374,7 +380,7 @@ class ProposalDistribution:
     def _q_chunk(self, source: Structure, target: Structure) -> float:
         domains = self.domains(source)
         sequences: set[Rhs] = set()
-        for name in insert_domain(target, self.min_occurrences):
+        for name in self.domains(target).insert:
             (body,) = target.rules[name]
             if len(body) < 2:
                 continue
@@ -391,31 +397,3 @@ class ProposalDistribution:
         names = self.domains(source).insert
         hits = sum(1 for name in names if insert(source, name).key == target.key)
         return hits / len(names)
-
-
-def _split_is_usable(counts: list[tuple[bool, int]], variants: list[tuple[int, ...]]) -> bool:
-    """Whether both new names get a production and an occurrence (name 0 / name 1 bits)."""
-    rules = [False, False]
-    used = [False, False]
-    for (own, occurrences), chosen in zip(counts, variants, strict=True):
-        for variant in chosen:
-            if own:
-                rules[variant & 1] = True
-                variant >>= 1
-            for _ in range(occurrences):
-                used[variant & 1] = True
-                variant >>= 1
-    return all(rules) and all(used)
-
-
-def _rule_skeletons(structure: Structure) -> dict[str, frozenset[Rhs]]:
-    rules = structure.rules
-    return {
-        lhs: frozenset(tuple("" if s in rules else s for s in rhs) for rhs in rhss)
-        for lhs, rhss in rules.items()
-    }
-
-
-def _skeleton_sets(structure: Structure) -> set[frozenset[Rhs]]:
-    """The skeleton sets (nonterminals masked) of the rules other than START."""
-    return {sk for lhs, sk in _rule_skeletons(structure).items() if lhs != structure.start}

@@ -41,7 +41,9 @@ def test_initial_grammar_is_fig_4a() -> None:
     assert uneven.productions_of("DEMO2")[0].rhs == ("a",)
 
 
-@pytest.mark.parametrize("name", ["tictactoe", "toolbox"])
+# The toolbox walk (every valid move taken) reaches ambiguous grammars whose parse of the
+# 40-primitive demonstrations takes most of its ~2 minutes.
+@pytest.mark.parametrize("name", ["tictactoe", pytest.param("toolbox", marks=pytest.mark.slow)])
 def test_random_walk_keeps_grammars_valid_and_demos_parseable(name: str) -> None:
     """Seed 3: 150 steps that take every valid proposal. Merge, chunk and insert never lose a
     demonstration; split may (the sampler then rejects it: likelihood 0)."""
@@ -80,15 +82,18 @@ def test_merge_and_split_undo_each_other() -> None:
     proposal = ProposalDistribution()
     assert proposal.log_probability("split", merged, original) > -math.inf
     assert proposal.log_probability("merge", original, merged) == pytest.approx(
-        math.log(1 / 4)  # eq. 10: merge, split (B), chunk (A x, B y), insert (A); one pair
+        # eq. 10: merge, chunk (A x, B y); one pair. B occurs once: no split (the paper's
+        # domain); inserting A -> a has no reverse (a chunk has length >= 2).
+        math.log(1 / 2)
     )
 
 
 def test_split_with_two_variants_undoes_a_collapsing_merge() -> None:
-    original = structure("START -> A | B\nA -> a\nB -> b")
+    original = structure("START -> A c | B c | d A\nA -> a\nB -> b")
     merged = merge(original, "A", "B", "M")
-    assert merged.rules["START"] == (("M",),)  # START -> M | M collapsed
-    back = split(merged, "M", [(0, 1), (0,), (1,)], names=("A", "B"))
+    assert merged.rules["START"] == (("M", "c"), ("d", "M"))  # START -> M c | M c collapsed
+    # Involved: START -> M c (two variants kept), START -> d M, M -> a, M -> b.
+    back = split(merged, "M", [(0, 1), (0,), (0,), (1,)], names=("A", "B"))
     assert back.rules == original.rules
     assert ProposalDistribution().log_probability("split", merged, original) > -math.inf
     # The paper's split (one variant per production) could never undo it.
