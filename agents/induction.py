@@ -1,7 +1,8 @@
 """The PCFG agent's training: grammar induction from a task's demonstrations.
 
-The paper's hyper-parameters per task (Section V; issue 3) are those of the reproductions,
-``grammar.reproduce.EXPERIMENTS``: tic-tac-toe eta_calR = 5, eta_R = 2, eta_r = 3, every
+The paper's hyper-parameters per task (Section V; issue 3) are the task's own
+(``TaskSpec.paper``, ``envs/<task>/__init__.py``), the same for the agent as for the
+reproductions (:func:`paper_experiment`): tic-tac-toe eta_calR = 5, eta_R = 2, eta_r = 3, every
 eta_op = 1; toolbox eta_calR = 9, eta_R = 2, eta_r = 2, eta_op = 1 for split and merge and 2 for
 chunk and insert; the ``grammar-poisson`` prior. The agent runs one chain.
 """
@@ -13,11 +14,47 @@ from dataclasses import replace
 from pathlib import Path
 
 from agents.errors import AgentError
+from envs.errors import EnvError
+from envs.registry import get_task
 from grammar.induction import InductionSettings, induce
 from grammar.model import Grammar
 from grammar.operators import CanFollow
-from grammar.reproduce import EXPERIMENTS
+from grammar.reproduce import MIN_OCCURRENCES, SCHEDULE, Experiment
 from primitives.library import PrimitiveLibrary
+
+
+def paper_experiment(task: str) -> Experiment:
+    """The paper's experiment on ``task``, from the task's ``PaperSettings``: its
+    demonstrations and best grammar in the task's ``data/``, its hyper-parameters with
+    ``grammar.reproduce``'s temperature schedule and chunk domains.
+
+    Raises:
+        AgentError: no such task, or no paper settings for it.
+    """
+    try:
+        spec = get_task(task)
+    except EnvError:
+        spec = None
+    if spec is None or spec.paper is None:
+        raise AgentError(f"no induction settings for task {task!r}")
+    paper = spec.paper
+    data = spec.folder / "data"
+    settings = InductionSettings(
+        eta_rules=paper.eta_rules,
+        eta_productions=paper.eta_productions,
+        eta_length=paper.eta_length,
+        operator_weights=dict(paper.operator_weights),
+        iterations=paper.iterations,
+        schedule=SCHEDULE,
+        min_occurrences=MIN_OCCURRENCES,
+    )
+    return Experiment(
+        spec.name,
+        data / paper.demos_file,
+        data / paper.reference_file,
+        settings,
+        paper.paper_accepted,
+    )
 
 
 def paper_settings(
@@ -26,7 +63,7 @@ def paper_settings(
     """The paper's settings for ``task`` as one chain of ``iterations`` MCMC iterations.
 
     Args:
-        task: ``"tictactoe"`` or ``"toolbox"``.
+        task: a task with paper settings (``envs.registry.paper_task_names``).
         seed: the chain's seed.
         iterations: MCMC iterations.
         can_follow: the merge continuity relation (None: every merge allowed).
@@ -34,10 +71,8 @@ def paper_settings(
     Raises:
         AgentError: no paper settings for ``task``.
     """
-    if task not in EXPERIMENTS:
-        raise AgentError(f"no induction settings for task {task!r}")
     return replace(
-        EXPERIMENTS[task].settings,
+        paper_experiment(task).settings,
         seed=seed,
         iterations=iterations,
         chains=1,

@@ -1,5 +1,6 @@
 """The one list of tasks: every other place (Gymnasium registration, the CLI's choices, recording,
-``compare``, ``reproduce``, the benchmarks) derives what it knows of a task from here.
+``compare``, ``reproduce``, the benchmarks) derives what it knows of a task from here, the
+paper's grammar-induction settings of a task included (:class:`PaperSettings`).
 
 A task is one folder ``envs/<task>/`` whose ``__init__.py`` defines ``TASKS``: a tuple of
 :class:`TaskSpec`, one per registered env version. The folder's ``__init__`` holds plain data and
@@ -42,6 +43,36 @@ class ComparisonBudget:
 
 
 @dataclass(frozen=True, slots=True)
+class PaperSettings:
+    """The paper's grammar-induction settings of a task (Section V), as plain data.
+
+    ``agents.induction.paper_experiment`` turns them into ``grammar.reproduce.Experiment``
+    (with the package's temperature schedule and chunk domains); ``mpgrammar reproduce`` offers
+    every task that has them.
+
+    Attributes:
+        demos_file: the paper's demonstrations, a DEMOS file in the task's ``data/``.
+        reference_file: the paper's best grammar (grammar text format) in the task's ``data/``.
+        eta_rules: eta_calR, the Grammar Poisson prior's (eqs. 7-9) mean number of rules.
+        eta_productions: eta_R, its mean number of productions per rule.
+        eta_length: eta_r, its mean number of symbols per production.
+        operator_weights: eta_op, the proposal weight of each operator (``merge``, ``split``,
+            ``chunk``, ``insert``).
+        paper_accepted: the number of grammars the paper's chain accepted.
+        iterations: the paper's chain length.
+    """
+
+    demos_file: str
+    reference_file: str
+    eta_rules: float
+    eta_productions: float
+    eta_length: float
+    operator_weights: Mapping[str, float]
+    paper_accepted: int
+    iterations: int = 400
+
+
+@dataclass(frozen=True, slots=True)
 class TaskSpec:
     """One registered task version: what the rest of the project needs to know of it.
 
@@ -64,6 +95,8 @@ class TaskSpec:
             (``task, n_demos, seed, out_dir, progress -> DemosOutput``), for a task recorded by
             its own demonstrator (``""``: ``envs.recording.record_and_learn``).
         n_demos: the default number of demonstrations (the paper's count where it has one).
+        paper: the paper's grammar-induction settings of the task, or None (a task the paper
+            did not run).
         comparison: ``compare``'s budget per budget name (``ci``, ``full``).
         env_kwargs: default keyword arguments of ``gym.make``.
         library_file: the shipped library's file name in ``folder/data`` (several versions of
@@ -80,6 +113,7 @@ class TaskSpec:
     language_entry_point: str = ""
     recorder: str = ""
     n_demos: int = 1
+    paper: PaperSettings | None = None
     comparison: Mapping[str, ComparisonBudget] = field(default_factory=dict)
     env_kwargs: Mapping[str, Any] = field(default_factory=dict)
     library_file: str = "library.npz"
@@ -167,6 +201,11 @@ def tasks() -> Mapping[str, TaskSpec]:
 def task_names() -> tuple[str, ...]:
     """The names of the registered tasks (the CLI's choices)."""
     return tuple(tasks())
+
+
+def paper_task_names() -> tuple[str, ...]:
+    """The names of the tasks with the paper's settings (``reproduce``'s choices)."""
+    return tuple(name for name, task in tasks().items() if task.paper is not None)
 
 
 def get_task(name: str) -> TaskSpec:

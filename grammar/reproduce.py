@@ -1,8 +1,9 @@
-"""The paper's two experiments (Section V) as data: settings, a run, and the series for the plots.
+"""The paper's experiments (Section V): a run of one, and the series for the plots.
 
-The demonstrations and the paper's best grammars are files (``tictactoe.demos``,
-``tictactoe_fig4b.pcfg``, ``toolbox.demos``, ``toolbox_fig8.pcfg``) in a data directory that the
-caller passes (the CLI passes ``experiments/data``).
+An :class:`Experiment` is given: its demonstrations, the paper's best grammar, the settings and
+the paper's accepted count. The paper's per-task values are the tasks' own
+(``envs.registry.PaperSettings``); ``agents.induction.paper_experiment`` builds the experiment
+from them with this module's :data:`SCHEDULE` and :data:`MIN_OCCURRENCES`.
 """
 
 from __future__ import annotations
@@ -35,61 +36,27 @@ MIN_OCCURRENCES = 2
 """The default domains chunk a sequence only if it occurs at least twice (or is a whole
 production of a rule with several, see :mod:`grammar.domains`); the paper's chunk any."""
 
+SCHEDULE = TemperatureSchedule(initial=0.3, final=0.03)
+"""The temperature schedule of both reproductions (the package default)."""
+
 
 @dataclass(frozen=True, slots=True)
 class Experiment:
     """One of the paper's experiments.
 
     Attributes:
-        name: ``tictactoe`` or ``toolbox``.
-        demos_file: the demonstrations' file name in the data directory.
-        reference_file: the paper's best grammar's file name.
+        name: the task's name (``tictactoe``); names the output files.
+        demos_path: the demonstrations (DEMOS file).
+        reference_path: the paper's best grammar (grammar text format).
         settings: the paper's hyper-parameters (and this package's schedule).
-        paper_accepted: the paper's number of accepted grammars out of 400.
+        paper_accepted: the paper's number of accepted grammars out of its 400 iterations.
     """
 
     name: str
-    demos_file: str
-    reference_file: str
+    demos_path: Path
+    reference_path: Path
     settings: InductionSettings
     paper_accepted: int
-
-
-SCHEDULE = TemperatureSchedule(initial=0.3, final=0.03)
-"""The temperature schedule of both reproductions (the package default)."""
-
-EXPERIMENTS = {
-    "tictactoe": Experiment(
-        "tictactoe",
-        "tictactoe.demos",
-        "tictactoe_fig4b.pcfg",
-        InductionSettings(
-            eta_rules=5,
-            eta_productions=2,
-            eta_length=3,
-            operator_weights={"merge": 1, "split": 1, "chunk": 1, "insert": 1},
-            iterations=400,
-            schedule=SCHEDULE,
-            min_occurrences=MIN_OCCURRENCES,
-        ),
-        324,
-    ),
-    "toolbox": Experiment(
-        "toolbox",
-        "toolbox.demos",
-        "toolbox_fig8.pcfg",
-        InductionSettings(
-            eta_rules=9,
-            eta_productions=2,
-            eta_length=2,
-            operator_weights={"merge": 1, "split": 1, "chunk": 2, "insert": 2},
-            iterations=400,
-            schedule=SCHEDULE,
-            min_occurrences=MIN_OCCURRENCES,
-        ),
-        303,
-    ),
-}
 
 
 @dataclass(frozen=True, slots=True)
@@ -118,8 +85,7 @@ class Reproduction:
 
 
 def reproduce(
-    name: str,
-    data_dir: str | Path,
+    experiment: Experiment,
     seed: int = 0,
     out_dir: str | Path | None = None,
     iterations: int | None = None,
@@ -127,28 +93,24 @@ def reproduce(
     progress: bool = False,
     **overrides: Any,
 ) -> Reproduction:
-    """Run experiment ``name`` with the paper's settings: one chain of 400 iterations.
+    """Run ``experiment`` with its settings (the paper's: one chain of 400 iterations).
 
     Args:
-        name: ``tictactoe`` or ``toolbox``.
-        data_dir: the directory with the demonstrations and the paper's grammars.
+        experiment: what to run (``agents.induction.paper_experiment`` builds the paper's).
         seed: the root seed.
         out_dir: where to write ``NAME.trace.jsonl`` (per chain), ``NAME.best.pcfg`` and
             ``NAME.summary.json`` (:func:`summary`).
-        iterations: override the paper's 400 (for quick checks).
+        iterations: override the experiment's (the paper's 400), for quick checks.
         chains: independent chains (the paper ran one).
         progress: show progress bars.
         overrides: further :class:`InductionSettings` fields (``prior``, ``can_follow``,
             ``domains``, ``distinct``, ``schedule``, ...).
 
     Raises:
-        GrammarError: an unknown experiment, missing data or bad settings.
+        GrammarError: missing or malformed data, or bad settings.
     """
-    if name not in EXPERIMENTS:
-        raise GrammarError(f"unknown experiment {name!r} (one of {', '.join(EXPERIMENTS)})")
-    experiment = EXPERIMENTS[name]
-    data_dir = Path(data_dir)
-    demos = read_demos(data_dir / experiment.demos_file)
+    name = experiment.name
+    demos = read_demos(experiment.demos_path)
     try:
         settings = replace(
             experiment.settings,
@@ -169,7 +131,7 @@ def reproduce(
     named = name_nonterminals(result.grammar)
     if best_path is not None:
         write_grammar(named, best_path)
-    paper = read_grammar(data_dir / experiment.reference_file)
+    paper = read_grammar(experiment.reference_path)
     reference = make_posterior(demos, settings).score(Structure.from_grammar(paper))
     best_chain = 0
     if result.chains:

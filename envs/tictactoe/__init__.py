@@ -5,16 +5,28 @@ Panda and table of ``envs/assets``), ``scene.py`` (the MuJoCo scene), ``demonstr
 (the scripted demonstration of each primitive), ``logic.py`` (primitives, demonstrated turns,
 outcome), ``env.py`` (``MPGrammar/TicTacToeTurn-v0``), ``tictactoe_v1.xml`` and ``env_v1.py``
 (``MPGrammar/TicTacToeTurn-v1``: the full board, randomised situations, contextual picks) and
-``data/`` (the shipped libraries).
-This module is what the registry (``envs.registry``) reads: plain data, no MuJoCo import.
+``data/`` (the shipped libraries, and the paper's demonstrations ``tictactoe.demos`` and best
+grammar ``tictactoe_fig4b.pcfg`` that ``PAPER`` names). This module is what the registry
+(``envs.registry``) reads: plain data, no MuJoCo import.
 """
 
 from pathlib import Path
 
-from envs.registry import ComparisonBudget, TaskSpec
+from envs.registry import ComparisonBudget, PaperSettings, TaskSpec
 from envs.tictactoe.logic import DEMONSTRATED_TURNS
 
 FOLDER = Path(__file__).parent
+
+PAPER = PaperSettings(
+    demos_file="tictactoe.demos",
+    reference_file="tictactoe_fig4b.pcfg",
+    eta_rules=5,
+    eta_productions=2,
+    eta_length=3,
+    operator_weights={"merge": 1, "split": 1, "chunk": 1, "insert": 1},
+    paper_accepted=324,
+)
+"""Section V-A's settings: every eta_op 1; the paper's chain accepted 324 of 400."""
 
 TASKS = (
     TaskSpec(
@@ -25,6 +37,7 @@ TASKS = (
         scene_entry_point="envs.tictactoe.scene:TicTacToeScene",
         demonstrations=DEMONSTRATED_TURNS,
         n_demos=16,
+        paper=PAPER,
         comparison={
             "ci": ComparisonBudget(ppo_steps=3072, eval_every=512),
             "full": ComparisonBudget(ppo_steps=10_240, eval_every=512),

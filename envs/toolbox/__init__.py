@@ -4,17 +4,29 @@ The folder holds the task whole: ``toolbox.xml`` (the scene's MJCF, including th
 and table of ``envs/assets``), ``scene.py`` (the MuJoCo scene with its dispenser and person),
 ``demonstration.py`` (the scripted demonstration of each primitive), ``logic.py`` (primitives,
 valid orders, outcome), ``env.py`` (``MPGrammar/ToolboxAssembly-v0``) and ``data/`` (the shipped
-library). ``MPGrammar/ToolboxAssembly-v1`` (randomised situations, the ballot rule, the scene
-fixes) adds ``toolbox_v1.xml``, ``scene_v1.py``, ``logic_v1.py``, ``env_v1.py``,
+library, and the paper's demonstrations ``toolbox.demos`` and best grammar ``toolbox_fig8.pcfg``
+that ``PAPER`` names). ``MPGrammar/ToolboxAssembly-v1`` (randomised situations, the ballot rule,
+the scene fixes) adds ``toolbox_v1.xml``, ``scene_v1.py``, ``logic_v1.py``, ``env_v1.py``,
 ``recording_v1.py`` and ``data/library_v1.npz``. This module is what the registry
 (``envs.registry``) reads: plain data, no MuJoCo.
 """
 
 from pathlib import Path
 
-from envs.registry import ComparisonBudget, TaskSpec
+from envs.registry import ComparisonBudget, PaperSettings, TaskSpec
 from envs.toolbox.logic import DEMONSTRATED_ASSEMBLIES
 from envs.toolbox.logic_v1 import ASSEMBLIES
+
+PAPER = PaperSettings(
+    demos_file="toolbox.demos",
+    reference_file="toolbox_fig8.pcfg",
+    eta_rules=9,
+    eta_productions=2,
+    eta_length=2,
+    operator_weights={"merge": 1, "split": 1, "chunk": 2, "insert": 2},
+    paper_accepted=303,
+)
+"""Section V-B's settings: chunk and insert proposed twice as often; 303 of 400 accepted."""
 
 TASKS = (
     TaskSpec(
@@ -25,6 +37,7 @@ TASKS = (
         scene_entry_point="envs.toolbox.scene:ToolboxScene",
         demonstrations=DEMONSTRATED_ASSEMBLIES,
         n_demos=3,
+        paper=PAPER,
         comparison={
             "ci": ComparisonBudget(ppo_steps=2048, eval_every=1024),
             "full": ComparisonBudget(ppo_steps=20_480, eval_every=2048),

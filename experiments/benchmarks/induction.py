@@ -1,32 +1,30 @@
 """Induction benchmark: seconds per iteration (proposal / parse / re-estimation / likelihood /
 prior) for both experiments, then the cost against the number and the length of demonstrations.
 
-Run: ``mpgrammar bench induction`` (one chain each, the reproduce settings of
-:mod:`grammar.reproduce`). Prints Markdown tables.
+Run: ``mpgrammar bench induction`` (one chain each, the reproduce settings of every task with
+the paper's, ``agents.induction.paper_experiment``). Prints Markdown tables.
 """
 
 from __future__ import annotations
 
 import time
-from dataclasses import replace
-from pathlib import Path
 
 import numpy as np
 
+from agents.induction import paper_experiment, paper_settings
+from envs.registry import paper_task_names
 from grammar.demos import read_demos
 from grammar.induction import induce
-from grammar.reproduce import EXPERIMENTS
 from grammar.sampling import sample_many
 from grammar.text import read_grammar
 
-DATA = Path(__file__).resolve().parent.parent / "data"
 PARTS = ("proposal", "parse", "reestimation", "likelihood", "prior")
 
 
 def _run(
     name: str, demos: list[tuple[str, ...]], iterations: int, seed: int = 0
 ) -> dict[str, float]:
-    settings = replace(EXPERIMENTS[name].settings, iterations=iterations, chains=1, seed=seed)
+    settings = paper_settings(name, seed, iterations)
     clock = time.perf_counter()
     result = induce(demos, settings)
     seconds = dict(result.seconds)
@@ -42,8 +40,8 @@ def experiments_table(seeds: int = 3) -> str:
         + " | accepted |",
         "|---" * (5 + len(PARTS)) + "|",
     ]
-    for name, experiment in EXPERIMENTS.items():
-        demos = read_demos(DATA / experiment.demos_file)
+    for name in paper_task_names():
+        demos = read_demos(paper_experiment(name).demos_path)
         for seed in range(seeds):
             s = _run(name, demos, 400, seed)
             parts = " | ".join(f"{1000 * s[p] / 400:.2f}" for p in PARTS)
@@ -59,13 +57,14 @@ def demos_count_table(iterations: int = 100) -> str:
         f"| source grammar | demos | distinct | s ({iterations} it.) | parse+re-est. s |",
         "|---|---|---|---|---|",
     ]
-    for name, experiment in EXPERIMENTS.items():
-        grammar = read_grammar(DATA / experiment.reference_file)
+    for name in paper_task_names():
+        reference = paper_experiment(name).reference_path
+        grammar = read_grammar(reference)
         for count in (10, 100, 1000):
             demos = sample_many(grammar, count, np.random.default_rng(count))
             s = _run(name, demos, iterations)
             lines.append(
-                f"| {experiment.reference_file} | {count} | {len(set(demos))} | {s['wall']:.2f} "
+                f"| {reference.name} | {count} | {len(set(demos))} | {s['wall']:.2f} "
                 f"| {s['parse'] + s['reestimation']:.2f} |"
             )
     return "\n".join(lines)

@@ -26,10 +26,10 @@ import time
 import tracemalloc
 from collections.abc import Callable
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
+from agents.induction import paper_experiment
 from grammar.demos import read_demos
 from grammar.earley import EarleyParser
 from grammar.inside_outside import EMProblem, inside_outside
@@ -37,8 +37,6 @@ from grammar.left_corner import LeftCornerClosure
 from grammar.model import Grammar, Production
 from grammar.tables import ParserTables
 from grammar.text import read_grammar
-
-DATA = Path(__file__).resolve().parents[1] / "data"
 
 
 @dataclass(frozen=True)
@@ -215,8 +213,9 @@ def next_row(
 
 
 def run(repeats: int = 7) -> list[Row]:
-    toolbox = read_grammar(DATA / "toolbox_fig8.pcfg")
-    demos = read_demos(DATA / "toolbox.demos")
+    experiment = paper_experiment("toolbox")
+    toolbox = read_grammar(experiment.reference_path)
+    demos = read_demos(experiment.demos_path)
     rows = [
         compare(f"toolbox demo {i + 1} (40, Fig. 8)", toolbox, demo, repeats, repeats)
         for i, demo in enumerate(demos)

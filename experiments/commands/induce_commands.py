@@ -8,8 +8,6 @@ from pathlib import Path
 
 from experiments.cli_checks import non_negative_int, positive_int, seed
 
-DATA_DIR = Path(__file__).resolve().parent.parent / "data"
-
 
 def _add_prior_options(parser: argparse.ArgumentParser) -> None:
     from grammar.priors import PRIORS
@@ -102,7 +100,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "reproduce",
         help="run one of the paper's experiments (one chain of 400 iterations, continuity on)",
     )
-    reproduce.add_argument("experiment", choices=["tictactoe", "toolbox"])
+    from envs.registry import paper_task_names
+
+    reproduce.add_argument("experiment", choices=paper_task_names())
     reproduce.add_argument("--seed", type=seed, default=0)
     reproduce.add_argument(
         "--out", default="results", help="output directory (results/): trace, best, summary"
@@ -209,7 +209,7 @@ def score_command(args: argparse.Namespace) -> int:
 
 
 def reproduce_command(args: argparse.Namespace) -> int:
-    from agents.induction import library_follow_relation
+    from agents.induction import library_follow_relation, paper_experiment
     from envs.registry import get_task
     from grammar.mcmc import TemperatureSchedule
     from grammar.reproduce import SCHEDULE, accepted_series, reproduce
@@ -219,8 +219,7 @@ def reproduce_command(args: argparse.Namespace) -> int:
     if not args.no_follow:
         relation = library_follow_relation(get_task(args.experiment).library_path)
     run = reproduce(
-        args.experiment,
-        DATA_DIR,
+        paper_experiment(args.experiment),
         seed=args.seed,
         out_dir=args.out,
         iterations=args.iterations,

@@ -23,7 +23,8 @@ from envs.toolbox.logic import PRIMITIVES as TOOLBOX_PRIMITIVES
 from grammar.model import Grammar
 from grammar.text import read_grammar
 
-DATA = Path(__file__).resolve().parents[2] / "experiments" / "data"
+TICTACTOE_DATA = Path(__file__).resolve().parents[2] / "envs" / "tictactoe" / "data"
+TOOLBOX_DATA = Path(__file__).resolve().parents[2] / "envs" / "toolbox" / "data"
 PHYSICS_STEPS_PER_PRIMITIVE = 100  # a made-up constant so that the step counting is testable
 
 # The registered tasks' action orders (the logic modules are pure Python: no physics).
@@ -232,12 +233,12 @@ def oracle_next_distribution(
 
 @pytest.fixture
 def tictactoe_grammar() -> Grammar:
-    return read_grammar(DATA / "tictactoe_fig4b.pcfg")
+    return read_grammar(TICTACTOE_DATA / "tictactoe_fig4b.pcfg")
 
 
 @pytest.fixture
 def toolbox_grammar() -> Grammar:
-    return read_grammar(DATA / "toolbox_fig8.pcfg")
+    return read_grammar(TOOLBOX_DATA / "toolbox_fig8.pcfg")
 
 
 @pytest.fixture

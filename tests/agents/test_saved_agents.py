@@ -28,7 +28,7 @@ TTT = "MPGrammarTest/SymbolicTicTacToe-v0"
 TOOLBOX = "MPGrammarTest/SymbolicToolbox-v0"
 
 
-DATA = Path(__file__).resolve().parents[2] / "experiments" / "data"
+TICTACTOE_DATA = Path(__file__).resolve().parents[2] / "envs" / "tictactoe" / "data"
 
 
 @pytest.fixture(scope="module")
@@ -40,7 +40,7 @@ def trained(tmp_path_factory) -> tuple[GatingAgent, Path]:
         128,
         seed=0,
         out_dir=out,
-        grammar=read_grammar(DATA / "tictactoe_fig4b.pcfg"),
+        grammar=read_grammar(TICTACTOE_DATA / "tictactoe_fig4b.pcfg"),
         eval_every=128,
         eval_episodes=2,
         tensorboard=False,

@@ -17,7 +17,7 @@ from envs.toolbox.logic import VALID_ORDERS as TOOLBOX_VALID_ORDERS
 from envs.toolbox.logic import is_valid_prefix, toolbox_outcome
 from grammar.demos import read_demos
 
-DATA = Path(__file__).resolve().parents[2] / "experiments" / "data"
+ENVS = Path(__file__).resolve().parents[2] / "envs"
 B, S = "board", "screw"
 
 
@@ -128,7 +128,7 @@ def _ideal_hand(demo: tuple[str, ...]) -> list[HandState]:
     [("tictactoe.demos", TICTACTOE_PRIMITIVES), ("toolbox.demos", TOOLBOX_PRIMITIVES)],
 )
 def test_every_demonstrated_primitive_is_feasible(demos: str, names: tuple[str, ...]) -> None:
-    for demo in read_demos(DATA / demos):
+    for demo in read_demos(ENVS / demos.removesuffix(".demos") / "data" / demos):
         for name, hand in zip(demo, _ideal_hand(demo), strict=True):
             assert feasible_mask(names, hand)[names.index(name)], (demo, name)
 

@@ -119,5 +119,5 @@ def test_demonstrations_of_the_same_turn_vary_naturally(tmp_path):
 def test_demonstrated_sequences_are_the_papers(task):
     from grammar.demos import read_demos
 
-    paper = Path(__file__).parents[2] / "experiments" / "data" / f"{task}.demos"
+    paper = Path(__file__).parents[2] / "envs" / task / "data" / f"{task}.demos"
     assert {tuple(demo) for demo in read_demos(paper)} == set(get_task(task).demonstrations)

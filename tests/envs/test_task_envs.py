@@ -17,7 +17,8 @@ import envs  # noqa: F401 - registers the MPGrammar IDs
 from envs.toolbox.logic import VALID_ORDERS as TOOLBOX_VALID_ORDERS
 from grammar.demos import read_demos
 
-DATA = Path(__file__).resolve().parents[2] / "experiments" / "data"
+TICTACTOE_DATA = Path(__file__).resolve().parents[2] / "envs" / "tictactoe" / "data"
+TOOLBOX_DATA = Path(__file__).resolve().parents[2] / "envs" / "toolbox" / "data"
 TICTACTOE = "MPGrammar/TicTacToeTurn-v0"
 TOOLBOX = "MPGrammar/ToolboxAssembly-v0"
 ENV_IDS = (TICTACTOE, TOOLBOX)
@@ -38,8 +39,8 @@ def _order(letters: str) -> tuple[str, ...]:
 
 
 DEMONSTRATED = {
-    TICTACTOE: sorted(set(read_demos(DATA / "tictactoe.demos"))),
-    TOOLBOX: sorted(set(read_demos(DATA / "toolbox.demos"))),
+    TICTACTOE: sorted(set(read_demos(TICTACTOE_DATA / "tictactoe.demos"))),
+    TOOLBOX: sorted(set(read_demos(TOOLBOX_DATA / "toolbox.demos"))),
 }
 INVALID = {
     TICTACTOE: [

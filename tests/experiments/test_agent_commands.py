@@ -8,7 +8,9 @@ import pytest
 
 from experiments.cli import main
 
-GRAMMAR = str(Path(__file__).resolve().parents[2] / "experiments" / "data" / "tictactoe_fig4b.pcfg")
+GRAMMAR = str(
+    Path(__file__).resolve().parents[2] / "envs" / "tictactoe" / "data" / "tictactoe_fig4b.pcfg"
+)
 
 
 @pytest.mark.parametrize(

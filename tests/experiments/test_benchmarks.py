@@ -5,14 +5,16 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from agents.induction import paper_experiment
 from experiments.benchmarks import induction, induction_memory, parser
 from grammar.demos import read_demos
 from grammar.text import read_grammar
 
 
 def test_parser_benchmark_rows() -> None:
-    toolbox = read_grammar(parser.DATA / "toolbox_fig8.pcfg")
-    demos = read_demos(parser.DATA / "toolbox.demos")
+    experiment = paper_experiment("toolbox")
+    toolbox = read_grammar(experiment.reference_path)
+    demos = read_demos(experiment.demos_path)
     row = parser.compare("toolbox 1", toolbox, demos[0], repeats=1, nltk_repeats=1)
     assert row.note == "1 trees; Viterbi agrees" and row.ours_ms > 0 and row.baseline_ms > 0
     dense = parser.compare("dense 5", parser.dense_grammar(), tuple("abab"), 1, 1)

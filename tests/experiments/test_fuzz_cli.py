@@ -29,9 +29,9 @@ from grammar.model import Grammar
 from grammar.text import grammar_from_json, parse_grammar
 from mpgrammar.errors import MPGrammarError
 
-DATA = Path(__file__).resolve().parents[2] / "experiments" / "data"
-GRAMMAR_TEXT = (DATA / "tictactoe_fig4b.pcfg").read_text()
-DEMOS_TEXT = (DATA / "tictactoe.demos").read_text()
+TICTACTOE_DATA = Path(__file__).resolve().parents[2] / "envs" / "tictactoe" / "data"
+GRAMMAR_TEXT = (TICTACTOE_DATA / "tictactoe_fig4b.pcfg").read_text()
+DEMOS_TEXT = (TICTACTOE_DATA / "tictactoe.demos").read_text()
 MEMORY_CAP = 64 << 20
 EXAMPLES = int(os.environ.get("MPGRAMMAR_FUZZ_EXAMPLES", "30"))
 FUZZ = settings(
@@ -271,7 +271,10 @@ def test_the_reproducers_of_issue_15_exit_2_with_one_line(tmp_path, capsys, argv
         "space.json": json.dumps(_one_production(rhs=["a b"])),
         "arrow.json": json.dumps(_one_production(rhs=["a->b"])),
     }
-    values = {"{demos}": str(DATA / "tictactoe.demos"), "{grammar}": str(DATA / "x.pcfg")}
+    values = {
+        "{demos}": str(TICTACTOE_DATA / "tictactoe.demos"),
+        "{grammar}": str(TICTACTOE_DATA / "x.pcfg"),
+    }
     for name, text in files.items():
         (tmp_path / name).write_text(text)
         values[f"{{file:{name}}}"] = str(tmp_path / name)
@@ -288,7 +291,13 @@ def test_a_byte_order_mark_is_no_terminal(tmp_path, capsys):
     demos = tmp_path / "bom.demos"
     demos.write_text("\ufeff" + DEMOS_TEXT, encoding="utf-8")
     with_bom = _run(capsys, ["induce", str(demos), "--iterations", "30", "--no-progress"])
-    plain = ["induce", str(DATA / "tictactoe.demos"), "--iterations", "30", "--no-progress"]
+    plain = [
+        "induce",
+        str(TICTACTOE_DATA / "tictactoe.demos"),
+        "--iterations",
+        "30",
+        "--no-progress",
+    ]
     assert with_bom == _run(capsys, plain) and "\ufeff" not in with_bom[1]
 
 
@@ -320,7 +329,7 @@ def test_sample_streams_and_a_closed_pipe_exits_141_quietly():
         "-m",
         "experiments.cli",
         "sample",
-        str(DATA / "tictactoe_fig4b.pcfg"),
+        str(TICTACTOE_DATA / "tictactoe_fig4b.pcfg"),
     ]
     process = subprocess.Popen(
         [*command, "-n", "100000000"], stdout=subprocess.PIPE, stderr=subprocess.PIPE

@@ -15,8 +15,8 @@ from grammar.demos import read_demos
 from grammar.inside_outside import inside_outside
 from grammar.text import parse_grammar, read_grammar
 
-DATA = Path(__file__).resolve().parents[2] / "experiments" / "data"
-TICTACTOE = str(DATA / "tictactoe_fig4b.pcfg")
+TICTACTOE_DATA = Path(__file__).resolve().parents[2] / "envs" / "tictactoe" / "data"
+TICTACTOE = str(TICTACTOE_DATA / "tictactoe_fig4b.pcfg")
 SENTENCE = "pick_near close place_left open home"
 
 
@@ -111,7 +111,7 @@ def test_sample_is_reproducible(capsys):
 
 
 def test_fit_prints_the_reestimated_grammar(capsys):
-    demos = str(DATA / "tictactoe.demos")
+    demos = str(TICTACTOE_DATA / "tictactoe.demos")
     status, out, err = run(capsys, "fit", TICTACTOE, demos, "--max-rounds", "3")
     assert status == 0 and "inside-outside" in err
     expected = inside_outside(read_grammar(TICTACTOE), read_demos(demos), max_rounds=3)
@@ -222,7 +222,7 @@ def test_a_binary_file_is_a_user_error(capsys, tmp_path, command):
         "induce": ["induce", str(binary), "--iterations", "1", "--no-progress"],
         "follow": [
             "induce",
-            str(DATA / "tictactoe.demos"),
+            str(TICTACTOE_DATA / "tictactoe.demos"),
             "--follow",
             str(binary),
             "--iterations",

@@ -9,7 +9,7 @@ import pytest
 
 from experiments.cli import main
 
-DATA = Path(__file__).resolve().parents[2] / "experiments" / "data"
+TICTACTOE_DATA = Path(__file__).resolve().parents[2] / "envs" / "tictactoe" / "data"
 
 
 def test_induce_prints_grammar_and_summary(
@@ -19,7 +19,7 @@ def test_induce_prints_grammar_and_summary(
     status = main(
         [
             "induce",
-            str(DATA / "tictactoe.demos"),
+            str(TICTACTOE_DATA / "tictactoe.demos"),
             "--iterations",
             "40",
             "--seed",
@@ -44,7 +44,12 @@ def test_induce_prints_grammar_and_summary(
 
 
 def test_induce_beam(capsys: pytest.CaptureFixture[str]) -> None:
-    assert main(["induce", str(DATA / "tictactoe.demos"), "--search", "beam", "--no-progress"]) == 0
+    assert (
+        main(
+            ["induce", str(TICTACTOE_DATA / "tictactoe.demos"), "--search", "beam", "--no-progress"]
+        )
+        == 0
+    )
     assert "search=beam" in capsys.readouterr().out
 
 
@@ -52,8 +57,8 @@ def test_score_json(capsys: pytest.CaptureFixture[str]) -> None:
     status = main(
         [
             "score",
-            str(DATA / "tictactoe_fig4b.pcfg"),
-            str(DATA / "tictactoe.demos"),
+            str(TICTACTOE_DATA / "tictactoe_fig4b.pcfg"),
+            str(TICTACTOE_DATA / "tictactoe.demos"),
             "--fit",
             "--json",
         ]
@@ -98,7 +103,9 @@ def test_reproduce_writes_trace_and_plot(
 )
 def test_user_errors_exit_2(arguments: list[str], capsys: pytest.CaptureFixture[str]) -> None:
     try:
-        status = main(["induce", str(DATA / "tictactoe.demos"), "--no-progress", *arguments])
+        status = main(
+            ["induce", str(TICTACTOE_DATA / "tictactoe.demos"), "--no-progress", *arguments]
+        )
     except SystemExit as exit_:  # argparse rejects unknown choices itself
         status = int(exit_.code or 0)
     assert status == 2
@@ -108,7 +115,7 @@ def test_user_errors_exit_2(arguments: list[str], capsys: pytest.CaptureFixture[
 def test_score_outside_the_language(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     demos = tmp_path / "d.demos"
     demos.write_text("pick_near close place_left open home\npick_near close place_left open\n")
-    grammar = str(DATA / "tictactoe_fig4b.pcfg")
+    grammar = str(TICTACTOE_DATA / "tictactoe_fig4b.pcfg")
     assert main(["score", grammar, str(demos), "--json"]) == 0
     values = json.loads(capsys.readouterr().out)
     # The prior does not depend on the demonstrations; the likelihood is 0.
@@ -125,7 +132,9 @@ def test_score_unknown_primitive_exits_2(
 ) -> None:
     demos = tmp_path / "d.demos"
     demos.write_text("# one typo\npick_near close place_left open home\npick_near clse\n")
-    status = main(["score", str(DATA / "tictactoe_fig4b.pcfg"), str(demos), "--json", *fit])
+    status = main(
+        ["score", str(TICTACTOE_DATA / "tictactoe_fig4b.pcfg"), str(demos), "--json", *fit]
+    )
     out, err = capsys.readouterr()
     assert status == 2 and out == ""
     assert err.count("\n") == 1 and f"{demos}:3: unknown primitive 'clse'" in err
@@ -147,7 +156,7 @@ def test_score_unknown_primitive_exits_2(
 def test_bad_induce_options_exit_2(
     arguments: list[str], message: str, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    status = main(["induce", str(DATA / "tictactoe.demos"), "--no-progress", *arguments])
+    status = main(["induce", str(TICTACTOE_DATA / "tictactoe.demos"), "--no-progress", *arguments])
     out, err = capsys.readouterr()
     assert status == 2 and out == ""
     assert err.count("\n") == 1 and message in err

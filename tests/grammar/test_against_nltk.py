@@ -14,7 +14,7 @@ from grammar.model import Grammar
 from grammar.text import read_grammar
 
 nltk = pytest.importorskip("nltk")
-DATA = Path(__file__).resolve().parents[2] / "experiments" / "data"
+TOOLBOX_DATA = Path(__file__).resolve().parents[2] / "envs" / "toolbox" / "data"
 
 
 def to_nltk(grammar: Grammar):
@@ -40,9 +40,9 @@ def nltk_viterbi(grammar: Grammar, sequence: tuple[str, ...]) -> float | None:
 
 
 def test_toolbox_demonstrations_agree_with_nltk():
-    grammar = read_grammar(DATA / "toolbox_fig8.pcfg")
+    grammar = read_grammar(TOOLBOX_DATA / "toolbox_fig8.pcfg")
     parser = EarleyParser(grammar)
-    for demo in read_demos(DATA / "toolbox.demos"):
+    for demo in read_demos(TOOLBOX_DATA / "toolbox.demos"):
         ours = parser.parse(demo).viterbi()
         assert ours is not None
         assert ours[0] == pytest.approx(nltk_viterbi(grammar, demo), abs=1e-9)

@@ -90,7 +90,6 @@ def test_the_default_domains_insert_a_demonstration_into_start_and_chunk_it_back
 
 
 LIBRARIES = Path(__file__).resolve().parents[2] / "envs"
-DATA = Path(__file__).resolve().parents[2] / "experiments" / "data"
 
 
 def _follow(task: str) -> frozenset[tuple[str, str]]:
@@ -137,11 +136,11 @@ DEMOS: list[tuple[str, ...]] = []
 )
 def test_every_move_of_a_long_chain_has_a_reverse(task: str, domains: str) -> None:
     """400 iterations at T = 1 with the shipped library's continuity: no irreversible proposal."""
+    from agents.induction import paper_experiment
     from grammar.reproduce import reproduce
 
     run = reproduce(
-        task,
-        DATA,
+        paper_experiment(task),
         seed=5,
         can_follow=_follow(task),
         domains=domains,

@@ -290,7 +290,7 @@ def toolbox() -> tuple[Grammar, list[tuple[str, ...]]]:
     from grammar.demos import read_demos
     from grammar.text import read_grammar
 
-    data = Path(__file__).resolve().parents[2] / "experiments" / "data"
+    data = Path(__file__).resolve().parents[2] / "envs" / "toolbox" / "data"
     return read_grammar(data / "toolbox_fig8.pcfg"), read_demos(data / "toolbox.demos")
 
 

@@ -189,7 +189,7 @@ def test_an_interrupted_run_leaves_a_valid_trace_and_best_grammar(tmp_path: Path
         "-m",
         "experiments.cli",
         "induce",
-        str(ROOT / "experiments/data/toolbox.demos"),
+        str(ROOT / "envs/toolbox/data/toolbox.demos"),
         "--iterations",
         "100000",
         "--trace",
@@ -220,7 +220,7 @@ def test_an_interrupted_run_leaves_a_valid_trace_and_best_grammar(tmp_path: Path
     assert structure_problem(Structure.from_grammar(grammar)) is None
     # The best grammar so far still derives every demonstration.
     parser = EarleyParser(grammar)
-    demos = read_demos(ROOT / "experiments/data/toolbox.demos")
+    demos = read_demos(ROOT / "envs/toolbox/data/toolbox.demos")
     assert all(parser.parse(demo).parse_count > 0 for demo in demos)
 
 
@@ -231,7 +231,7 @@ def test_traces_do_not_depend_on_the_string_hash_seed(tmp_path: Path) -> None:
         trace = tmp_path / f"trace{hash_seed}.jsonl"
         command = [
             sys.executable, "-m", "experiments.cli", "induce",
-            str(ROOT / "experiments/data/tictactoe.demos"), "--iterations", "80", "--seed", "4",
+            str(ROOT / "envs/tictactoe/data/tictactoe.demos"), "--iterations", "80", "--seed", "4",
             "--trace", str(trace), "--no-progress",
         ]  # fmt: skip
         environment = {**os.environ, "PYTHONHASHSEED": hash_seed}
@@ -299,7 +299,7 @@ def test_interrupting_the_parent_alone_stops_every_chain(
     trace = tmp_path / "t.jsonl"
     command = [
         sys.executable, "-m", "experiments.cli", "induce",
-        str(ROOT / "experiments/data/toolbox.demos"), "--iterations", "1000000",
+        str(ROOT / "envs/toolbox/data/toolbox.demos"), "--iterations", "1000000",
         "--chains", "2", "--trace", str(trace), "--no-progress",
     ]  # fmt: skip
     errors = (tmp_path / "stderr.txt").open("w")

@@ -21,7 +21,9 @@ from grammar.text import (
     write_grammar,
 )
 
-DATA = Path(__file__).resolve().parents[2] / "experiments" / "data"
+TICTACTOE_DATA = Path(__file__).resolve().parents[2] / "envs" / "tictactoe" / "data"
+TOOLBOX_DATA = Path(__file__).resolve().parents[2] / "envs" / "toolbox" / "data"
+ENVS = Path(__file__).resolve().parents[2] / "envs"
 
 
 @pytest.mark.parametrize(
@@ -73,7 +75,7 @@ def test_uniform_share_for_missing_probabilities():
 
 @pytest.mark.parametrize("name", ["tictactoe_fig4b.pcfg", "toolbox_fig8.pcfg"])
 def test_text_round_trip_is_exact(name):
-    grammar = read_grammar(DATA / name)
+    grammar = read_grammar(ENVS / name.split("_")[0] / "data" / name)
     text = format_grammar(grammar)
     again = parse_grammar(text)
     assert again == grammar and hash(again) == hash(grammar)
@@ -90,7 +92,7 @@ def test_round_trip_of_awkward_probabilities(tmp_path):
 
 
 def test_json_round_trip(tmp_path):
-    grammar = read_grammar(DATA / "toolbox_fig8.pcfg")
+    grammar = read_grammar(TOOLBOX_DATA / "toolbox_fig8.pcfg")
     data = json.loads(json.dumps(grammar_to_json(grammar)))
     assert grammar_from_json(data) == grammar
     path = tmp_path / "g.json"
@@ -113,7 +115,7 @@ def test_equality_ignores_listing_order():
 
 
 def test_pretty_prints_the_paper_layout():
-    grammar = read_grammar(DATA / "tictactoe_fig4b.pcfg")
+    grammar = read_grammar(TICTACTOE_DATA / "tictactoe_fig4b.pcfg")
     lines = pretty(grammar).splitlines()
     assert lines[0] == "START \u2192 MOVE (1.00)"
     assert lines[1] == "MOVE  \u2192 pick_near TO (0.40)"
@@ -126,7 +128,7 @@ def test_missing_grammar_file_is_a_grammar_error(tmp_path):
 
 
 def test_sampling_is_reproducible_and_in_the_language():
-    grammar = read_grammar(DATA / "tictactoe_fig4b.pcfg")
+    grammar = read_grammar(TICTACTOE_DATA / "tictactoe_fig4b.pcfg")
     first = sample_many(grammar, 50, np.random.default_rng(7))
     again = sample_many(grammar, 50, np.random.default_rng(7))
     other = sample_many(grammar, 50, np.random.default_rng(8))

@@ -24,7 +24,7 @@ from grammar.proposal import ProposalDistribution
 from grammar.structure import Structure, isomorphism, structure_problem
 from grammar.text import parse_grammar
 
-DATA = "experiments/data"
+ENVS = "envs"
 
 
 def structure(text: str) -> Structure:
@@ -32,7 +32,7 @@ def structure(text: str) -> Structure:
 
 
 def test_initial_grammar_is_fig_4a() -> None:
-    demos = read_demos(f"{DATA}/tictactoe.demos")
+    demos = read_demos(f"{ENVS}/tictactoe/data/tictactoe.demos")
     grammar = initial_grammar(demos)
     assert [p.prob for p in grammar.productions_of("START")] == [0.25] * 4
     assert grammar.productions_of("DEMO1")[0].rhs == demos[0]
@@ -47,7 +47,7 @@ def test_initial_grammar_is_fig_4a() -> None:
 def test_random_walk_keeps_grammars_valid_and_demos_parseable(name: str) -> None:
     """Seed 3: 150 steps that take every valid proposal. Merge, chunk and insert never lose a
     demonstration; split may (the sampler then rejects it: likelihood 0)."""
-    demos = read_demos(f"{DATA}/{name}.demos")
+    demos = read_demos(f"{ENVS}/{name}/data/{name}.demos")
     current = Structure.from_grammar(initial_grammar(demos))
     proposal = ProposalDistribution()
     rng = np.random.default_rng(3)

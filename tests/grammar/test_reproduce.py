@@ -1,4 +1,7 @@
-"""The paper's experiments with its settings reach grammars at least as good as its own."""
+"""The paper's experiments with its settings reach grammars at least as good as its own.
+
+The experiments are the tasks' paper settings (``agents.induction.paper_experiment``), run by
+``grammar.reproduce``."""
 
 from __future__ import annotations
 
@@ -7,13 +10,14 @@ from pathlib import Path
 
 import pytest
 
+from agents.induction import paper_experiment
 from grammar.earley import EarleyParser
 from grammar.model import Grammar
 from grammar.reproduce import accepted_series, reproduce, summary
 from grammar.structure import Structure
 from grammar.text import parse_grammar, read_grammar
 
-DATA = Path(__file__).resolve().parents[2] / "experiments" / "data"
+ENVS = Path(__file__).resolve().parents[2] / "envs"
 
 
 def language(grammar: Grammar, max_length: int) -> set[tuple[str, ...]]:
@@ -39,14 +43,15 @@ def language(grammar: Grammar, max_length: int) -> set[tuple[str, ...]]:
 def _follow(task: str) -> frozenset[tuple[str, str]]:
     from primitives.library import PrimitiveLibrary
 
-    library = DATA.parents[1] / "envs" / task / "data" / "library.npz"
+    library = ENVS / task / "data" / "library.npz"
     return PrimitiveLibrary.load(library).follow_relation()
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_tictactoe_reaches_fig_4b(seed: int, tmp_path: Path) -> None:
     """One chain, 400 iterations, the paper's settings and continuity (issue 11)."""
-    run = reproduce("tictactoe", DATA, seed=seed, out_dir=tmp_path, can_follow=_follow("tictactoe"))
+    experiment = paper_experiment("tictactoe")
+    run = reproduce(experiment, seed=seed, out_dir=tmp_path, can_follow=_follow("tictactoe"))
     assert run.result.log_posterior >= run.reference.log_posterior - 1e-9
     # Its language is exactly the four demonstrated turns (nothing longer than 12 either).
     assert language(run.grammar, 12) == set(run.demos)
@@ -60,7 +65,8 @@ def test_tictactoe_reaches_fig_4b(seed: int, tmp_path: Path) -> None:
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_toolbox_reaches_fig_8(seed: int, tmp_path: Path) -> None:
-    run = reproduce("toolbox", DATA, seed=seed, out_dir=tmp_path, can_follow=_follow("toolbox"))
+    experiment = paper_experiment("toolbox")
+    run = reproduce(experiment, seed=seed, out_dir=tmp_path, can_follow=_follow("toolbox"))
     assert run.result.log_posterior >= run.reference.log_posterior
     assert run.result.irreversible == 0
     parser = EarleyParser(run.grammar)
@@ -75,8 +81,9 @@ def test_toolbox_reaches_fig_8(seed: int, tmp_path: Path) -> None:
 def test_the_paper_structure_is_recognised_up_to_renaming(tmp_path: Path) -> None:
     """Zero iterations: the best grammar is the initial one, not Fig. 4b; Fig. 4b with its
     nonterminals renamed is Fig. 4b."""
-    run = reproduce("tictactoe", DATA, iterations=0)
+    experiment = paper_experiment("tictactoe")
+    run = reproduce(experiment, iterations=0)
     assert not run.equals_paper_structure
-    fig4b = read_grammar(DATA / "tictactoe_fig4b.pcfg")
-    renamed = (DATA / "tictactoe_fig4b.pcfg").read_text().replace("MOVE", "M0").replace("TO", "T")
+    fig4b = read_grammar(experiment.reference_path)
+    renamed = experiment.reference_path.read_text().replace("MOVE", "M0").replace("TO", "T")
     assert Structure.from_grammar(parse_grammar(renamed)) == Structure.from_grammar(fig4b)

@@ -23,7 +23,8 @@ from grammar.text import (
 )
 from mpgrammar.limits import LimitError
 
-DATA = Path(__file__).resolve().parents[2] / "experiments" / "data"
+TICTACTOE_DATA = Path(__file__).resolve().parents[2] / "envs" / "tictactoe" / "data"
+TOOLBOX_DATA = Path(__file__).resolve().parents[2] / "envs" / "toolbox" / "data"
 
 
 def _json_grammar(rhs: object = ("a",), prob: object = 1.0, lhs: object = "S", **extra) -> dict:
@@ -43,13 +44,13 @@ def test_a_production_listed_twice_is_an_error(text):
 
 
 def test_a_byte_order_mark_is_dropped(tmp_path):
-    plain = (DATA / "tictactoe_fig4b.pcfg").read_text()
+    plain = (TICTACTOE_DATA / "tictactoe_fig4b.pcfg").read_text()
     path = tmp_path / "bom.pcfg"
     path.write_text("\ufeff" + plain, encoding="utf-8")
     assert read_grammar(path) == parse_grammar(plain)
     demos = tmp_path / "bom.demos"
-    demos.write_text("\ufeff" + (DATA / "tictactoe.demos").read_text(), encoding="utf-8")
-    assert read_demos(demos) == read_demos(DATA / "tictactoe.demos")
+    demos.write_text("\ufeff" + (TICTACTOE_DATA / "tictactoe.demos").read_text(), encoding="utf-8")
+    assert read_demos(demos) == read_demos(TICTACTOE_DATA / "tictactoe.demos")
     assert not any(symbol.startswith("\ufeff") for demo in read_demos(demos) for symbol in demo)
 
 
@@ -88,7 +89,7 @@ def test_json_fields_of_the_wrong_type_are_errors(data, message):
 
 def test_json_reader_takes_integers_and_round_trips(tmp_path):
     assert grammar_from_json(_json_grammar(prob=1)) == Grammar.uniform({"S": [["a"]]})
-    grammar = read_grammar(DATA / "toolbox_fig8.pcfg")
+    grammar = read_grammar(TOOLBOX_DATA / "toolbox_fig8.pcfg")
     for suffix in (".json", ".pcfg"):
         path = tmp_path / f"g{suffix}"
         write_grammar(grammar, path)
