@@ -226,20 +226,24 @@ def build_jobs(
 
 
 def run_jobs(
-    jobs: Sequence[Job],
+    jobs: Sequence[Any],
     workers: int,
     ray_address: str | None,
     progress: Callable[[str], None],
-    runner: Callable[[Job], dict[str, Any]] = run_job,
+    runner: Callable[[Any], dict[str, Any]] = run_job,
 ) -> list[dict[str, Any]]:
     """Run the jobs in a process pool (``workers`` > 1), in this process, or on Ray.
+
+    A job is any picklable value with ``task``, ``agent`` and ``seed`` (a :class:`Job` unless
+    ``runner`` takes another kind, as ``agents.generalization`` does), and may name itself in
+    the progress lines by a ``label``; its row must hold ``eval_success_rate``.
 
     A job that raises does not stop the others: its row carries ``error`` (the exception's
     type and message) and the report lists it as failed.
     """
     done: list[dict[str, Any]] = []
 
-    def report(job: Job, row: dict[str, Any] | None, error: BaseException | None) -> None:
+    def report(job: Any, row: dict[str, Any] | None, error: BaseException | None) -> None:
         if row is None:
             row = {"agent": job.agent, "task": job.task, "seed": job.seed}
             row["error"] = f"{type(error).__name__}: {error}"
@@ -247,7 +251,8 @@ def run_jobs(
         else:
             status = f"success {row['eval_success_rate']:.2f}"
         done.append(row)
-        progress(f"[{len(done)}/{len(jobs)}] {job.task} {job.agent} seed {job.seed}: {status}")
+        label = getattr(job, "label", f"{job.task} {job.agent} seed {job.seed}")
+        progress(f"[{len(done)}/{len(jobs)}] {label}: {status}")
 
     if ray_address is not None:
         for job, (row, error) in zip(jobs, _run_on_ray(jobs, ray_address, runner), strict=True):
@@ -268,7 +273,7 @@ def run_jobs(
 
 
 def _run_on_ray(
-    jobs: Sequence[Job], address: str, runner: Callable[[Job], dict[str, Any]]
+    jobs: Sequence[Any], address: str, runner: Callable[[Any], dict[str, Any]]
 ) -> list[tuple[dict[str, Any] | None, BaseException | None]]:
     try:
         import ray

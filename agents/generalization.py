@@ -1,0 +1,354 @@
+"""Generalisation curves: how each demonstration-based agent's language and success grow with the
+number of demonstrations it learns from.
+
+For each count ``k`` and seed, ``k`` demonstrations are drawn from a pool (the seed's permutation
+of the pool, its first ``k``: the draws of one seed are nested, so a curve adds demonstrations
+rather than resampling them), every demonstration-based agent is built from them, and one job
+per (agent, k, seed) measures
+
+- its language against the task's valid sentences (``env.unwrapped.valid_sequences()``):
+  ``precision`` (the probability that a sentence it generates is valid) and ``recall`` (the
+  share of the valid sentences it generates with positive probability). For the sequence agents
+  these are exact (:func:`agents.language.score_model_language`): the PCFG's and the beam
+  grammar's next-primitive distribution is the grammar's prefix probability (Earley), so the
+  language is the grammar's, finite or not; replay's is its prefix tree, i.e. the distinct
+  demonstrations; the n-gram's is the support of its (unmasked) Markov chain. They also get the
+  size and precision of the model's support where it is finite and no longer than the valid
+  sentences. BC chooses from observations, so its language is sampled from its physics
+  rollouts (the ``episodes`` evaluation episodes, the count stated in ``language_method``); BC
+  is omitted when ``episodes`` is 0.
+- its success in physics over ``episodes`` random situations (reset seeds shared by every agent
+  and count at one seed, so the agents meet the same situations), with a 95% Wilson interval.
+
+The jobs run on ``compare``'s executor (:func:`agents.compare.run_jobs`: local worker processes,
+or Ray). Each job writes its row as it finishes (``runs/<name>.json``), so an interruption loses
+only the jobs that were running. The table, summary and plot: :mod:`agents.generalization_report`.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from agents.errors import AgentError
+from agents.registry import AGENT_KINDS, BuildRequest, build_agent, check_agent_names
+from envs.registry import TaskSpec, get_task, make_env
+
+DEFAULT_COUNTS = (1, 2, 4, 8, 16)
+ROLLOUT_AGENTS = frozenset({"bc"})
+"""Agents whose language is not a property of a sequence model: sampled from physics rollouts."""
+
+
+def demonstration_agents() -> tuple[str, ...]:
+    """The agent kinds built from demonstrations alone (no env training): pcfg, replay, ngram,
+    bc, beam. ``grammar-ppo`` also uses demonstrations but trains in the env, so it is left to
+    ``compare``."""
+    return tuple(
+        name
+        for name, kind in AGENT_KINDS.items()
+        if kind.uses_demonstrations and not kind.trainable
+    )
+
+
+def demonstration_pool(
+    task: TaskSpec, size: int, demonstrations: Sequence[Sequence[str]] | None = None
+) -> tuple[tuple[str, ...], ...]:
+    """The demonstrations the draws come from: ``demonstrations`` (a DEMOS file's) if given,
+    else ``size`` scripted ones in recording order (``TaskSpec.demonstration_sequences``).
+
+    Raises:
+        AgentError: no demonstrations given for a task that chooses them per situation, or
+            fewer than ``size``.
+    """
+    if demonstrations is None:
+        if task.demonstration_chooser or not task.demonstrations:
+            raise AgentError(
+                f"task {task.name!r} chooses its demonstrations per situation: record them "
+                f"('mpgrammar demos {task.name} --n {size}') and pass the DEMOS file"
+            )
+        return tuple(task.demonstration_sequences(size))
+    pool = tuple(tuple(d) for d in demonstrations)
+    if len(pool) < size:
+        raise AgentError(f"{size} demonstrations asked for, the DEMOS file holds {len(pool)}")
+    return pool
+
+
+def draw_demonstrations(
+    pool: Sequence[tuple[str, ...]], counts: Sequence[int], seed: int
+) -> dict[int, tuple[tuple[str, ...], ...]]:
+    """For each count ``k``, the first ``k`` of the seed's permutation of ``pool`` (nested).
+
+    Raises:
+        AgentError: a count < 1 or larger than the pool.
+    """
+    for k in counts:
+        if not 1 <= k <= len(pool):
+            raise AgentError(f"cannot draw {k} of {len(pool)} demonstrations")
+    order = np.random.default_rng(seed).permutation(len(pool))
+    return {k: tuple(pool[i] for i in order[:k]) for k in counts}
+
+
+@dataclass(frozen=True, slots=True)
+class GeneralizationJob:
+    """One (agent, count, seed) cell; plain values, for a worker process or Ray."""
+
+    task: str
+    env_id: str
+    agent: str
+    demos: int
+    seed: int
+    demonstrations: tuple[tuple[str, ...], ...]
+    episodes: int
+    eval_seed: int
+    induction_iterations: int
+    out_dir: str
+    env_kwargs: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def label(self) -> str:
+        return f"{self.task} {self.agent} k={self.demos} seed {self.seed}"
+
+    @property
+    def name(self) -> str:
+        return f"{self.task}-{self.agent}-k{self.demos}-seed{self.seed}"
+
+
+def run_generalization_job(job: GeneralizationJob) -> dict[str, Any]:
+    """Build one agent from the job's demonstrations and measure its language and success.
+
+    Returns:
+        the row of ``generalization.csv`` (also written to ``runs/<name>.json``).
+
+    Raises:
+        AgentError: whatever failed, its message prefixed by the job's label.
+    """
+    try:
+        return _run(job)
+    except Exception as error:  # noqa: BLE001  (the executor reports it; the label names the cell)
+        raise AgentError(f"{job.label}: {type(error).__name__}: {error}") from error
+
+
+def _run(job: GeneralizationJob) -> dict[str, Any]:
+    from agents.compare import induce_for_task
+    from agents.evaluation import run_episode, wilson_interval
+    from agents.gating import configure_torch
+    from agents.language import score_model_language, score_rollouts
+    from agents.sequence_policy import SentenceModel
+    from mpgrammar.files import write_text_atomic
+
+    configure_torch()
+    started = time.perf_counter()
+    task = get_task(job.task)
+    kind = AGENT_KINDS[job.agent]
+    env = make_env(job.env_id, **job.env_kwargs)
+    try:
+        valid = tuple(env.unwrapped.valid_sequences())
+        grammar_text, induction_s = "", 0.0
+        if kind.uses_grammar:
+            grammar_text, induction_s = induce_for_task(
+                task, job.demonstrations, job.seed, job.induction_iterations
+            )
+        run_dir = Path(job.out_dir) / "runs"
+        built = build_agent(
+            BuildRequest(
+                kind=job.agent,
+                task=job.task,
+                env_id=job.env_id,
+                seed=job.seed,
+                out_dir=run_dir / job.name,
+                primitive_names=tuple(env.get_wrapper_attr("primitive_names")),
+                demonstrations=job.demonstrations,
+                grammar_text=grammar_text,
+                induction_s=induction_s,
+                env_kwargs=job.env_kwargs,
+            )
+        )
+        build_s = time.perf_counter() - started
+        agent = built.agent
+        wrap = getattr(agent, "wrap_env", None)
+        episode_env = wrap(env) if wrap is not None else env
+        runs = [run_episode(agent, episode_env, job.eval_seed + i) for i in range(job.episodes)]
+    finally:
+        env.close()
+    model = getattr(agent, "model", None)
+    if isinstance(model, SentenceModel):
+        score = score_model_language(model, valid)
+    else:
+        score = score_rollouts([r.sequence for r in runs], [r.success for r in runs], valid)
+    successes = sum(r.success for r in runs)
+    low, high = wilson_interval(successes, job.episodes)
+    row = {
+        "task": job.task,
+        "agent": job.agent,
+        "demos": job.demos,
+        "seed": job.seed,
+        "precision": score.precision,
+        "recall": score.recall,
+        "success": successes / job.episodes if job.episodes else float("nan"),
+        "episodes": job.episodes,
+        "successes": successes,
+        "success_low": low if job.episodes else float("nan"),
+        "success_high": high if job.episodes else float("nan"),
+        "support_size": score.support_size,
+        "support_precision": score.support_precision,
+        "language_method": score.method,
+        "valid_sentences": len(valid),
+        "distinct_demonstrations": len(set(job.demonstrations)),
+        "build_s": round(build_s, 2),
+        "wall_clock_s": round(time.perf_counter() - started, 2),
+    }
+    run_dir.mkdir(parents=True, exist_ok=True)
+    write_text_atomic(run_dir / f"{job.name}.json", json.dumps(row) + "\n", AgentError, "row")
+    # compare's executor reports this in its progress line
+    return {**row, "eval_success_rate": row["success"]}
+
+
+@dataclass(frozen=True, slots=True)
+class GeneralizationResult:
+    """The rows, the failed jobs, the agents left out and why, and where the files went."""
+
+    rows: tuple[dict[str, Any], ...]
+    failures: tuple[dict[str, Any], ...]
+    omitted: dict[str, str]
+    out_dir: Path
+    wall_clock_s: float
+
+
+def build_generalization_jobs(
+    task: TaskSpec,
+    pool: Sequence[tuple[str, ...]],
+    counts: Sequence[int],
+    seeds: Sequence[int],
+    agents: Sequence[str],
+    episodes: int,
+    out_dir: Path,
+    induction_iterations: int = 400,
+    env_kwargs: dict[str, Any] | None = None,
+) -> list[GeneralizationJob]:
+    """Every (agent, count, seed) job; the seed's draws are nested (:func:`draw_demonstrations`)."""
+    from agents.training import EVAL_SEED_OFFSET
+
+    jobs = []
+    for seed in seeds:
+        draws = draw_demonstrations(pool, counts, seed)
+        for k in counts:
+            for agent in agents:
+                jobs.append(
+                    GeneralizationJob(
+                        task=task.name,
+                        env_id=task.env_id,
+                        agent=agent,
+                        demos=k,
+                        seed=seed,
+                        demonstrations=draws[k],
+                        episodes=episodes,
+                        eval_seed=2 * EVAL_SEED_OFFSET + 1000 * seed,
+                        induction_iterations=induction_iterations,
+                        out_dir=str(out_dir),
+                        env_kwargs=dict(env_kwargs or {}),
+                    )
+                )
+    # physics-heavy jobs (bc collects its pairs in physics; many demos) first
+    return sorted(jobs, key=lambda j: (j.agent not in ROLLOUT_AGENTS, -j.demos))
+
+
+def generalization(
+    task: str,
+    counts: Sequence[int] = DEFAULT_COUNTS,
+    seeds: int = 3,
+    out_dir: str | Path = "results/generalization",
+    agents: Sequence[str] | None = None,
+    episodes: int = 20,
+    demonstrations: Sequence[Sequence[str]] | None = None,
+    workers: int | None = None,
+    ray_address: str | None = None,
+    induction_iterations: int = 400,
+    progress: Callable[[str], None] = lambda message: None,
+    env_kwargs: dict[str, Any] | None = None,
+) -> GeneralizationResult:
+    """Run the generalisation grid of one task and write its table, summary and plot.
+
+    Writes ``out_dir/generalization.csv`` (one row per agent, count and seed),
+    ``generalization.md`` (means over seeds; success pooled over seeds with its Wilson
+    interval), ``generalization.png`` and each job's row and agent under ``runs/``.
+
+    Args:
+        task: a registered task (``envs.registry``).
+        counts: numbers of demonstrations, each >= 1 and at most the pool's size.
+        seeds: number of seeds (0, 1, ...): each draws its own demonstrations and seeds the
+            agents and the evaluation situations.
+        out_dir: the output directory.
+        agents: demonstration-based agent kinds (default: :func:`demonstration_agents`).
+        episodes: physics episodes per job; 0 measures languages only (and omits ``bc``).
+        demonstrations: the pool (a DEMOS file's demonstrations); default: the task's
+            scripted ones (``max(counts)`` of them, in recording order).
+        workers: local processes (``os.cpu_count()`` if None; 1 runs in this process).
+        ray_address: run the jobs on this Ray cluster instead.
+        induction_iterations: MCMC iterations of the pcfg agent's induction.
+        progress: called with one line per finished job.
+        env_kwargs: passed to ``gym.make``.
+
+    Raises:
+        AgentError: an agent that is unknown or not demonstration-based, bad counts, too few
+            demonstrations, no seeds, or every job failed.
+    """
+    from agents.compare import run_jobs
+    from agents.generalization_report import write_generalization_report
+
+    started = time.perf_counter()
+    spec = get_task(task)
+    allowed = demonstration_agents()
+    chosen = check_agent_names(allowed if agents is None else agents)
+    for name in chosen:
+        if name not in allowed:
+            raise AgentError(
+                f"agent {name!r} is not built from demonstrations alone "
+                f"(choose from {', '.join(allowed)})"
+            )
+    if seeds < 1 or not counts or episodes < 0:
+        raise AgentError("generalization needs >= 1 seed, >= 1 count and episodes >= 0")
+    omitted: dict[str, str] = {}
+    if episodes == 0:
+        for name in sorted(ROLLOUT_AGENTS & set(chosen)):
+            omitted[name] = (
+                "its language is sampled from physics rollouts and its pairs are collected in "
+                "physics; with 0 episodes there are none"
+            )
+        chosen = tuple(name for name in chosen if name not in omitted)
+    pool = demonstration_pool(spec, max(counts), demonstrations)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    jobs = build_generalization_jobs(
+        spec,
+        pool,
+        sorted(set(counts)),
+        range(seeds),
+        chosen,
+        episodes,
+        out,
+        induction_iterations,
+        env_kwargs,
+    )
+    n_workers = workers if workers is not None else min(len(jobs), os.cpu_count() or 1)
+    done = run_jobs(jobs, n_workers, ray_address, progress, runner=run_generalization_job)
+    rows = [row for row in done if "error" not in row]
+    failures = [row for row in done if "error" in row]
+    if not rows:
+        raise AgentError(f"every job failed; the first: {failures[0]['error']}")
+    order = {name: i for i, name in enumerate(chosen)}
+    rows.sort(key=lambda r: (order[r["agent"]], r["demos"], r["seed"]))
+    write_generalization_report(rows, out, spec.name, omitted, failures)
+    return GeneralizationResult(
+        rows=tuple(rows),
+        failures=tuple(failures),
+        omitted=omitted,
+        out_dir=out,
+        wall_clock_s=time.perf_counter() - started,
+    )
