@@ -149,7 +149,9 @@ def _run(job: GeneralizationJob) -> dict[str, Any]:
     kind = AGENT_KINDS[job.agent]
     env = make_env(job.env_id, **job.env_kwargs)
     try:
-        valid = tuple(env.unwrapped.valid_sequences())
+        # the task's rule (``TaskSpec.language``) for an env without the method (test envs)
+        own = getattr(env.unwrapped, "valid_sequences", None)
+        valid = tuple(own()) if own is not None else task.language
         grammar_text, induction_s = "", 0.0
         if kind.uses_grammar:
             grammar_text, induction_s = induce_for_task(
@@ -272,6 +274,7 @@ def generalization(
     induction_iterations: int = 400,
     progress: Callable[[str], None] = lambda message: None,
     env_kwargs: dict[str, Any] | None = None,
+    task_spec: TaskSpec | None = None,
 ) -> GeneralizationResult:
     """Run the generalisation grid of one task and write its table, summary and plot.
 
@@ -294,6 +297,7 @@ def generalization(
         induction_iterations: MCMC iterations of the pcfg agent's induction.
         progress: called with one line per finished job.
         env_kwargs: passed to ``gym.make``.
+        task_spec: an explicit task instead of ``task`` (tests use symbolic envs).
 
     Raises:
         AgentError: an agent that is unknown or not demonstration-based, bad counts, too few
@@ -303,7 +307,7 @@ def generalization(
     from agents.generalization_report import write_generalization_report
 
     started = time.perf_counter()
-    spec = get_task(task)
+    spec = task_spec if task_spec is not None else get_task(task)
     allowed = demonstration_agents()
     chosen = check_agent_names(allowed if agents is None else agents)
     for name in chosen:

@@ -35,6 +35,7 @@ COMMAND_MODULES = [
     "experiments.commands.induce_commands",
     "experiments.commands.demos_commands",
     "experiments.commands.agent_commands",
+    "experiments.commands.generalization_commands",
     "experiments.commands.bench_commands",
 ]
 

@@ -1,0 +1,188 @@
+"""The generalisation grid: exact language scores against hand-computed oracles, the nested draws,
+and the grid end to end on the symbolic twins (fast) and on the MuJoCo tasks (slow)."""
+
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import replace
+from itertools import product
+
+import numpy as np
+import pytest
+
+from agents.errors import AgentError
+from agents.generalization import (
+    demonstration_agents,
+    demonstration_pool,
+    draw_demonstrations,
+    generalization,
+)
+from agents.language import (
+    bounded_support,
+    score_model_language,
+    score_rollouts,
+    sentence_probability,
+)
+from agents.ngram import NGramAgent
+from agents.replay import ReplayAgent
+from envs.registry import get_task
+
+NAMES = ("a", "b", "c")
+AB, BA = ("a", "b"), ("b", "a")
+
+
+def test_replay_language_is_the_distinct_demonstrations():
+    model = ReplayAgent([AB, AB, BA], NAMES).model
+    score = score_model_language(model, {AB, BA, ("a", "a")})
+    assert score.precision == pytest.approx(1.0)
+    assert score.recall == pytest.approx(2 / 3)
+    assert (score.support_size, score.support_precision) == (2, 1.0)
+    # the mass is the demonstrations' frequencies
+    assert sentence_probability(model, AB) == pytest.approx(2 / 3)
+    assert sentence_probability(model, ("a", "a")) == 0.0
+
+
+def test_bigram_mass_outside_the_valid_language_is_counted_exactly():
+    # bigram over {ab, ba}: P(a|start) = P(b|start) = 1/2, P(b|a) = P(end|a) = 1/2, likewise
+    # after b; so P(ab) = P(ba) = 1/8, and the chain's language (a, b alternating) is infinite.
+    model = NGramAgent([AB, BA], NAMES).model
+    score = score_model_language(model, {AB, BA})
+    assert score.precision == pytest.approx(2 / 8)
+    assert score.recall == 1.0
+    assert score.support_size is None and score.support_precision is None
+    assert bounded_support(model, 10) is None
+
+
+def test_sentence_probability_agrees_with_the_enumerated_language():
+    # an order-3 chain over three demonstrations: finite, so language() lists every sentence
+    model = NGramAgent([("a", "b", "c"), ("a", "c"), ("b", "c")], NAMES, order=3).model
+    language = model.language(6)
+    assert math.isclose(sum(language.values()), 1.0)
+    for sentence in product(NAMES, repeat=2):
+        assert sentence_probability(model, sentence) == pytest.approx(language.get(sentence, 0))
+    assert sentence_probability(model, ("a", "b", "c")) == pytest.approx(language[("a", "b", "c")])
+    assert bounded_support(model, 3) == set(language)
+
+
+def test_rollout_scores_count_prefixes_only_when_the_episode_succeeded():
+    valid = {("x", "y", "home"), ("y", "x", "home")}
+    sequences = [("x", "y"), ("x", "y"), ("y", "x", "home"), ("x", "x")]
+    score = score_rollouts(sequences, [True, False, False, False], valid)
+    assert score.precision == pytest.approx(2 / 4)  # the successful prefix and the full sentence
+    assert score.recall == 1.0
+    assert score.method == "rollouts (4 episodes)"
+    with pytest.raises(AgentError):
+        score_rollouts([], [], valid)
+
+
+def test_draws_are_nested_seeded_and_bounded():
+    pool = [(str(i),) for i in range(16)]
+    draws = draw_demonstrations(pool, (1, 4, 16), seed=3)
+    assert draws[4][:1] == draws[1] and draws[16][:4] == draws[4]
+    assert sorted(draws[16]) == sorted(pool)
+    assert draws == draw_demonstrations(pool, (1, 4, 16), seed=3)
+    assert draws[4] != draw_demonstrations(pool, (4,), seed=4)[4]
+    with pytest.raises(AgentError, match="cannot draw 17 of 16"):
+        draw_demonstrations(pool, (17,), seed=0)
+
+
+def test_pool_is_the_scripted_demonstrations_or_the_file_and_names_a_shortfall():
+    task = get_task("toolbox")
+    assert demonstration_pool(task, 6) == tuple(task.demonstration_sequences(6))
+    with pytest.raises(AgentError, match="holds 1"):
+        demonstration_pool(task, 2, [AB])
+    chooser = replace(task, demonstration_chooser="x:y")
+    with pytest.raises(AgentError, match="mpgrammar demos toolbox"):
+        demonstration_pool(chooser, 2)
+
+
+def test_the_demonstration_agents_are_those_built_without_env_training():
+    assert demonstration_agents() == ("pcfg", "replay", "ngram", "bc", "beam")
+
+
+def test_non_demonstration_agents_are_refused(tmp_path):
+    with pytest.raises(AgentError, match="not built from demonstrations"):
+        generalization("tictactoe", agents=["ppo"], out_dir=tmp_path)
+
+
+SYMBOLIC_TICTACTOE = replace(get_task("tictactoe"), env_id="MPGrammarTest/SymbolicTicTacToe-v0")
+
+
+def _rows(path):
+    with (path / "generalization.csv").open() as handle:
+        return list(csv.DictReader(handle))
+
+
+def test_grid_on_the_symbolic_tictactoe(tmp_path):
+    result = generalization(
+        "tictactoe",
+        counts=(1, 4, 16),
+        seeds=2,
+        out_dir=tmp_path,
+        agents=("pcfg", "replay", "ngram", "beam"),
+        episodes=6,
+        workers=1,
+        task_spec=SYMBOLIC_TICTACTOE,
+    )
+    rows = _rows(tmp_path)
+    assert len(rows) == len(result.rows) == 4 * 3 * 2 and not result.failures
+    assert {"agent", "demos", "seed", "precision", "recall", "success", "episodes"} <= set(rows[0])
+    language = set(get_task("tictactoe").language)
+    for row in result.rows:
+        assert 0.0 <= row["precision"] <= 1.0 + 1e-9 and 0.0 <= row["recall"] <= 1.0
+        assert row["success_low"] <= row["success"] <= row["success_high"]
+        if row["agent"] == "replay":  # its language is the distinct demonstrations, all valid
+            assert row["precision"] == pytest.approx(1.0)
+            assert row["recall"] == row["distinct_demonstrations"] / len(language)
+            assert row["success"] == 1.0  # it only replays valid turns
+        assert row["language_method"] == "exact"
+    # 16 scripted turns hold each of the 4 turns 4 times: every agent has seen them all
+    assert all(r["recall"] == 1.0 for r in result.rows if r["demos"] == 16)
+    for name in ("generalization.md", "generalization.png"):
+        assert (tmp_path / name).stat().st_size > 0
+    assert "| pcfg | 16 | 2 |" in (tmp_path / "generalization.md").read_text()
+
+
+def test_bc_language_is_sampled_from_its_rollouts(tmp_path):
+    result = generalization(
+        "tictactoe",
+        counts=(4,),
+        seeds=1,
+        out_dir=tmp_path,
+        agents=("bc",),
+        episodes=5,
+        workers=1,
+        task_spec=SYMBOLIC_TICTACTOE,
+    )
+    (row,) = result.rows
+    assert row["language_method"] == "rollouts (5 episodes)"
+    assert row["support_size"] is None and row["episodes"] == 5
+    # a valid turn succeeds; a success with a wasted primitive (home first) is not valid
+    assert 0.0 <= row["precision"] <= row["success"]
+
+
+def test_zero_episodes_measures_languages_only_and_omits_bc(tmp_path):
+    result = generalization(
+        "tictactoe",
+        counts=(2,),
+        seeds=1,
+        out_dir=tmp_path,
+        episodes=0,
+        workers=1,
+        task_spec=SYMBOLIC_TICTACTOE,
+    )
+    assert sorted(r["agent"] for r in result.rows) == ["beam", "ngram", "pcfg", "replay"]
+    assert "bc" in result.omitted
+    assert all(np.isnan(r["success"]) for r in result.rows)
+    assert "bc omitted" in (tmp_path / "generalization.md").read_text()
+
+
+@pytest.mark.slow
+def test_grid_in_physics_on_two_workers(tmp_path):
+    result = generalization(
+        "tictactoe", counts=(1, 2), seeds=1, out_dir=tmp_path, episodes=2, workers=2
+    )
+    assert len(result.rows) == 5 * 2 and not result.failures
+    replay = [r for r in result.rows if r["agent"] == "replay"]
+    assert all(r["successes"] >= 1 for r in replay)
