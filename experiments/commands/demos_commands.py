@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from pathlib import Path
 
 from experiments.cli_checks import positive_int, seed
 
@@ -33,6 +34,18 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     parser.add_argument("--seed", type=seed, default=0)
     parser.add_argument("--out", default="results/demos", help="output directory")
+    parser.add_argument(
+        "--minari",
+        metavar="NAME",
+        help="also write the demonstrations as the Minari dataset NAME "
+        "('namespace/task/name-v0'): the primitive sequences executed in the task's env",
+    )
+    parser.add_argument(
+        "--minari-path",
+        metavar="DIR",
+        help="the folder of Minari datasets (default: $MINARI_DATASETS_PATH if set, else "
+        "OUT/minari); load it back with MINARI_DATASETS_PATH=DIR",
+    )
     parser.set_defaults(handler=run)
     library = subparsers.add_parser(
         "library",
@@ -51,6 +64,10 @@ def run(args: argparse.Namespace) -> int:
     from envs.registry import get_task
 
     n_demos = get_task(args.task).n_demos if args.n is None else args.n
+    if args.minari:  # a bad or taken dataset ID fails before the recording, not after
+        from envs.datasets import check_new_dataset, default_datasets_path
+
+        check_new_dataset(args.minari, args.minari_path or default_datasets_path(args.out))
     start = time.perf_counter()
 
     def progress(done: int, total: int, sequence: tuple[str, ...]) -> None:
@@ -62,6 +79,22 @@ def run(args: argparse.Namespace) -> int:
     print(f"trajectories:   {output.trajectories_path}")
     print(f"library:        {output.library_path} ({', '.join(output.library.names)})")
     print(f"follow:         {output.follow_path}")
+    if args.minari:
+        from envs.datasets import default_datasets_path, write_minari_dataset
+        from grammar.demos import read_demos
+
+        folder = args.minari_path or default_datasets_path(args.out)
+        dataset = write_minari_dataset(
+            get_task(args.task).env_id,
+            read_demos(output.demos_path),
+            args.minari,
+            folder,
+            seed=args.seed,
+        )
+        print(
+            f"minari:         {dataset.path} ({dataset.episodes} episodes, {dataset.steps} "
+            f"steps; MINARI_DATASETS_PATH={Path(folder).absolute()})"
+        )
     return 0
 
 
