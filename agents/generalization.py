@@ -193,11 +193,11 @@ def _run(job: GeneralizationJob) -> dict[str, Any]:
         "seed": job.seed,
         "precision": score.precision,
         "recall": score.recall,
-        "success": successes / job.episodes if job.episodes else float("nan"),
+        "success": successes / job.episodes if job.episodes else None,
         "episodes": job.episodes,
         "successes": successes,
-        "success_low": low if job.episodes else float("nan"),
-        "success_high": high if job.episodes else float("nan"),
+        "success_low": low if job.episodes else None,
+        "success_high": high if job.episodes else None,
         "support_size": score.support_size,
         "support_precision": score.support_precision,
         "language_method": score.method,
@@ -209,7 +209,8 @@ def _run(job: GeneralizationJob) -> dict[str, Any]:
     run_dir.mkdir(parents=True, exist_ok=True)
     write_text_atomic(run_dir / f"{job.name}.json", json.dumps(row) + "\n", AgentError, "row")
     # compare's executor reports this in its progress line
-    return {**row, "eval_success_rate": row["success"]}
+    measured = row["success"] if row["success"] is not None else float("nan")
+    return {**row, "eval_success_rate": measured}
 
 
 @dataclass(frozen=True, slots=True)

@@ -39,6 +39,21 @@ CSV_FIELDS = (
 )
 
 
+def read_runs(out_dir: Path) -> list[dict[str, Any]]:
+    """The rows the jobs of a run wrote (``out_dir/runs/*.json``), e.g. to rebuild the report
+    of an interrupted run.
+
+    Raises:
+        AgentError: a row file is not JSON.
+    """
+    from mpgrammar.files import parse_json
+
+    rows = []
+    for path in sorted((out_dir / "runs").glob("*.json")):
+        rows.append(parse_json(path.read_text(), str(path), AgentError))
+    return rows
+
+
 def summarise(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
     """One row per (agent, count), in the rows' agent order then by count."""
     groups: dict[tuple[str, int], list[Mapping[str, Any]]] = {}
@@ -154,9 +169,10 @@ def plot_generalization(summary: Sequence[Mapping[str, Any]], path: Path, task: 
             axis.plot(shift, [row[key] for row in group], **style)
         if measured:
             rates = [row["success"] for row in group]
+            # clipped at 0: Wilson's bound at a rate of 0 or 1 can differ from it by rounding
             errors = [
-                [r - row["success_low"] for r, row in zip(rates, group, strict=True)],
-                [row["success_high"] - r for r, row in zip(rates, group, strict=True)],
+                [max(0.0, r - row["success_low"]) for r, row in zip(rates, group, strict=True)],
+                [max(0.0, row["success_high"] - r) for r, row in zip(rates, group, strict=True)],
             ]
             axes[0][-1].errorbar(shift, rates, yerr=errors, capsize=3, **style)
     titles = [title for _, title in panels] + (["success in physics (95% CI)"] if measured else [])

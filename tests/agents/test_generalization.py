@@ -8,7 +8,6 @@ import math
 from dataclasses import replace
 from itertools import product
 
-import numpy as np
 import pytest
 
 from agents.errors import AgentError
@@ -18,6 +17,7 @@ from agents.generalization import (
     draw_demonstrations,
     generalization,
 )
+from agents.generalization_report import read_runs, write_generalization_report
 from agents.language import (
     bounded_support,
     score_model_language,
@@ -174,7 +174,7 @@ def test_zero_episodes_measures_languages_only_and_omits_bc(tmp_path):
     )
     assert sorted(r["agent"] for r in result.rows) == ["beam", "ngram", "pcfg", "replay"]
     assert "bc" in result.omitted
-    assert all(np.isnan(r["success"]) for r in result.rows)
+    assert all(r["success"] is None for r in result.rows)
     assert "bc omitted" in (tmp_path / "generalization.md").read_text()
 
 
@@ -186,3 +186,24 @@ def test_grid_in_physics_on_two_workers(tmp_path):
     assert len(result.rows) == 5 * 2 and not result.failures
     replay = [r for r in result.rows if r["agent"] == "replay"]
     assert all(r["successes"] >= 1 for r in replay)
+
+
+def test_report_rebuilds_from_the_run_files_and_plots_rates_of_one(tmp_path):
+    # 10/10 successes: Wilson's upper bound is 1 - 1e-16, below the rate, which once broke the
+    # plot's error bars
+    result = generalization(
+        "tictactoe",
+        counts=(16,),
+        seeds=1,
+        out_dir=tmp_path,
+        agents=("replay",),
+        episodes=10,
+        workers=1,
+        task_spec=SYMBOLIC_TICTACTOE,
+    )
+    rows = read_runs(tmp_path)
+    assert [r["success"] for r in rows] == [1.0] == [r["success"] for r in result.rows]
+    (tmp_path / "generalization.png").unlink()
+    markdown = write_generalization_report(rows, tmp_path, "tictactoe", {})
+    assert "| replay | 16 | 1 | 1.000 | 1.000 [1.00, 1.00] | 1.00 [0.72, 1.00] (10/10)" in markdown
+    assert (tmp_path / "generalization.png").stat().st_size > 0
