@@ -83,6 +83,10 @@ def summarise(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
                 "success_low": low if episodes else math.nan,
                 "success_high": high if episodes else math.nan,
                 "language_method": group[0]["language_method"].split(" (")[0],
+                # the recall of memorising the draws: what an agent above it generalised
+                "demonstrated_share": statistics.fmean(
+                    int(r["distinct_demonstrations"]) / int(r["valid_sentences"]) for r in group
+                ),
             }
         )
     return summary
@@ -175,9 +179,19 @@ def plot_generalization(summary: Sequence[Mapping[str, Any]], path: Path, task: 
                 [max(0.0, row["success_high"] - r) for r, row in zip(rates, group, strict=True)],
             ]
             axes[0][-1].errorbar(shift, rates, yerr=errors, capsize=3, **style)
+    first = [row for row in summary if row["agent"] == agents[0]]
+    axes[0][0].plot(
+        [row["demos"] for row in first],
+        [row["demonstrated_share"] for row in first],
+        color="black",
+        linestyle=":",
+        label="distinct demonstrations / valid",
+    )
+    counts = sorted({row["demos"] for row in summary})
     titles = [title for _, title in panels] + (["success in physics (95% CI)"] if measured else [])
     for axis, title in zip(axes[0], titles, strict=True):
         axis.set_xscale("log", base=2)
+        axis.set_xticks(counts, [str(c) for c in counts])
         axis.set_xlabel("demonstrations")
         axis.set_title(f"{task}: {title}", fontsize=10)
         axis.set_ylim(-0.03, 1.05)
