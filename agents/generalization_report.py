@@ -150,6 +150,13 @@ def write_generalization_report(
     return markdown
 
 
+def _colour(agent: str) -> str:
+    from agents.registry import AGENT_KINDS
+
+    kinds = list(AGENT_KINDS)
+    return f"C{kinds.index(agent) % 10}" if agent in kinds else "grey"
+
+
 def plot_generalization(summary: Sequence[Mapping[str, Any]], path: Path, task: str) -> None:
     """Recall, precision and success against the number of demonstrations, one line per agent
     (means over seeds; success pooled, with its Wilson interval as error bars)."""
@@ -168,7 +175,12 @@ def plot_generalization(summary: Sequence[Mapping[str, Any]], path: Path, task: 
         xs = [row["demos"] for row in group]
         # a small horizontal offset per agent keeps overlapping lines (recall 1.0) visible
         shift = [x * 2 ** (0.03 * (index - (len(agents) - 1) / 2)) for x in xs]
-        style = {"marker": "o", "label": agent, "linewidth": 2.2 if agent == "pcfg" else 1.4}
+        style = {
+            "marker": "o",
+            "label": agent,
+            "linewidth": 2.2 if agent == "pcfg" else 1.4,
+            "color": _colour(agent),  # one colour per kind, whichever kinds a run has
+        }
         for axis, (key, _) in zip(axes[0], panels, strict=False):
             axis.plot(shift, [row[key] for row in group], **style)
         if measured:
