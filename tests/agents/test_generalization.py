@@ -90,6 +90,7 @@ def test_draws_are_nested_seeded_and_bounded():
 def test_pool_is_the_scripted_demonstrations_or_the_file_and_names_a_shortfall():
     task = get_task("toolbox")
     assert demonstration_pool(task, 6) == tuple(task.demonstration_sequences(6))
+    assert demonstration_pool(task, 2, [AB, BA, AB]) == (AB, BA, AB)  # a DEMOS file's, whole
     with pytest.raises(AgentError, match="holds 1"):
         demonstration_pool(task, 2, [AB])
     chooser = replace(task, demonstration_chooser="x:y")
