@@ -26,7 +26,9 @@ def paper_settings(
     """The paper's settings for ``task`` as one chain of ``iterations`` MCMC iterations.
 
     Args:
-        task: ``"tictactoe"`` or ``"toolbox"``.
+        task: ``"tictactoe"`` or ``"toolbox"``, or a later version of one (``"tictactoe-v1"``
+            takes tic-tac-toe's settings: the paper's prior belongs to the task, not to the
+            version's situations).
         seed: the chain's seed.
         iterations: MCMC iterations.
         can_follow: the merge continuity relation (None: every merge allowed).
@@ -34,10 +36,11 @@ def paper_settings(
     Raises:
         AgentError: no paper settings for ``task``.
     """
-    if task not in EXPERIMENTS:
+    name = task if task in EXPERIMENTS else task.rsplit("-v", 1)[0]
+    if name not in EXPERIMENTS:
         raise AgentError(f"no induction settings for task {task!r}")
     return replace(
-        EXPERIMENTS[task].settings,
+        EXPERIMENTS[name].settings,
         seed=seed,
         iterations=iterations,
         chains=1,

@@ -208,3 +208,12 @@ def test_report_rebuilds_from_the_run_files_and_plots_rates_of_one(tmp_path):
     markdown = write_generalization_report(rows, tmp_path, "tictactoe", {})
     assert "| replay | 16 | 1 | 1.000 | 1.000 [1.00, 1.00] | 1.00 [0.72, 1.00] (10/10)" in markdown
     assert (tmp_path / "generalization.png").stat().st_size > 0
+
+
+def test_a_later_version_of_a_task_takes_its_papers_induction_settings():
+    from agents.induction import paper_settings
+
+    assert paper_settings("tictactoe-v1", 3) == paper_settings("tictactoe", 3)
+    assert paper_settings("toolbox-v1", 3) == paper_settings("toolbox", 3)
+    with pytest.raises(AgentError, match="no induction settings for task 'kitchen'"):
+        paper_settings("kitchen", 0)
