@@ -2,13 +2,21 @@
 read (``minari.load_dataset``).
 
 The dataset is at the level the agents act on: each demonstrated primitive sequence is executed
-open loop in the task's registered env (demonstration ``i`` from ``reset(seed=seed + i)``) and
+open loop in the task's registered env, from a reset at which it succeeds, and
 written with ``minari.create_dataset_from_buffers`` (``minari.DataCollector`` would need jax
 for its buffers), so an episode holds the env's observations, the primitive indices as actions,
 the rewards, the terminations/truncations and, in ``infos["action_mask"]``, the feasibility
-mask at each observation (what masked imitation needs). A demonstration stops where the env ends
-the episode (the toolbox ends at the eighth hand-over, before the last ``home``). The joint-level
-recordings stay in ``TASK_trajectories.npz`` (``envs.recording``).
+mask at each observation (what masked imitation needs).
+
+Which reset. Demonstration ``i`` runs from ``reset(seed=seed + i)``; where the env's situation
+there does not admit it (a v1 task, whose situations decide what is valid: the recorder's scene
+does not share the env's reset seeds), the next seeds ``seed + i + a * n`` (``a`` = 1, 2, ...)
+are tried until it succeeds, and the episode keeps the seed it ran from (Minari's episode
+``seed``). Failed attempts are not written. On the v0 tasks the first seed always does.
+
+A demonstration stops where the env ends the episode (the toolbox ends at the eighth hand-over,
+before the last ``home``). The joint-level recordings stay in ``TASK_trajectories.npz``
+(``envs.recording``).
 
 Where the dataset goes: Minari keeps datasets under ``$MINARI_DATASETS_PATH`` (else
 ``~/.minari/datasets``). :func:`write_minari_dataset` takes the folder explicitly and sets the
@@ -32,6 +40,8 @@ from envs.registry import make_env
 
 ALGORITHM_NAME = "mpgrammar scripted demonstrations (primitive sequences executed open loop)"
 CODE_PERMALINK = "https://github.com/mpgrammar/mpgrammar"
+MAX_ATTEMPTS = 50
+"""Resets tried per demonstration before :func:`write_minari_dataset` gives up on it."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -115,6 +125,7 @@ def write_minari_dataset(
     datasets_path: str | Path,
     seed: int = 0,
     description: str = "",
+    max_attempts: int = MAX_ATTEMPTS,
 ) -> MinariOutput:
     """Execute the demonstrations in ``env_id`` and save them as the Minari dataset ``dataset_id``.
 
@@ -123,12 +134,15 @@ def write_minari_dataset(
         demonstrations: primitive-name sequences.
         dataset_id: Minari's ``(namespace/)(env_name/)dataset_name(-v[version])``.
         datasets_path: the folder that holds Minari datasets (``MINARI_DATASETS_PATH``).
-        seed: demonstration ``i`` starts from ``reset(seed=seed + i)``.
+        seed: demonstration ``i`` starts from ``reset(seed=seed + i)``, or, where it fails
+            there, from the next of ``seed + i + a * len(demonstrations)`` at which it succeeds.
         description: the dataset's description (default: what it holds).
+        max_attempts: resets tried per demonstration.
 
     Raises:
         EnvError: Minari is not installed, no demonstrations, a primitive the env does not
-            have, a malformed ID or a dataset of that ID already there.
+            have, a demonstration that fails from ``max_attempts`` resets, a malformed ID or a
+            dataset of that ID already there.
     """
     minari = _minari()
     if not demonstrations:
@@ -145,7 +159,7 @@ def write_minari_dataset(
                 raise EnvError(f"demonstration {number}: {what} (the env has {', '.join(names)})")
         try:
             buffers = [
-                _episode(env, [index[name] for name in demo], i, seed + i)
+                _successful_episode(env, demo, index, i, seed, len(demonstrations), max_attempts)
                 for i, demo in enumerate(demonstrations)
             ]
             text = description or (
@@ -175,9 +189,36 @@ def write_minari_dataset(
         return MinariOutput(dataset_id, folder / dataset_id, dataset.total_episodes, steps)
 
 
-def _episode(env: Any, actions: Sequence[int], episode_id: int, seed: int) -> Any:
-    """One demonstration executed from ``reset(seed=seed)``, as Minari's ``EpisodeBuffer``:
-    ``n + 1`` observations and masks for the ``n`` primitives executed."""
+def _successful_episode(
+    env: Any,
+    demo: Sequence[str],
+    index: dict[str, int],
+    number: int,
+    seed: int,
+    n_demos: int,
+    max_attempts: int,
+) -> Any:
+    """Demonstration ``number`` executed from the first reset seed ``seed + number + a * n_demos``
+    (``a`` = 0, 1, ...) at which it succeeds.
+
+    Raises:
+        EnvError: it fails from ``max_attempts`` resets.
+    """
+    actions = [index[name] for name in demo]
+    for attempt in range(max_attempts):
+        buffer, success = _episode(env, actions, number, seed + number + attempt * n_demos)
+        if success:
+            return buffer
+    raise EnvError(
+        f"demonstration {number + 1} ({' '.join(demo)[:60]}) fails in the env from "
+        f"{max_attempts} reset seeds: not valid in its situations"
+    )
+
+
+def _episode(env: Any, actions: Sequence[int], episode_id: int, seed: int) -> tuple[Any, bool]:
+    """One demonstration executed from ``reset(seed=seed)``, as Minari's ``EpisodeBuffer``
+    (``n + 1`` observations and masks for the ``n`` primitives executed), and whether the episode
+    ended in success."""
     from minari.data_collector import EpisodeBuffer
 
     observation, _ = env.reset(seed=seed)
@@ -186,8 +227,9 @@ def _episode(env: Any, actions: Sequence[int], episode_id: int, seed: int) -> An
     rewards: list[float] = []
     terminations: list[bool] = []
     truncations: list[bool] = []
+    info: dict[str, Any] = {}
     for action in actions:
-        observation, reward, terminated, truncated, _ = env.step(action)
+        observation, reward, terminated, truncated, info = env.step(action)
         observations.append(observation)
         masks.append(np.asarray(env.unwrapped.action_masks(), dtype=bool))
         rewards.append(float(reward))
@@ -195,7 +237,7 @@ def _episode(env: Any, actions: Sequence[int], episode_id: int, seed: int) -> An
         truncations.append(bool(truncated))
         if terminated or truncated:
             break
-    return EpisodeBuffer(
+    buffer = EpisodeBuffer(
         id=episode_id,
         seed=seed,
         observations=observations,
@@ -205,3 +247,4 @@ def _episode(env: Any, actions: Sequence[int], episode_id: int, seed: int) -> An
         truncations=truncations,
         infos={"action_mask": masks},
     )
+    return buffer, bool(info.get("is_success", False))

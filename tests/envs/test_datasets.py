@@ -28,6 +28,9 @@ def test_demonstrations_load_back_with_minari(tmp_path, monkeypatch):
     monkeypatch.setenv("MINARI_DATASETS_PATH", str(tmp_path))
     dataset = minari.load_dataset(DATASET)
     assert dataset.total_episodes == 3 and dataset.total_steps == 15
+    # v0 admits every turn, so each demonstration keeps its first reset seed
+    metadata = dataset.storage.get_episode_metadata(range(3))
+    assert [int(m["seed"]) for m in metadata] == [5, 6, 7]
     env = dataset.recover_environment()
     names = env.unwrapped.primitive_names
     for demo, episode, seed in zip(demos, dataset.iterate_episodes(), (5, 6, 7), strict=True):
@@ -43,6 +46,14 @@ def test_demonstrations_load_back_with_minari(tmp_path, monkeypatch):
             and masks[np.arange(5), episode.actions].all()
         )
     env.close()
+
+
+def test_a_demonstration_that_never_succeeds_is_named(tmp_path):
+    register_envs()
+    demos = [("pick_near", "close", "place_left", "open", "home"), ("home",)]
+    with pytest.raises(EnvError, match=r"demonstration 2 \(home\) fails in the env from 3 reset"):
+        write_minari_dataset(get_task("tictactoe").env_id, demos, DATASET, tmp_path, max_attempts=3)
+    assert not (tmp_path / DATASET).exists()
 
 
 def test_a_taken_or_malformed_id_is_refused_before_any_work(tmp_path):
