@@ -15,7 +15,7 @@ from pathlib import Path
 
 from agents.errors import AgentError
 from envs.errors import EnvError
-from envs.registry import get_task
+from envs.registry import get_task, paper_task_names
 from grammar.induction import InductionSettings, induce
 from grammar.model import Grammar
 from grammar.operators import CanFollow
@@ -63,7 +63,9 @@ def paper_settings(
     """The paper's settings for ``task`` as one chain of ``iterations`` MCMC iterations.
 
     Args:
-        task: a task with paper settings (``envs.registry.paper_task_names``).
+        task: a task with paper settings (``envs.registry.paper_task_names``), or a later
+            version of one (``"tictactoe-v1"`` takes tic-tac-toe's settings: the paper's prior
+            belongs to the task, not to the version's situations).
         seed: the chain's seed.
         iterations: MCMC iterations.
         can_follow: the merge continuity relation (None: every merge allowed).
@@ -71,8 +73,12 @@ def paper_settings(
     Raises:
         AgentError: no paper settings for ``task``.
     """
+    papers = paper_task_names()
+    name = task if task in papers else task.rsplit("-v", 1)[0]
+    if name not in papers:
+        raise AgentError(f"no induction settings for task {task!r}")
     return replace(
-        paper_experiment(task).settings,
+        paper_experiment(name).settings,
         seed=seed,
         iterations=iterations,
         chains=1,

@@ -52,10 +52,14 @@ def test_paper_settings_is_one_chain_of_the_experiment(task: str) -> None:
 
 
 @pytest.mark.parametrize("task", ["tictactoe-v1", "kitchen", "no-such-task"])
-def test_a_task_without_paper_settings_is_refused(task: str) -> None:
+def test_a_task_without_paper_settings_has_no_paper_experiment(task: str) -> None:
     with pytest.raises(AgentError, match=f"no induction settings for task '{task}'"):
         paper_experiment(task)
-    with pytest.raises(AgentError, match="no induction settings"):
+
+
+@pytest.mark.parametrize("task", ["kitchen", "no-such-task", "kitchen-v1"])
+def test_paper_settings_refuse_a_task_the_paper_did_not_run(task: str) -> None:
+    with pytest.raises(AgentError, match=f"no induction settings for task '{task}'"):
         paper_settings(task, seed=0)
 
 
