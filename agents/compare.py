@@ -13,6 +13,18 @@ count is its own column); "wall-clock" is the seconds to obtain the agent (induc
 training with its periodic evaluations for PPO), per seed on average. ``runs.csv`` also holds
 each job's CPU seconds (``cpu_s``, training and final evaluation), which unlike wall-clock do
 not depend on what else the machine runs.
+
+Every agent executes the task's shipped primitive library, so every row is also charged the
+library's recording (``library_demonstrations``, ``library_physics_steps``, from the library's
+``recording`` metadata); the demonstration-based rows add the physics steps of their own
+demonstrations (``demonstration_physics_steps``). ``total_physics_steps`` adds all the physics
+that obtaining the agent took, once: the library's recording, the agent's own demonstrations
+where they are not among the library's, and its training.
+
+CI's check (:func:`check_comparison`): every (agent, task) cell the budget lists is in the table,
+and on every task the Wilson 95% lower bound of the PCFG agent's success is at least the task's
+``pcfg_bar``. The PCFG row is evaluated on ``checked_episodes`` episodes, enough that one
+episode more or less does not move a measured success across the bar (see the README).
 """
 
 from __future__ import annotations
@@ -60,19 +72,36 @@ class Budget:
     induction_iterations: int = 400
     ppo_steps: int | None = None
     eval_every: int | None = None
+    checked_episodes: int | None = None
 
     def for_task(self, task: TaskSpec) -> ComparisonBudget:
-        """The task's PPO steps and curve spacing at this budget."""
-        if self.ppo_steps is not None and self.eval_every is not None:
-            return ComparisonBudget(self.ppo_steps, self.eval_every)
-        own = task.budget(self.name)
+        """The task's budget at this budget's name, every field filled: the task's own values
+        (``TaskSpec.comparison``) where it sets them, else this budget's; ``ppo_steps``,
+        ``eval_every`` and ``checked_episodes`` set here override the task's (tests)."""
+        if self.name in task.comparison:
+            own = task.budget(self.name)
+        elif self.ppo_steps is not None and self.eval_every is not None:
+            own = ComparisonBudget(self.ppo_steps, self.eval_every)
+        else:
+            own = task.budget(self.name)  # raises, naming the budgets the task has
+        final = own.final_episodes if own.final_episodes is not None else self.final_episodes
+        checked = self.checked_episodes or own.checked_episodes or final
         return ComparisonBudget(
-            self.ppo_steps if self.ppo_steps is not None else own.ppo_steps,
-            self.eval_every if self.eval_every is not None else own.eval_every,
+            ppo_steps=self.ppo_steps if self.ppo_steps is not None else own.ppo_steps,
+            eval_every=self.eval_every if self.eval_every is not None else own.eval_every,
+            agents=own.agents,
+            final_episodes=final,
+            checked_episodes=checked,
+            curve_episodes=own.curve_episodes or self.curve_episodes,
+            pcfg_bar=own.pcfg_bar,
         )
 
 
-# ci: sized for <= 20 minutes on a 2-core machine (~40 ms per primitive step on one core).
+#: The agent whose row CI checks (``check_comparison``).
+CHECKED_AGENT = "pcfg"
+
+# ci: sized for CI's compare step to stay under ~25 minutes on a 2-core machine; the tasks set
+# their own agents and episode counts (``TaskSpec.comparison``).
 BUDGETS = {
     "ci": Budget("ci", curve_episodes=10, final_episodes=20, seeds=1),
     "full": Budget("full", curve_episodes=20, final_episodes=100, seeds=3),
@@ -97,6 +126,11 @@ class Job:
     final_episodes: int
     out_dir: str
     env_kwargs: dict[str, Any] = field(default_factory=dict)
+    demonstration_episodes: int = 0
+    demonstration_physics_steps: int | None = None
+    demonstrations_in_library: bool = True
+    library_demonstrations: int | None = None
+    library_physics_steps: int | None = None
 
 
 def run_job(job: Job) -> dict[str, Any]:
@@ -129,11 +163,22 @@ def run_job(job: Job) -> dict[str, Any]:
     built = build_agent(request)
     result = evaluate_agent(built.agent, env, job.final_episodes, eval_seed, language=job.language)
     env.close()
+    demonstrated = kind.uses_demonstrations
+    own_physics = job.demonstration_physics_steps if demonstrated else 0
+    total: int | None = None
+    if job.library_physics_steps is not None and own_physics is not None:
+        separate = 0 if job.demonstrations_in_library else own_physics
+        total = job.library_physics_steps + separate + built.physics_steps
     return {
         "agent": job.agent,
         "task": job.task,
         "seed": job.seed,
-        "demonstrations": built.demonstrations,
+        "demonstrations": job.demonstration_episodes if demonstrated else 0,
+        "demonstration_sequences": built.demonstrations,
+        "demonstration_physics_steps": own_physics,
+        "library_demonstrations": job.library_demonstrations,
+        "library_physics_steps": job.library_physics_steps,
+        "total_physics_steps": total,
         "env_steps": built.env_steps,
         "physics_steps": built.physics_steps,
         "wall_clock_s": built.wall_clock_s,
@@ -149,19 +194,63 @@ def compared_tasks() -> tuple[str, ...]:
     return tuple(name for name, spec in tasks().items() if spec.comparison)
 
 
+def expected_cells(
+    budget: str = "ci", task_names: Sequence[str] | None = None
+) -> set[tuple[str, str]]:
+    """The (agent, task) cells ``compare --budget BUDGET`` runs by default: on each compared
+    task, the agents its budget lists (every kind when it lists none)."""
+    cells = set()
+    for name in compared_tasks() if task_names is None else task_names:
+        listed = get_task(name).budget(budget).agents or agent_names()
+        cells |= {(agent, name) for agent in listed}
+    return cells
+
+
+def check_comparison(
+    rows: Sequence[dict[str, Any]], budget: str = "ci", task_names: Sequence[str] | None = None
+) -> list[str]:
+    """CI's check of a comparison table (``comparison.csv`` rows, values as read or as
+    written): the problems found, empty when it passes.
+
+    Every cell of :func:`expected_cells` must be there, and on every task the Wilson 95% lower
+    bound of the checked agent's success must be at least the task's ``pcfg_bar``.
+    """
+    from agents.evaluation import wilson_interval
+
+    problems = []
+    want = expected_cells(budget, task_names)
+    have = {(str(r["agent"]), str(r["task"])) for r in rows}
+    if want - have:
+        problems.append(f"missing rows {sorted(want - have)}")
+    for row in rows:
+        if row["agent"] != CHECKED_AGENT:
+            continue
+        successes, episodes = int(row["successes"]), int(row["episodes"])
+        low = wilson_interval(successes, episodes)[0]
+        bar = get_task(str(row["task"])).budget(budget).pcfg_bar
+        if low < bar:
+            problems.append(
+                f"{CHECKED_AGENT} on {row['task']}: {successes}/{episodes}, Wilson lower bound "
+                f"{low:.3f} < {bar}"
+            )
+    return problems
+
+
 def induce_for_task(
     task: TaskSpec, demonstrations: Sequence[tuple[str, ...]], seed: int, iterations: int
 ) -> tuple[str, float]:
     """The grammar induced from the task's demonstrations (text format) and the seconds taken.
 
-    Merges are restricted by the ``can_follow`` relation of the task's shipped library.
+    Merges are restricted by the ``can_follow`` relation of the task's shipped library; the
+    settings are the paper's for ``task.induction_settings`` (or the task itself).
     """
     from agents.induction import induce_from_demonstrations, library_follow_relation
     from grammar.text import format_grammar
 
     started = time.perf_counter()
     relation = library_follow_relation(task.library_path)
-    grammar = induce_from_demonstrations(task.name, demonstrations, seed, iterations, relation)
+    settings = task.induction_settings or task.name
+    grammar = induce_from_demonstrations(settings, demonstrations, seed, iterations, relation)
     return format_grammar(grammar), time.perf_counter() - started
 
 
@@ -186,11 +275,26 @@ def build_jobs(
     out_dir: Path,
     progress: Callable[[str], None] = lambda message: None,
     env_kwargs: dict[str, Any] | None = None,
+    agents_given: bool = True,
 ) -> list[Job]:
+    """The grid's jobs; with ``agents_given`` False, each task keeps only the agents its budget
+    lists (``ComparisonBudget.agents``)."""
     jobs = []
     for task in tasks:
-        demonstrations = tuple(task.demonstration_sequences(task.n_demos))
         task_budget = budget.for_task(task)
+        task_agents = [
+            a for a in agents if agents_given or not task_budget.agents or a in task_budget.agents
+        ]
+        if not task_agents:
+            continue
+        compared = task.compared_demonstrations()
+        demonstrations = compared.sequences
+        library_demonstrations, library_physics_steps = task.library_recording()
+        progress(
+            f"{task.name}: {compared.episodes} demonstrations ({len(demonstrations)} sequences, "
+            f"{compared.physics_steps} physics steps); library from {library_demonstrations} "
+            f"demonstrations, {library_physics_steps} physics steps"
+        )
         for seed in seeds:
             grammar_text, induction_s = induce_for_task(
                 task, demonstrations, seed, budget.induction_iterations
@@ -199,7 +303,12 @@ def build_jobs(
             grammar_dir = out_dir / "grammars"
             grammar_dir.mkdir(parents=True, exist_ok=True)
             write_text_file(grammar_dir / f"{task.name}-seed{seed}.pcfg", grammar_text, "grammar")
-            for agent in agents:
+            for agent in task_agents:
+                final = (
+                    task_budget.checked_episodes
+                    if agent == CHECKED_AGENT
+                    else task_budget.final_episodes
+                )
                 jobs.append(
                     Job(
                         task=task.name,
@@ -212,10 +321,15 @@ def build_jobs(
                         language=tuple(task.language),
                         ppo_steps=task_budget.ppo_steps,
                         eval_every=task_budget.eval_every,
-                        curve_episodes=budget.curve_episodes,
-                        final_episodes=budget.final_episodes,
+                        curve_episodes=int(task_budget.curve_episodes or budget.curve_episodes),
+                        final_episodes=int(final or budget.final_episodes),
                         out_dir=str(out_dir),
                         env_kwargs=dict(env_kwargs or {}),
+                        demonstration_episodes=compared.episodes,
+                        demonstration_physics_steps=compared.physics_steps,
+                        demonstrations_in_library=compared.from_library,
+                        library_demonstrations=library_demonstrations,
+                        library_physics_steps=library_physics_steps,
                     )
                 )
     # The longest jobs first, so that the pool is not left waiting on one straggler.
@@ -318,13 +432,15 @@ def compare(
             ``local`` for a fresh local Ray); None for the local process pool.
         workers: processes of the local pool; ``os.cpu_count()`` if None; 1 runs in-process.
         tasks: task names (``envs.registry``; default: every task).
-        agents: agent kinds (``agents.registry``; default: every kind).
+        agents: agent kinds (``agents.registry``); default: on each task, the kinds its budget
+            lists (every kind when it lists none).
         task_specs: explicit tasks instead of ``tasks`` (tests use symbolic envs).
         progress: called with one line per finished step.
         env_kwargs: passed to ``gym.make`` for every env.
     """
     if isinstance(budget, str) and budget not in BUDGETS:
         raise AgentError(f"unknown budget {budget!r} (choose from {', '.join(BUDGETS)})")
+    agents_given = agents is not None
     agents = check_agent_names(agent_names() if agents is None else agents)
     started = time.perf_counter()
     spec = BUDGETS[budget] if isinstance(budget, str) else budget
@@ -335,7 +451,7 @@ def compare(
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     seed_list = list(range(seeds if seeds is not None else spec.seeds))
-    jobs = build_jobs(spec, seed_list, specs, agents, out, progress, env_kwargs)
+    jobs = build_jobs(spec, seed_list, specs, agents, out, progress, env_kwargs, agents_given)
     n_workers = workers if workers is not None else min(len(jobs), os.cpu_count() or 1)
     done = run_jobs(jobs, n_workers, ray_address, progress)
     runs = [row for row in done if "error" not in row]

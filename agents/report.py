@@ -2,6 +2,12 @@
 
 Seeds are pooled: the success rate and its Wilson interval are over all final-evaluation
 episodes of all seeds; costs, coverage and episode lengths are means over seeds.
+
+Cost columns (see ``agents.compare``): the agent's own demonstrations and the physics steps of
+recording them; the demonstrations and physics steps behind the shipped primitive library
+(charged to every row: every agent executes its primitives); the env and physics steps of
+obtaining the agent (training, or BC's collection of its pairs); their total, counted once; the
+wall-clock of obtaining the agent. A cost that is not known reads "unknown", never 0.
 """
 
 from __future__ import annotations
@@ -21,9 +27,11 @@ from mpgrammar.files import atomic_write
 TABLE_HEADER = (
     "agent",
     "task",
-    "demonstrations used",
+    "demonstrations used (their physics steps)",
+    "library: demonstrations (physics steps)",
     "env steps used",
-    "physics steps",
+    "physics steps used",
+    "total physics steps",
     "wall-clock (s)",
     "success ± 95% CI",
     "distinct successful sequences / language size",
@@ -34,8 +42,13 @@ CSV_FIELDS = (
     "task",
     "seeds",
     "demonstrations",
+    "demonstration_sequences",
+    "demonstration_physics_steps",
+    "library_demonstrations",
+    "library_physics_steps",
     "env_steps",
     "physics_steps",
+    "total_physics_steps",
     "wall_clock_s",
     "episodes",
     "successes",
@@ -69,8 +82,13 @@ def aggregate(runs: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
                 "task": task,
                 "seeds": len(group),
                 "demonstrations": group[0]["demonstrations"],
+                "demonstration_sequences": group[0].get("demonstration_sequences"),
+                "demonstration_physics_steps": group[0].get("demonstration_physics_steps"),
+                "library_demonstrations": group[0].get("library_demonstrations"),
+                "library_physics_steps": group[0].get("library_physics_steps"),
                 "env_steps": _mean(r["env_steps"] for r in group),
                 "physics_steps": _mean(r["physics_steps"] for r in group),
+                "total_physics_steps": _known_mean([r.get("total_physics_steps") for r in group]),
                 "wall_clock_s": _mean(r["wall_clock_s"] for r in group),
                 "episodes": episodes,
                 "successes": successes,
@@ -111,6 +129,15 @@ def thresholds(runs: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
     return rows
 
 
+def _known_mean(values: Sequence[float | None]) -> float | None:
+    """The mean, or None when any value is unknown."""
+    return None if any(v is None for v in values) else _mean(values)
+
+
+def _cost(value: float | None) -> str:
+    return "unknown" if value is None else _number(value)
+
+
 def _mean(values: Any) -> float:
     values = list(values)
     return float(statistics.fmean(values)) if values else 0.0
@@ -126,12 +153,24 @@ def markdown_table(rows: Sequence[dict[str, Any]], steps: Sequence[dict[str, Any
         "|" + "|".join("---" for _ in TABLE_HEADER) + "|",
     ]
     for row in rows:
+        demonstrations = str(row["demonstrations"])
+        sequences = row.get("demonstration_sequences")
+        if sequences not in (None, row["demonstrations"]):
+            demonstrations += f", cut into {sequences}"
+        if row["demonstrations"]:
+            demonstrations += f" ({_cost(row.get('demonstration_physics_steps'))})"
+        library = (
+            f"{_cost(row.get('library_demonstrations'))} "
+            f"({_cost(row.get('library_physics_steps'))})"
+        )
         cells = [
             row["agent"],
             row["task"],
-            str(row["demonstrations"]),
+            demonstrations,
+            library,
             _number(row["env_steps"]),
             _number(row["physics_steps"]),
+            _cost(row.get("total_physics_steps")),
             f"{row['wall_clock_s']:.1f}",
             f"{row['success_rate']:.2f} [{row['success_low']:.2f}, {row['success_high']:.2f}]"
             f" (n={row['episodes']})",
@@ -198,11 +237,15 @@ def write_report(
     markdown = markdown_table(rows, steps)
     seeds = sorted({r["seed"] for r in runs})
     markdown += (
-        f"\nBudget `{budget.name}`, seeds {seeds}, {budget.final_episodes} final evaluation "
-        f"episodes per run; total wall-clock {wall_clock_s:.0f} s, CPU of all jobs "
+        f"\nBudget `{budget.name}`, seeds {seeds}; final evaluation episodes per run as in "
+        f"the success column's n over the seeds; total wall-clock {wall_clock_s:.0f} s, "
+        "CPU of all jobs "
         f"{sum(r.get('cpu_s', 0.0) for r in runs):.0f} s (longest job "
         f"{max(r.get('cpu_s', 0.0) for r in runs):.0f} s). Success and its interval pool the "
-        "episodes of all seeds; the other columns are means per run over the seeds.\n"
+        "episodes of all seeds; the other columns are means per run over the seeds. "
+        "The library's recording is charged to every row (every agent executes its "
+        "primitives); total physics steps = library recording + the agent's own demonstrations "
+        "where they are not the library's + physics steps used.\n"
     )
     for failure in failures:
         markdown += (
@@ -221,6 +264,8 @@ def write_report(
     if curve_rows:
         _write_csv(out / "learning_curves.csv", list(curve_rows[0]), curve_rows)
     plot_learning_curves(runs, out / "learning_curves.png")
+    for task in sorted({r["task"] for r in runs}):
+        plot_learning_curves([r for r in runs if r["task"] == task], out / f"curves_{task}.png")
     return rows, steps, markdown
 
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 import json
 import zipfile
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -43,6 +43,8 @@ class Demonstration:
         control_dt: seconds between samples.
         contexts: per primitive, its context when it started (``envs.contexts``; None for a
             primitive without one), or None when no contexts were recorded.
+        physics_steps: ``mj_step`` calls spent obtaining this demonstration, the attempts a
+            teacher discarded before it included (0 when unknown, e.g. read from a file).
     """
 
     labels: tuple[str, ...]
@@ -50,6 +52,7 @@ class Demonstration:
     boundaries: NDArray[np.int64]
     control_dt: float
     contexts: tuple[NDArray[np.float64] | None, ...] | None = None
+    physics_steps: int = 0
 
     def segments(self) -> list[tuple[str, Segment]]:
         """The labelled primitive segments (with their contexts, if recorded)."""
@@ -67,6 +70,25 @@ class Demonstration:
 ContextFunction = Callable[[Scene, str], NDArray[np.float64] | None]
 #: ``(scene, rng) -> primitives``: a sequence valid in the scene's situation (after a reset).
 SequenceChooser = Callable[[Scene, np.random.Generator], tuple[str, ...]]
+
+
+def physics_steps_since_reset(model: Any, data: Any) -> int:
+    """``mj_step`` calls made on ``data`` since its last reset (its simulated time / timestep)."""
+    return round(float(data.time) / float(model.opt.timestep))
+
+
+def recording_summary(demos: list[Demonstration], seed: int | None = None) -> dict[str, Any]:
+    """What the recording of ``demos`` cost, for ``PrimitiveLibrary.recording``."""
+    per_demo = [int(d.physics_steps) for d in demos]
+    summary: dict[str, Any] = {
+        "demonstrations": len(demos),
+        "physics_steps": sum(per_demo),
+        "physics_steps_per_demonstration": per_demo,
+        "sequences": [list(d.labels) for d in demos],
+    }
+    if seed is not None:
+        summary["seed"] = seed
+    return summary
 
 
 def record_demonstration(
@@ -105,6 +127,7 @@ def record_demonstration(
         np.array(boundaries),
         scene.control_dt,
         None if context is None else tuple(contexts),
+        physics_steps_since_reset(scene.model, scene.data),
     )
     warnings = sum(w.number for w in scene.data.warning)
     return demo, bool(scene.is_success()) and warnings == 0
@@ -145,13 +168,15 @@ def record_demonstrations(
         plans = list(spec.demonstration_sequences(n_demos))
     demos = []
     for i, plan in enumerate(plans):
+        spent = 0  # the physics of discarded attempts is charged to the kept demonstration
         for _ in range(max_attempts_per_demo):
             demo, success = record_demonstration(scene, plan, rng, context)
+            spent += demo.physics_steps
             if success:
                 break
         else:
             raise EnvError(f"{task}: demonstration {i} failed {max_attempts_per_demo} times")
-        demos.append(demo)
+        demos.append(replace(demo, physics_steps=spent))
         if progress is not None:
             progress(i + 1, n_demos, demo.labels)
     return demos
@@ -282,23 +307,28 @@ def record_and_learn(
     out.mkdir(parents=True, exist_ok=True)  # before recording: a bad --out fails at once
     demos = record_demonstrations(task, n_demos, seed, progress)
     comment = f"{n_demos} scripted {task} demonstrations in MuJoCo (seed {seed})"
-    return save_and_learn(task, demos, comment, out)
+    return save_and_learn(task, demos, comment, out, seed)
 
 
-def save_and_learn(task: str, demos: list[Demonstration], comment: str, out: Path) -> DemosOutput:
+def save_and_learn(
+    task: str, demos: list[Demonstration], comment: str, out: Path, seed: int | None = None
+) -> DemosOutput:
     """Write the files of :func:`record_and_learn` for recorded ``demos`` into ``out``.
+
+    The library's ``recording`` holds :func:`recording_summary` of ``demos``.
 
     Args:
         task: the task's name, the files' prefix.
         demos: the recorded demonstrations.
         comment: the DEMOS file's comment line (without the ``# ``).
         out: an existing directory.
+        seed: the recording's seed, kept in the summary.
     """
     demos_path = out / f"{task}.demos"
     write_demos(demos_path, (d.labels for d in demos), comment)
     trajectories_path = out / f"{task}_trajectories.npz"
     save_trajectories(trajectories_path, task, demos)
-    library = fit_library(demos)
+    library = replace(fit_library(demos), recording=recording_summary(demos, seed))
     library_path = out / f"{task}_library.npz"
     library.save(library_path)
     follow_path = out / f"{task}.follow"

@@ -35,10 +35,43 @@ class ComparisonBudget:
     Attributes:
         ppo_steps: training env steps of each PPO variant.
         eval_every: env steps between learning-curve evaluations.
+        agents: the agent kinds compared on the task at this budget (empty: every kind).
+        final_episodes: final evaluation episodes of every agent on the task (None: the
+            budget's own, ``agents.compare.Budget``).
+        checked_episodes: final evaluation episodes of the checked agent (``pcfg``), whose row
+            CI tests (None: as ``final_episodes``).
+        curve_episodes: episodes per learning-curve evaluation (None: the budget's own).
+        pcfg_bar: CI's check: the Wilson 95% lower bound of the PCFG agent's success must be at
+            least this (``agents.compare.check_comparison``).
     """
 
     ppo_steps: int
     eval_every: int
+    agents: tuple[str, ...] = ()
+    final_episodes: int | None = None
+    checked_episodes: int | None = None
+    curve_episodes: int | None = None
+    pcfg_bar: float = 0.9
+
+
+@dataclass(frozen=True, slots=True)
+class ComparisonDemonstrations:
+    """The demonstrations ``compare`` gives the demonstration-based agents, and their cost.
+
+    Attributes:
+        sequences: the primitive sequences the agents learn from (a recorded episode may be
+            cut into several, one per subtask).
+        episodes: the demonstrated episodes they come from (the teacher's count).
+        physics_steps: ``mj_step`` calls spent recording those episodes (discarded attempts
+            included), or None when not known.
+        from_library: the episodes are among those the shipped library was learned from (their
+            physics is then part of the library's recording, not added to it).
+    """
+
+    sequences: tuple[tuple[str, ...], ...]
+    episodes: int
+    physics_steps: int | None
+    from_library: bool = False
 
 
 @dataclass(frozen=True, slots=True)
@@ -66,6 +99,12 @@ class TaskSpec:
         n_demos: the default number of demonstrations (the paper's count where it has one).
         comparison: ``compare``'s budget per budget name (``ci``, ``full``).
         env_kwargs: default keyword arguments of ``gym.make``.
+        comparison_demonstrations: ``module:function`` of ``() -> ComparisonDemonstrations``,
+            for a task whose compared agents learn from demonstrations recorded for the
+            purpose (``""``: the first ``n_demos`` of the library's own recording, see
+            :meth:`comparison_demonstrations`).
+        induction_settings: the task whose paper settings the grammar induction uses
+            (``agents.induction.paper_settings``; ``""``: this task's own).
     """
 
     name: str
@@ -80,6 +119,8 @@ class TaskSpec:
     n_demos: int = 1
     comparison: Mapping[str, ComparisonBudget] = field(default_factory=dict)
     env_kwargs: Mapping[str, Any] = field(default_factory=dict)
+    comparison_demonstrations: str = ""
+    induction_settings: str = ""
 
     @property
     def library_path(self) -> Path:
@@ -106,6 +147,39 @@ class TaskSpec:
         if self.demonstration_chooser or not self.demonstrations:
             raise EnvError(f"task {self.name!r} chooses its demonstrations per situation")
         return [self.demonstrations[i % len(self.demonstrations)] for i in range(n_demos)]
+
+    def library_recording(self) -> tuple[int | None, int | None]:
+        """(demonstrations, physics steps) spent recording the shipped library, from its
+        ``recording`` metadata (``PrimitiveLibrary.recording``); None where not recorded."""
+        from primitives.library import PrimitiveLibrary
+
+        recording = PrimitiveLibrary.load(self.library_path).recording
+        return recording.get("demonstrations"), recording.get("physics_steps")
+
+    def compared_demonstrations(self) -> ComparisonDemonstrations:
+        """The demonstrations ``compare`` gives this task's demonstration-based agents.
+
+        The task's ``comparison_demonstrations`` if it has one; else the labels of the first
+        ``n_demos`` demonstrations of the shipped library's recording (the recorder cycles
+        :attr:`demonstrations` in order, so these are :meth:`demonstration_sequences`), with
+        the physics steps the recording spent on them. Their cost is then part of the
+        library's: the agents learn from recordings the library was learned from too.
+        """
+        if self.comparison_demonstrations:
+            made = load_entry_point(self.comparison_demonstrations)()
+            if not isinstance(made, ComparisonDemonstrations):
+                raise EnvError(f"{self.comparison_demonstrations} returned {type(made).__name__}")
+            return made
+        from primitives.library import PrimitiveLibrary
+
+        sequences = tuple(self.demonstration_sequences(self.n_demos))
+        recording = PrimitiveLibrary.load(self.library_path).recording
+        recorded = [tuple(s) for s in recording.get("sequences", ())]
+        per_demo = recording.get("physics_steps_per_demonstration", ())
+        physics_steps = None
+        if tuple(recorded[: len(sequences)]) == sequences and len(per_demo) >= len(sequences):
+            physics_steps = int(sum(per_demo[: len(sequences)]))
+        return ComparisonDemonstrations(sequences, len(sequences), physics_steps, True)
 
     @property
     def recordable(self) -> bool:

@@ -16,6 +16,11 @@ primitive ``i`` are stored under ``"{i}/..."``. Version 3 adds the optional cont
 primitive (``"context": {"names": [...]}`` in its header entry, arrays ``{i}/context_samples``,
 ``context_mean``, ``context_cov``, ``context_weight_cross_cov``, ``context_end_cross_cov``); a
 library without contextual primitives is still written as version 2, as before.
+
+The header may also hold ``recording``: how the demonstrations behind the library were obtained
+(``demonstrations``, ``physics_steps`` spent recording them, including discarded attempts, and
+``physics_steps_per_demonstration``); readers that do not know it ignore it, so the version is
+unchanged. ``compare`` charges it to every agent that executes the library's primitives.
 """
 
 from __future__ import annotations
@@ -66,6 +71,8 @@ class PrimitiveLibrary:
         state_std_floor: (8,) regularising standard deviations (see ``primitives.continuity``).
         follow_measure: ``"nearest"`` (demonstrated states) or ``"gaussian"`` (means and
             covariances).
+        recording: JSON-able facts of the recording the library was learned from (see the
+            module docstring); empty when unknown.
     """
 
     primitives: tuple[Primitive, ...]
@@ -74,6 +81,7 @@ class PrimitiveLibrary:
         default_factory=lambda: DEFAULT_STATE_STD_FLOOR.copy()
     )
     follow_measure: FollowMeasure = "nearest"
+    recording: Mapping[str, Any] = field(default_factory=dict)
     _by_name: dict[str, Primitive] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -84,6 +92,9 @@ class PrimitiveLibrary:
                 raise PrimitiveError(f"primitive {primitive.name!r} appears twice in the library")
             by_name[primitive.name] = primitive
         object.__setattr__(self, "_by_name", by_name)
+        if not isinstance(self.recording, Mapping):
+            raise PrimitiveError(f"recording must be a mapping, got {type(self.recording)}")
+        object.__setattr__(self, "recording", dict(self.recording))
         floor = frozen_array(self.state_std_floor)
         if self.follow_measure not in FOLLOW_MEASURES:
             raise PrimitiveError(
@@ -292,6 +303,8 @@ class PrimitiveLibrary:
             "follow_measure": self.follow_measure,
             "primitives": entries,
         }
+        if self.recording:
+            header["recording"] = dict(self.recording)
         write_npz(path, header, arrays)
 
     @classmethod
@@ -333,8 +346,15 @@ class PrimitiveLibrary:
             measure: FollowMeasure = (
                 "gaussian" if header["version"] == 1 else header["follow_measure"]
             )
+            recording = header.get("recording", {})
+            if not isinstance(recording, dict):
+                raise PrimitiveError(f"{source}: the recording entry is not a JSON object")
             return cls(
-                tuple(primitives), float(header["follow_prob"]), arrays["state_std_floor"], measure
+                tuple(primitives),
+                float(header["follow_prob"]),
+                arrays["state_std_floor"],
+                measure,
+                recording,
             )
         except (KeyError, TypeError) as error:
             raise PrimitiveError(

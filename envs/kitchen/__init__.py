@@ -13,7 +13,12 @@ Importing this package loads nothing heavy; ``gym.make`` of the env loads MuJoCo
 
 from pathlib import Path
 
-from envs.registry import TaskSpec
+from envs.registry import ComparisonBudget, TaskSpec
+
+#: The agents compared on the kitchen at the ci budget: the PCFG agent, the memorising baselines
+#: and MaskablePPO (a few hundred training steps only: the kitchen runs ~280 of its own steps/s,
+#: ~30 per primitive); the full budget compares every agent.
+CI_AGENTS = ("pcfg", "replay", "ngram", "maskable-ppo")
 
 TASKS = (
     TaskSpec(
@@ -24,5 +29,19 @@ TASKS = (
         language_entry_point="envs.kitchen.logic:valid_sequences",
         recorder="envs.kitchen.recording:record_task",
         n_demos=40,
+        comparison_demonstrations="envs.kitchen.recording:comparison_demonstrations",
+        induction_settings="toolbox",
+        comparison={
+            "ci": ComparisonBudget(
+                ppo_steps=256,
+                eval_every=128,
+                agents=CI_AGENTS,
+                final_episodes=10,
+                checked_episodes=40,
+                curve_episodes=3,
+                pcfg_bar=0.55,
+            ),
+            "full": ComparisonBudget(ppo_steps=10_240, eval_every=2048, checked_episodes=100),
+        },
     ),
 )

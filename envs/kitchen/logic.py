@@ -71,6 +71,14 @@ MUST_PRECEDE: frozenset[tuple[str, str]] = frozenset(
 )
 
 HOME = "home"
+
+#: Three demonstrated orders that together show every subtask: the demonstrations of the
+#: kitchen's pipeline benchmark and of ``compare`` (cut per subtask, :func:`subtask_blocks`).
+DEMONSTRATED_ORDERS: tuple[tuple[str, ...], ...] = (
+    ("microwave", "kettle", "light switch", "slide cabinet"),
+    ("top burner", "bottom burner", "hinge cabinet", "microwave"),
+    ("slide cabinet", "light switch", "kettle", "bottom burner"),
+)
 """The hand's place when it is at its home position (see :class:`KitchenHand`)."""
 
 
@@ -129,6 +137,12 @@ def check_tasks(tasks: Iterable[str]) -> tuple[str, ...]:
 def task_sequence(order: Sequence[str]) -> tuple[str, ...]:
     """The primitive sequence that does the subtasks of ``order`` one after the other."""
     return tuple(name for subtask in order for name in subtask_primitives(subtask))
+
+
+def subtask_blocks(orders: Iterable[Sequence[str]]) -> tuple[tuple[str, ...], ...]:
+    """The demonstrations of ``orders`` cut where the hand is back home: one sequence per
+    subtask, in order (``task_sequence((subtask,))``)."""
+    return tuple(task_sequence((subtask,)) for order in orders for subtask in order)
 
 
 def is_valid_order(order: Sequence[str]) -> bool:

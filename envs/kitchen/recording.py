@@ -10,16 +10,29 @@ trajectory file format apply unchanged.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 
 from envs.errors import EnvError
 from envs.kitchen.demonstration import KitchenDemonstrator
-from envs.kitchen.logic import blocked_subtasks, feasible_mask, random_order, task_sequence
+from envs.kitchen.logic import (
+    DEMONSTRATED_ORDERS,
+    blocked_subtasks,
+    feasible_mask,
+    random_order,
+    subtask_blocks,
+    task_sequence,
+)
 from envs.kitchen.scene import KitchenScene
-from envs.recording import Demonstration, DemosOutput, save_and_learn
+from envs.recording import (
+    Demonstration,
+    DemosOutput,
+    physics_steps_since_reset,
+    save_and_learn,
+)
+from envs.registry import ComparisonDemonstrations
 
 TASK = "kitchen"
 
@@ -68,12 +81,55 @@ def record_demonstration(
         states = demonstrator.demonstrate(name)
         parts.append(states[1:])
         boundaries.append(boundaries[-1] + len(states) - 1)
-    demo = Demonstration(sequence, np.concatenate(parts), np.array(boundaries), scene.control_dt)
+    demo = Demonstration(
+        sequence,
+        np.concatenate(parts),
+        np.array(boundaries),
+        scene.control_dt,
+        physics_steps=physics_steps_since_reset(scene.model, scene.data),
+    )
     completed = scene.completed()
     warnings = sum(w.number for w in scene.data.warning)
     finished = scene.hand_at_home() and scene.gripper_open() and not warnings
     success = set(order) <= set(completed) and finished and not infeasible
     return DemonstrationRun(demo, order, completed, tuple(infeasible), success)
+
+
+def record_orders(
+    orders: tuple[tuple[str, ...], ...], seed: int, max_attempts_per_demo: int = 5
+) -> list[DemonstrationRun]:
+    """Record one successful demonstration of each order (failed attempts redone, their
+    physics charged to the kept demonstration, as in :func:`record_demonstrations`).
+
+    Raises:
+        EnvError: a demonstration keeps failing.
+    """
+    rng = np.random.default_rng(seed)
+    scene = KitchenScene()
+    runs = []
+    for order in orders:
+        attempts = [record_demonstration(scene, order, rng)]
+        while not attempts[-1].success:
+            if len(attempts) == max_attempts_per_demo:
+                raise EnvError(f"{TASK}: the demonstration of {order} failed {len(attempts)} times")
+            attempts.append(record_demonstration(scene, order, rng))
+        spent = sum(run.demonstration.physics_steps for run in attempts)
+        demo = replace(attempts[-1].demonstration, physics_steps=spent)
+        runs.append(replace(attempts[-1], demonstration=demo))
+    return runs
+
+
+def comparison_demonstrations(seed: int = 0) -> ComparisonDemonstrations:
+    """``compare``'s kitchen demonstrations: :data:`DEMONSTRATED_ORDERS` recorded in physics
+    (seed ``seed``), cut per subtask as the pipeline benchmark cuts them (12 sequences from 3
+    episodes), with the physics steps of the recording."""
+    runs = record_orders(DEMONSTRATED_ORDERS, seed)
+    blocks = subtask_blocks(DEMONSTRATED_ORDERS)
+    recorded = tuple(label for run in runs for label in run.demonstration.labels)
+    if recorded != tuple(label for block in blocks for label in block):
+        raise EnvError("the recorded kitchen demonstrations are not the demonstrated orders")
+    physics_steps = sum(run.demonstration.physics_steps for run in runs)
+    return ComparisonDemonstrations(blocks, len(runs), physics_steps)
 
 
 def record_demonstrations(
@@ -107,7 +163,12 @@ def record_demonstrations(
             if len(attempts) == max_attempts_per_demo:
                 raise EnvError(f"{TASK}: demonstration {len(runs)} failed {len(attempts)} times")
             attempts.append(record_demonstration(scene, order, rng))
-        runs.append(attempts[-1])
+        if keep_failures:
+            runs.extend(attempts)
+        else:  # the physics of discarded attempts is charged to the kept demonstration
+            spent = sum(run.demonstration.physics_steps for run in attempts)
+            demo = replace(attempts[-1].demonstration, physics_steps=spent)
+            runs.append(replace(attempts[-1], demonstration=demo))
         if progress is not None:
             progress(len(runs), n_demos, runs[-1])
     return runs
@@ -137,7 +198,7 @@ def record_and_learn(
         f"{n_demos} scripted kitchen demonstrations in FrankaKitchen-v1 (seed {seed}): "
         f"{n_tasks} random subtasks each, in a random valid order"
     )
-    return save_and_learn(TASK, [run.demonstration for run in runs], header, out)
+    return save_and_learn(TASK, [run.demonstration for run in runs], header, out, seed)
 
 
 def record_task(

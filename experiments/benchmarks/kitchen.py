@@ -51,7 +51,14 @@ from agents.induction import paper_settings
 from agents.pcfg_policy import PCFGPolicy
 from envs.demonstrator import minimum_jerk
 from envs.kitchen.env import KitchenPrimitivesEnv
-from envs.kitchen.logic import SUBTASKS, random_order, task_sequence, valid_sequences
+from envs.kitchen.logic import (
+    DEMONSTRATED_ORDERS,
+    SUBTASKS,
+    random_order,
+    subtask_blocks,
+    task_sequence,
+    valid_sequences,
+)
 from envs.kitchen.recording import record_demonstrations
 from envs.kitchen.scene import KitchenScene
 from grammar.earley import EarleyParser
@@ -317,11 +324,7 @@ def format_rates(scripted: Rates, replayed: Rates) -> str:
 
 
 #: Three demonstrated orders that together show every subtask (the pipeline's demonstrations).
-PIPELINE_ORDERS: tuple[tuple[str, ...], ...] = (
-    ("microwave", "kettle", "light switch", "slide cabinet"),
-    ("top burner", "bottom burner", "hinge cabinet", "microwave"),
-    ("slide cabinet", "light switch", "kettle", "bottom burner"),
-)
+PIPELINE_ORDERS = DEMONSTRATED_ORDERS
 
 
 @dataclass(frozen=True)
@@ -351,7 +354,7 @@ def pipeline(
     env = _kitchen_env()
     follow = env.library.follow_relation()
     if per_subtask:
-        demos = [task_sequence((subtask,)) for order in PIPELINE_ORDERS for subtask in order]
+        demos = list(subtask_blocks(PIPELINE_ORDERS))
     else:
         demos = [task_sequence(order) for order in PIPELINE_ORDERS]
     settings = paper_settings("toolbox", seed, iterations, can_follow=follow)
