@@ -71,7 +71,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
         "--tasks", nargs="+", default=list(compared_tasks()), help=f"of {', '.join(task_names())}"
     )
     compare.add_argument(
-        "--agents", nargs="+", default=list(agent_names()), help=f"of {', '.join(agent_names())}"
+        "--agents",
+        nargs="+",
+        default=None,
+        help=f"of {', '.join(agent_names())} (default: on each task those its budget lists)",
     )
     compare.set_defaults(handler=compare_command)
 
@@ -195,7 +198,10 @@ def compare_command(args: argparse.Namespace) -> int:
         progress=progress,
     )
     print(result.markdown)
-    print(f"written: {result.out_dir}/comparison.md, comparison.csv, learning_curves.png")
+    print(
+        f"written: {result.out_dir}/comparison.md, comparison.csv, learning_curves.png, "
+        "curves_TASK.png"
+    )
     if result.failures:
         print(f"mpgrammar compare: {len(result.failures)} job(s) failed", file=sys.stderr)
         return 1

@@ -31,7 +31,14 @@ def _check_report(result, tasks, agents) -> None:
         elif AGENT_KINDS[row["agent"]].trainable:
             assert row["env_steps"] >= 128
         assert f"| {row['agent']} | {row['task']} |" in result.markdown
-    for name in ("comparison.md", "comparison.csv", "runs.csv", "learning_curves.png"):
+        # Every row is charged the shipped library's recording, and the total counts it once.
+        library = get_task(row["task"]).library_recording()
+        assert (row["library_demonstrations"], row["library_physics_steps"]) == library
+        assert row["total_physics_steps"] == library[1] + row["physics_steps"]
+        if AGENT_KINDS[row["agent"]].uses_demonstrations:
+            assert row["demonstration_physics_steps"] > 0
+    curves = [f"curves_{task}.png" for task in tasks]
+    for name in ("comparison.md", "comparison.csv", "runs.csv", "learning_curves.png", *curves):
         assert (result.out_dir / name).stat().st_size > 0
     with (result.out_dir / "comparison.csv").open() as handle:
         assert len(list(csv.DictReader(handle))) == len(tasks) * len(agents)
@@ -49,8 +56,30 @@ def test_compare_on_symbolic_tasks(tmp_path):
 def test_compare_ci_on_the_real_envs(tmp_path):
     # The ci budget's grid, agents and evaluation on the registered MuJoCo tasks; the PPO
     # training budget is cut to 128 steps here (the full `compare --budget ci` runs in CI).
-    result = compare(TINY, seeds=1, out_dir=tmp_path, workers=2)
+    result = compare(TINY, seeds=1, out_dir=tmp_path, workers=2, tasks=("tictactoe", "toolbox"))
     _check_report(result, ("tictactoe", "toolbox"), AGENTS)
+
+
+@pytest.mark.slow
+def test_compare_ci_on_the_kitchen(tmp_path):
+    # The kitchen's ci agents, its demonstrations recorded in physics and cut per subtask; the
+    # training and the episodes cut so that it runs in a few minutes.
+    from agents.compare import check_comparison, expected_cells
+    from envs.kitchen import CI_AGENTS
+
+    budget = replace(TINY, checked_episodes=6)
+    result = compare(budget, seeds=1, out_dir=tmp_path, workers=2, tasks=("kitchen",))
+    assert {(r["agent"], r["task"]) for r in result.rows} == expected_cells("ci", ["kitchen"])
+    assert not [p for p in check_comparison(result.rows, "ci", ["kitchen"]) if "missing" in p]
+    for row in result.rows:
+        assert row["library_demonstrations"] == 40 and row["library_physics_steps"] > 0
+        if row["agent"] in ("pcfg", "replay", "ngram"):
+            assert (row["demonstrations"], row["demonstration_sequences"]) == (3, 12)
+            # Separate recordings from the library's: the total adds them.
+            total = row["library_physics_steps"] + row["demonstration_physics_steps"]
+            assert row["total_physics_steps"] == total
+    assert {r["agent"] for r in result.rows} == set(CI_AGENTS)
+    assert (tmp_path / "curves_kitchen.png").stat().st_size > 0
 
 
 @pytest.mark.slow
