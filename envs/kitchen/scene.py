@@ -21,6 +21,13 @@ that makes the servo follow the reference ``r`` over the next interval: the inte
 reference's velocity, plus the gravity and Coriolis torques (``qfrc_bias``) divided by ``kp``,
 which the servo would otherwise sag by; it sends ``v = (target - q_obs) / dt``, clipped to the
 kitchen's action range. The fingers get half the reference opening each.
+
+The kitchen's observation. ``FrankaKitchen-v1``'s robot reads its 9 joint positions and
+velocities by name every step (``robot_get_obs``: two ``mj_name2id`` lookups per joint); the
+scene gives its robot :func:`indexed_robot_observation`, the same computation from addresses
+looked up once (the same values and the same noise draws in the same order; tested against the
+kitchen's own method), which is most of what the wrapper can cut from a primitive step's
+overhead (``mpgrammar bench kitchen``).
 """
 
 from __future__ import annotations
@@ -60,6 +67,44 @@ HOME_RADIUS_M = 0.05
 GRIPPER_OPEN_THRESHOLD_M = 0.074
 
 
+def indexed_robot_observation(robot: Any) -> Any:
+    """``robot._get_obs`` of ``FrankaKitchen-v1``'s robot (gymnasium-robotics 1.4's
+    ``FrankaRobot._get_obs``) with the joint addresses looked up once, as a bound function.
+
+    Same result and same generator draws as the original: the ``robot*`` joints' qpos and qvel,
+    each plus ``noise_ratio * amplitude * uniform(-1, 1)`` (positions first).
+    """
+    model, data = robot.model, robot.data
+    names = [name for name in robot.model_names.joint_names if name.startswith("robot")]
+    ids = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name) for name in names]
+    if any(
+        model.jnt_type[i] not in (mujoco.mjtJoint.mjJNT_HINGE, mujoco.mjtJoint.mjJNT_SLIDE)
+        for i in ids
+    ):
+        raise ValueError("the kitchen robot has a joint that is neither hinge nor slide")
+    qpos_adr = np.array([model.jnt_qposadr[i] for i in ids])
+    dof_adr = np.array([model.jnt_dofadr[i] for i in ids])
+    n = len(ids)
+
+    def get_obs() -> NDArray[np.float64]:
+        robot_qpos = data.qpos[qpos_adr]
+        robot_qvel = data.qvel[dof_adr]
+        robot_qpos += (
+            robot.robot_noise_ratio
+            * robot.robot_pos_noise_amp[:9]
+            * robot.np_random.uniform(low=-1.0, high=1.0, size=(n,))
+        )
+        robot_qvel += (
+            robot.robot_noise_ratio
+            * robot.robot_vel_noise_amp[:9]
+            * robot.np_random.uniform(low=-1.0, high=1.0, size=(n,))
+        )
+        robot._last_robot_qpos = robot_qpos
+        return np.concatenate((robot_qpos.copy(), robot_qvel.copy()))
+
+    return get_obs
+
+
 def make_kitchen(**kwargs: Any) -> Any:
     """A ``FrankaKitchen-v1`` env (unwrapped: the primitive env keeps its own time limit)."""
     import gymnasium_robotics
@@ -92,6 +137,7 @@ class KitchenScene:
             tasks_to_complete=list(SUBTASKS), terminate_on_tasks_completed=False
         )
         self.robot = self.kitchen.robot_env
+        self.robot._get_obs = indexed_robot_observation(self.robot)
         self.model: mujoco.MjModel = self.kitchen.model
         self.data: mujoco.MjData = self.kitchen.data
         self.control_dt = float(self.robot.dt)
@@ -195,13 +241,19 @@ class KitchenScene:
         dt = self.control_dt
         lead = self.arm_lead_s / dt
         last = len(reference) - 2
+        # The reference's part of every target, for all updates at once: the interval's
+        # midpoint led by the servo lag (arm), half the opening per finger.
+        now, nxt = reference[:-1, :N_ARM], reference[1:, :N_ARM]
+        planned = np.empty((len(reference) - 1, N_ARM + 2))
+        planned[:, :N_ARM] = 0.5 * (now + nxt) + lead * (nxt - now)
+        planned[:, N_ARM:] = 0.5 * reference[1:, N_ARM : N_ARM + 1]
         desired = np.empty(N_ARM + 2)
+        velocity = np.empty(N_ARM + 2)
         for i in range(len(reference) - 1):
-            now, nxt = reference[i, :N_ARM], reference[i + 1, :N_ARM]
-            desired[:N_ARM] = 0.5 * (now + nxt) + lead * (nxt - now)
+            desired[:] = planned[i]
             desired[:N_ARM] += data.qfrc_bias[:N_ARM] / self._arm_gain
-            desired[N_ARM:] = 0.5 * reference[i + 1, N_ARM]
-            velocity = (desired - self._observed_qpos) / dt
+            np.subtract(desired, self._observed_qpos, out=velocity)
+            velocity /= dt
             action = np.clip((velocity - self._action_mid) / self._action_range, -1.0, 1.0)
             if i == last:
                 self._rng_before_last_observation = dict(self.robot.np_random.bit_generator.state)

@@ -70,3 +70,21 @@ def test_fresh_reset_facts(scene: KitchenScene) -> None:
     assert scene.completed() == ()
     np.testing.assert_allclose(scene.hand_position(), scene.home_hand_position(), atol=0.01)
     np.testing.assert_allclose(scene.robot_state()[:7], scene.home_qpos, atol=0.01)
+
+
+def test_the_indexed_observation_is_the_kitchens_own(scene: KitchenScene) -> None:
+    # Same values and the same noise draws as FrankaRobot._get_obs, at a moved state.
+    scene.reset(np.random.default_rng(3))
+    robot = scene.robot
+    scene.data.qpos[:9] += np.linspace(0.01, 0.09, 9)
+    scene.data.qvel[:9] = np.linspace(-0.5, 0.5, 9)
+    state = robot.np_random.bit_generator.state
+    ours = robot._get_obs()
+    ours_last = robot._last_robot_qpos.copy()
+    after_ours = robot.np_random.bit_generator.state
+    robot.np_random.bit_generator.state = state
+    theirs = type(robot)._get_obs(robot)
+    np.testing.assert_array_equal(ours, theirs)
+    np.testing.assert_array_equal(ours_last, robot._last_robot_qpos)
+    assert robot.np_random.bit_generator.state == after_ours
+    assert not np.array_equal(ours[:9], scene.data.qpos[:9])  # the noise is there
