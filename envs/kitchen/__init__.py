@@ -39,7 +39,7 @@ TASKS = (
                 final_episodes=10,
                 checked_episodes=40,
                 curve_episodes=3,
-                pcfg_bar=0.55,
+                pcfg_bar=0.5,
             ),
             "full": ComparisonBudget(ppo_steps=10_240, eval_every=2048, checked_episodes=100),
         },

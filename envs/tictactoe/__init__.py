@@ -22,7 +22,7 @@ TASKS = (
         demonstrations=DEMONSTRATED_TURNS,
         n_demos=16,
         comparison={
-            "ci": ComparisonBudget(ppo_steps=3072, eval_every=512, checked_episodes=100),
+            "ci": ComparisonBudget(ppo_steps=3072, eval_every=512, checked_episodes=200),
             "full": ComparisonBudget(ppo_steps=10_240, eval_every=512),
         },
     ),

@@ -22,7 +22,7 @@ TASKS = (
         demonstrations=DEMONSTRATED_ASSEMBLIES,
         n_demos=3,
         comparison={
-            "ci": ComparisonBudget(ppo_steps=2048, eval_every=1024, checked_episodes=100),
+            "ci": ComparisonBudget(ppo_steps=2048, eval_every=1024, checked_episodes=200),
             "full": ComparisonBudget(ppo_steps=20_480, eval_every=2048),
         },
     ),

@@ -111,7 +111,7 @@ def test_budget_for_task_fills_every_field():
     assert kitchen.final_episodes == own.final_episodes and kitchen.agents == CI_AGENTS
     assert kitchen.checked_episodes == own.checked_episodes
     toolbox = ci.for_task(get_task("toolbox"))
-    assert toolbox.final_episodes == ci.final_episodes and toolbox.checked_episodes == 100
+    assert toolbox.final_episodes == ci.final_episodes and toolbox.checked_episodes == 200
     assert toolbox.curve_episodes == ci.curve_episodes
     overridden = replace(ci, ppo_steps=8, eval_every=4, checked_episodes=5)
     tiny = overridden.for_task(get_task("toolbox"))
@@ -120,7 +120,7 @@ def test_budget_for_task_fills_every_field():
     assert overridden.for_task(bare).ppo_steps == 8
 
 
-def _rows(successes: dict[str, int], episodes: int = 100) -> list[dict]:
+def _rows(successes: dict[str, int], episodes: int = 200) -> list[dict]:
     rows = []
     for agent, task in sorted(expected_cells("ci")):
         n = episodes if agent == CHECKED_AGENT else 10
@@ -130,26 +130,33 @@ def _rows(successes: dict[str, int], episodes: int = 100) -> list[dict]:
 
 
 def test_check_comparison_passes_a_complete_table():
-    assert check_comparison(_rows({"kitchen": 32}, episodes=40)) == []
+    rows = [
+        {**r, "successes": "32", "episodes": "40"}
+        if (r["agent"], r["task"]) == ("pcfg", "kitchen")
+        else r
+        for r in _rows({})
+    ]
+    assert check_comparison(rows) == []
 
 
 def test_check_comparison_names_a_missing_row_and_a_low_pcfg():
     rows = _rows({})
     assert "missing rows" in check_comparison(rows[1:])[0]
     low = [
-        {**r, "successes": "95"} if (r["agent"], r["task"]) == ("pcfg", "toolbox") else r
+        {**r, "successes": "188"} if (r["agent"], r["task"]) == ("pcfg", "toolbox") else r
         for r in _rows({})
     ]
     (problem,) = check_comparison(low)
-    assert "pcfg on toolbox: 95/100" in problem
+    assert "pcfg on toolbox: 188/200" in problem
 
 
 @pytest.mark.parametrize("task", ["tictactoe", "toolbox"])
-def test_the_v0_bar_needs_96_of_100(task):
+def test_the_v0_bar_needs_189_of_200(task):
+    # At the PCFG's measured 99-100% this leaves a margin of about ten episodes.
     budget = BUDGETS["ci"].for_task(get_task(task))
     n, bar = budget.checked_episodes, budget.pcfg_bar
-    assert n == 100
-    assert wilson_interval(96, n)[0] >= bar > wilson_interval(95, n)[0]
+    assert n == 200
+    assert wilson_interval(189, n)[0] >= bar > wilson_interval(188, n)[0]
 
 
 # --- the table --------------------------------------------------------------------------------
