@@ -28,6 +28,9 @@ recorded demonstrations (random 4-subtask sets and valid orders from seed ``S``;
 attempts kept), and by the learned library (the shipped one, or ``--library``) replaying each
 of those sequences through the env from a reset (seed ``S + i`` for sequence ``i``).
 
+``python -m experiments.benchmarks.kitchen observation`` alternates the step / raw measurement
+(2 episodes) with the kitchen robot's own observation and the scene's indexed one, twice.
+
 ``python -m experiments.benchmarks.kitchen pipeline --episodes N --seed S`` runs the pipeline's
 last steps: a grammar induced from three demonstrated orders (:data:`PIPELINE_ORDERS`, together
 showing every subtask), executed as the masked PCFG policy on ``N`` random 4-subtask sets.
@@ -126,15 +129,25 @@ class StepRow:
         return self.step_s / self.raw_s
 
 
-def step_over_raw(episodes: int = 4, seed: int = 0, repeats: int = 3, n_tasks: int = 4) -> StepRow:
+def step_over_raw(
+    episodes: int = 4,
+    seed: int = 0,
+    repeats: int = 3,
+    n_tasks: int = 4,
+    own_observation: bool = False,
+) -> StepRow:
     """Time ``episodes`` demonstrated episodes step by step against their raw physics.
 
     The same episodes run ``repeats`` times (they are deterministic: checked); each primitive's
     step and replay times are the minima over the repeats, which drops the time other processes
-    took the core (``first_ratio`` is the plain ratio of the first repeat).
+    took the core (``first_ratio`` is the plain ratio of the first repeat). With
+    ``own_observation`` the kitchen's robot observes through its own ``_get_obs`` (joint lookups
+    by name) instead of the scene's indexed one (``envs.kitchen.scene``).
     """
     env = _kitchen_env()
     scene = env.scene
+    if own_observation:
+        del scene.robot._get_obs  # the instance's indexed version; the class's method remains
     model, data = env.model, env.data
     scratch = mujoco.MjData(model)
     state = np.empty(mujoco.mj_stateSize(model, _STATE))
@@ -242,6 +255,26 @@ def control_rate(frame_skip: int, repeats: int = 3) -> RateRow:
     return RateRow(
         frame_skip, scene.control_dt, error, float(kitchen_times.min(axis=0).sum() / raw), ratio
     )
+
+
+def observation_ab(pairs: int = 2, episodes: int = 2) -> list[tuple[str, StepRow]]:
+    """:func:`step_over_raw` with the kitchen's own observation and with the indexed one,
+    alternated ``pairs`` times in this process (same episodes, same physics)."""
+    rows = []
+    for _ in range(pairs):
+        for label, own in (("kitchen's own _get_obs", True), ("indexed (the env's)", False)):
+            rows.append((label, step_over_raw(episodes, own_observation=own)))
+    return rows
+
+
+def format_observation_ab(rows: list[tuple[str, StepRow]]) -> str:
+    lines = [
+        "| robot observation | primitive step / raw physics | KitchenEnv.step calls / raw |",
+        "|---|---|---|",
+    ]
+    for label, row in rows:
+        lines.append(f"| {label} | {row.ratio:.3f} | {row.kitchen_s / row.raw_s:.3f} |")
+    return "\n".join(lines)
 
 
 def format_tables(step: StepRow, rates: list[RateRow]) -> str:
@@ -439,7 +472,14 @@ def main(argv: list[str] | None = None) -> int:
     pipe.add_argument(
         "--per-subtask", action="store_true", help="cut the demonstrations where the hand is home"
     )
+    ab = sub.add_parser("observation", help="step / raw: the kitchen's own observation, ours")
+    ab.add_argument("--pairs", type=int, default=2)
     args = parser.parse_args(argv)
+    if args.what == "observation":
+        print(format_observation_ab(observation_ab(args.pairs)))
+        load = os.getloadavg()
+        print(f"\nload average during the run: {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}")
+        return 0
     if args.what == "pipeline":
         result = pipeline(args.episodes, args.seed, args.iterations, args.per_subtask)
         print(format_pipeline(result))

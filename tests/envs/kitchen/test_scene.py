@@ -88,3 +88,24 @@ def test_the_indexed_observation_is_the_kitchens_own(scene: KitchenScene) -> Non
     np.testing.assert_array_equal(ours_last, robot._last_robot_qpos)
     assert robot.np_random.bit_generator.state == after_ours
     assert not np.array_equal(ours[:9], scene.data.qpos[:9])  # the noise is there
+
+
+@pytest.mark.slow
+def test_a_subtask_does_the_same_physics_with_either_observation() -> None:
+    # The indexed observation changes no bit of an episode: same controls, same noise draws.
+    from envs.kitchen.logic import task_sequence
+
+    finals = []
+    for own in (True, False):
+        scene = KitchenScene()
+        if own:
+            del scene.robot._get_obs
+        scene.reset(np.random.default_rng(0))
+        from envs.kitchen.demonstration import KitchenDemonstrator
+
+        demonstrator = KitchenDemonstrator(scene, np.random.default_rng(1))
+        for name in task_sequence(("light switch",)):
+            demonstrator.demonstrate(name)
+        finals.append((scene.data.qpos.copy(), scene.completed()))
+    np.testing.assert_array_equal(finals[0][0], finals[1][0])
+    assert finals[0][1] == finals[1][1] == ("light switch",)
