@@ -93,6 +93,7 @@ def test_the_indexed_observation_is_the_kitchens_own(scene: KitchenScene) -> Non
 @pytest.mark.slow
 def test_a_subtask_does_the_same_physics_with_either_observation() -> None:
     # The indexed observation changes no bit of an episode: same controls, same noise draws.
+    from envs.kitchen.demonstration import KitchenDemonstrator
     from envs.kitchen.logic import task_sequence
 
     finals = []
@@ -101,8 +102,6 @@ def test_a_subtask_does_the_same_physics_with_either_observation() -> None:
         if own:
             del scene.robot._get_obs
         scene.reset(np.random.default_rng(0))
-        from envs.kitchen.demonstration import KitchenDemonstrator
-
         demonstrator = KitchenDemonstrator(scene, np.random.default_rng(1))
         for name in task_sequence(("light switch",)):
             demonstrator.demonstrate(name)
