@@ -230,3 +230,20 @@ def test_outcome_counts_asked_completions_and_needs_the_hand_home() -> None:
     assert not kitchen_outcome(
         ("slide cabinet", "hinge cabinet"), (), ("hinge cabinet",), False
     ).terminated
+
+
+def test_the_demonstrated_orders_cut_per_subtask() -> None:
+    from envs.kitchen.logic import (
+        DEMONSTRATED_ORDERS,
+        SUBTASKS,
+        is_valid_order,
+        subtask_blocks,
+        subtask_primitives,
+    )
+
+    assert len(DEMONSTRATED_ORDERS) == 3 and all(map(is_valid_order, DEMONSTRATED_ORDERS))
+    blocks = subtask_blocks(DEMONSTRATED_ORDERS)
+    assert len(blocks) == 12
+    assert {block[0] for block in blocks} == {subtask_primitives(s)[0] for s in SUBTASKS}
+    flat = tuple(p for block in blocks for p in block)
+    assert flat == tuple(p for order in DEMONSTRATED_ORDERS for p in task_sequence(order))
