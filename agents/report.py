@@ -306,14 +306,17 @@ def plot_learning_curves(runs: Sequence[dict[str, Any]], path: Path) -> None:
                 low = [min(by_step[x]) for x in xs]
                 high = [max(by_step[x]) for x in xs]
                 axis.fill_between(xs, low, high, color=line.get_color(), alpha=0.15, linewidth=0)
-        for agent in (name for name, kind in AGENT_KINDS.items() if not kind.trainable):
+        others = [name for name, kind in AGENT_KINDS.items() if not kind.trainable]
+        for index, agent in enumerate(others):
             finals = [r for r in runs if r["task"] == task and r["agent"] == agent]
             if finals:
+                env_steps = statistics.fmean(float(r["env_steps"]) for r in finals)
                 axis.axhline(
-                    statistics.fmean(r["eval_success_rate"] for r in finals),
-                    color="black" if agent == "pcfg" else None,
-                    linestyle="--",
-                    label=f"{agent} ({finals[0]['demonstrations']} demonstrations, 0 env steps)",
+                    statistics.fmean(float(r["eval_success_rate"]) for r in finals),
+                    color="black" if agent == "pcfg" else f"C{3 + index}",
+                    linestyle=("--", ":", "-.", (0, (5, 1)), (0, (3, 1, 1, 1)))[index % 5],
+                    label=f"{agent} ({finals[0]['demonstrations']} demonstrations, "
+                    f"{env_steps:,.0f} env steps)",
                 )
         axis.set_title(task)
         axis.set_xlabel("env steps (primitives)")
