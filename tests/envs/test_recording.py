@@ -121,3 +121,18 @@ def test_demonstrated_sequences_are_the_papers(task):
 
     paper = Path(__file__).parents[2] / "experiments" / "data" / f"{task}.demos"
     assert {tuple(demo) for demo in read_demos(paper)} == set(get_task(task).demonstrations)
+
+
+def test_the_learned_library_records_its_recording(recorded):
+    # What compare charges to every agent: the demonstrations and their physics steps.
+    from envs.executor import CONTROL_STEPS
+
+    out, output = recorded
+    recording = PrimitiveLibrary.load(output.library_path).recording
+    _, demos = load_trajectories(output.trajectories_path)
+    assert recording["demonstrations"] == 4 and recording["seed"] == 11
+    assert recording["sequences"] == [list(d.labels) for d in demos]
+    per_demo = recording["physics_steps_per_demonstration"]
+    assert sum(per_demo) == recording["physics_steps"]
+    for steps, demo in zip(per_demo, demos, strict=True):
+        assert steps >= (len(demo.states) - 1) * CONTROL_STEPS

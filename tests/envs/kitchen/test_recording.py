@@ -37,6 +37,10 @@ def test_demos_command_writes_the_kitchen_files(tmp_path, capsys) -> None:
     assert task == "kitchen" and demos[0].labels == sequence
     library = PrimitiveLibrary.load(tmp_path / "kitchen_library.npz")
     assert set(library.names) == set(sequence)
+    # The library records what its recording cost (compare charges it to every agent).
+    recording = library.recording
+    assert recording["demonstrations"] == 1 and recording["sequences"] == [list(sequence)]
+    assert recording["physics_steps"] >= (len(demos[0].states) - 1) * 40
     assert "[1/1]" in capsys.readouterr().err
 
 
