@@ -100,8 +100,8 @@ class Budget:
 #: The agent whose row CI checks (``check_comparison``).
 CHECKED_AGENT = "pcfg"
 
-# ci: sized for CI's compare step to stay under ~25 minutes on a 2-core machine; the tasks set
-# their own agents and episode counts (``TaskSpec.comparison``).
+# ci: its jobs took 680 CPU seconds on 2026-12-19 (3 tasks, 20 rows; about 6 minutes on two idle
+# cores); the tasks set their own agents and episode counts (``TaskSpec.comparison``).
 BUDGETS = {
     "ci": Budget("ci", curve_episodes=10, final_episodes=20, seeds=1),
     "full": Budget("full", curve_episodes=20, final_episodes=100, seeds=3),
