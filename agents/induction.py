@@ -63,9 +63,10 @@ def paper_settings(
     """The paper's settings for ``task`` as one chain of ``iterations`` MCMC iterations.
 
     Args:
-        task: a task with paper settings (``envs.registry.paper_task_names``), or a later
-            version of one (``"tictactoe-v1"`` takes tic-tac-toe's settings: the paper's prior
-            belongs to the task, not to the version's situations).
+        task: a task with paper settings (``envs.registry.paper_task_names``), or one whose
+            ``TaskSpec.induction_settings`` names such a task (``tictactoe-v1`` takes
+            tic-tac-toe's settings: the paper's prior belongs to the task, not to the version's
+            situations; the kitchen takes the toolbox's).
         seed: the chain's seed.
         iterations: MCMC iterations.
         can_follow: the merge continuity relation (None: every merge allowed).
@@ -74,7 +75,10 @@ def paper_settings(
         AgentError: no paper settings for ``task``.
     """
     papers = paper_task_names()
-    name = task if task in papers else task.rsplit("-v", 1)[0]
+    try:
+        name = get_task(task).induction_settings or task
+    except EnvError:
+        name = task
     if name not in papers:
         raise AgentError(f"no induction settings for task {task!r}")
     return replace(

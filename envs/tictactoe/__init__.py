@@ -39,7 +39,7 @@ TASKS = (
         n_demos=16,
         paper=PAPER,
         comparison={
-            "ci": ComparisonBudget(ppo_steps=3072, eval_every=512),
+            "ci": ComparisonBudget(ppo_steps=3072, eval_every=512, checked_episodes=200),
             "full": ComparisonBudget(ppo_steps=10_240, eval_every=512),
         },
     ),
@@ -52,6 +52,7 @@ TASKS = (
         demonstration_chooser="envs.tictactoe.demonstration:choose_turn_v1",
         language_entry_point="envs.tictactoe.logic:valid_turns_v1",
         recorder="envs.contexts:record_and_learn_contextual",
+        induction_settings="tictactoe",
         n_demos=16,
         # No comparison budgets yet: ``compare`` cycles fixed demonstrations (v0's way).
         library_file="library_v1.npz",

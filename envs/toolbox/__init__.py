@@ -39,7 +39,7 @@ TASKS = (
         n_demos=3,
         paper=PAPER,
         comparison={
-            "ci": ComparisonBudget(ppo_steps=2048, eval_every=1024),
+            "ci": ComparisonBudget(ppo_steps=2048, eval_every=1024, checked_episodes=200),
             "full": ComparisonBudget(ppo_steps=20_480, eval_every=2048),
         },
     ),
@@ -53,6 +53,7 @@ TASKS = (
         demonstration_chooser="envs.toolbox.logic_v1:choose_assembly",
         language_entry_point="envs.toolbox.logic_v1:valid_sequences",
         recorder="envs.toolbox.recording_v1:record_and_learn",
+        induction_settings="toolbox",
         n_demos=16,
         library_file="library_v1.npz",
     ),

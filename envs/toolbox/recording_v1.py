@@ -41,4 +41,6 @@ def record_and_learn(
         f"{n_demos} scripted {task} demonstrations in MuJoCo, random situations and "
         f"valid assemblies (seed {seed})"
     )
-    return save_and_learn(task, demos, comment, out, context_names=context_names(task))
+    return save_and_learn(
+        task, demos, comment, out, context_names=context_names(task), seed=seed
+    )

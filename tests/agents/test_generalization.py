@@ -215,5 +215,6 @@ def test_a_later_version_of_a_task_takes_its_papers_induction_settings():
 
     assert paper_settings("tictactoe-v1", 3) == paper_settings("tictactoe", 3)
     assert paper_settings("toolbox-v1", 3) == paper_settings("toolbox", 3)
-    with pytest.raises(AgentError, match="no induction settings for task 'kitchen'"):
-        paper_settings("kitchen", 0)
+    assert paper_settings("kitchen", 3) == paper_settings("toolbox", 3)
+    with pytest.raises(AgentError, match="no induction settings for task 'nothing-v1'"):
+        paper_settings("nothing-v1", 0)
