@@ -20,8 +20,7 @@ import numpy as np
 from agents.evaluation import EvaluationResult, evaluate_agent
 from agents.induction import paper_settings
 from agents.pcfg_policy import PCFGPolicy
-from envs.recording import record_and_learn
-from envs.registry import get_task, make_env
+from envs.registry import get_task, load_entry_point, make_env
 from envs.rendering import opengl_unavailable_reason
 from envs.video import record_episode, save_video
 from grammar.demos import read_demos
@@ -73,7 +72,9 @@ def run_main_job(
     """Run the whole pipeline on ``task``.
 
     Args:
-        task: ``"tictactoe"`` (16 demonstrations) or ``"toolbox"`` (3), as in the paper.
+        task: a registered task's name: ``"tictactoe"`` (16 demonstrations) or ``"toolbox"``
+            (3), as in the paper, or another task, recorded by its own recorder
+            (``TaskSpec.record_and_learn``) with its ``n_demos``.
         out_dir: where every file goes (created).
         seed: seeds the demonstrations, the induction and the evaluation episodes.
         episodes: evaluation episodes of the PCFG policy.
@@ -90,8 +91,7 @@ def run_main_job(
     out.mkdir(parents=True, exist_ok=True)
 
     log(f"[1/4] recording {spec.n_demos} scripted {task} demonstrations in MuJoCo")
-    recorded = record_and_learn(
-        task,
+    recorded = spec.record_and_learn(
         spec.n_demos,
         seed,
         out,
@@ -117,8 +117,19 @@ def run_main_job(
         f"{induced.log_posterior:.3f} -> {grammar_path}"
     )
 
+    library_path = recorded.library_path
+    env_class = load_entry_point(spec.env_entry_point)
+    uncovered = [name for name in getattr(env_class, "primitive_order", ()) if name not in library]
+    if uncovered:
+        # A few demonstrations in random situations need not show every primitive (a v1 task's
+        # cells); the grammar is still the one induced here, the ProMPs the shipped library's.
+        library_path = spec.library_path
+        log(
+            f"      the {spec.n_demos} demonstrations do not show {', '.join(uncovered)}: the "
+            f"policy runs on the shipped library {library_path}"
+        )
     log(f"[3/4] the PCFG policy in {spec.env_id}: {episodes} episodes")
-    env = make_env(spec.env_id, library_path=str(recorded.library_path))
+    env = make_env(spec.env_id, library_path=str(library_path))
     try:
         names = env.unwrapped.primitive_names
         policy = PCFGPolicy(grammar, names, rng=np.random.default_rng(seed))
@@ -135,7 +146,7 @@ def run_main_job(
     gif_path = None
     if gif:
         log("[4/4] rendering one episode of the policy")
-        gif_path = _render_episode(spec.env_id, recorded.library_path, grammar, seed, out, task)
+        gif_path = _render_episode(spec.env_id, library_path, grammar, seed, out, task)
         log(f"      {gif_path}" if gif_path else "      skipped: no OpenGL backend for MuJoCo")
     return MainJobResult(
         task,

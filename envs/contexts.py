@@ -167,9 +167,7 @@ def record_and_learn_contextual(
         task, n_demos, seed, progress, object_jitter_m=None, context=scene_context
     )
     comment = f"{n_demos} scripted {task} demonstrations in MuJoCo, with contexts (seed {seed})"
-    return save_and_learn(
-        task, demos, comment, out, context_names=context_names(task), seed=seed
-    )
+    return save_and_learn(task, demos, comment, out, context_names=context_names(task), seed=seed)
 
 
 def fit_contextual_library(

@@ -41,6 +41,4 @@ def record_and_learn(
         f"{n_demos} scripted {task} demonstrations in MuJoCo, random situations and "
         f"valid assemblies (seed {seed})"
     )
-    return save_and_learn(
-        task, demos, comment, out, context_names=context_names(task), seed=seed
-    )
+    return save_and_learn(task, demos, comment, out, context_names=context_names(task), seed=seed)
