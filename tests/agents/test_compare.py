@@ -18,7 +18,16 @@ SYMBOLIC = [
     replace(get_task("tictactoe"), env_id="MPGrammarTest/SymbolicTicTacToe-v0"),
     replace(get_task("toolbox"), env_id="MPGrammarTest/SymbolicToolbox-v0"),
 ]
-TINY = replace(BUDGETS["ci"], ppo_steps=128, eval_every=128, curve_episodes=3, final_episodes=20)
+# The ci budget cut for the tests: the PCFG's 200 checked episodes per task run in CI's own
+# `compare --budget ci`, not here (they made this test 8.6 minutes).
+TINY = replace(
+    BUDGETS["ci"],
+    ppo_steps=128,
+    eval_every=128,
+    curve_episodes=3,
+    final_episodes=20,
+    checked_episodes=20,
+)
 
 
 def _check_report(result, tasks, agents) -> None:
