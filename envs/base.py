@@ -14,7 +14,7 @@ learned from the scripted demonstrations of issue 4); it is loaded once per proc
 from __future__ import annotations
 
 import copy
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from functools import cache
 from pathlib import Path
 from typing import Any, ClassVar
@@ -27,6 +27,7 @@ from numpy.typing import NDArray
 from envs.contexts import primitive_context
 from envs.errors import EnvError
 from envs.executor import execute_primitive
+from envs.layout import ObservationLayout
 from envs.logic import Outcome
 from envs.registry import get_task, make_scene
 from primitives.hand import GRIPPER_OPEN_M
@@ -47,41 +48,6 @@ def load_task_library(path: str) -> PrimitiveLibrary:
     if not Path(path).is_file():
         raise EnvError(f"{path}: primitive library file not found")
     return PrimitiveLibrary.load(path)
-
-
-class ObservationLayout:
-    """Names, slices and bounds of the entries of a flat observation vector.
-
-    Args:
-        fields: ``(name, size, low, high)`` in observation order; every entry of a field has
-            the bounds ``low``..``high``. Observations are clipped to the bounds, so they always
-            lie in the observation space (the bounds are generous: only a broken simulation
-            reaches them).
-    """
-
-    def __init__(self, fields: Sequence[tuple[str, int, float, float]]) -> None:
-        self.slices: dict[str, slice] = {}
-        lows, highs = [], []
-        start = 0
-        for name, size, low, high in fields:
-            self.slices[name] = slice(start, start + size)
-            lows.append(np.full(size, low))
-            highs.append(np.full(size, high))
-            start += size
-        self.size = start
-        self.low = np.concatenate(lows)
-        self.high = np.concatenate(highs)
-
-    def __getitem__(self, name: str) -> slice:
-        return self.slices[name]
-
-    def names(self) -> tuple[str, ...]:
-        """The field names in observation order."""
-        return tuple(self.slices)
-
-    def space(self) -> gym.spaces.Box:
-        """The ``Box`` of the observations."""
-        return gym.spaces.Box(self.low, self.high, dtype=np.float64)
 
 
 class PrimitiveEnv(gym.Env[NDArray[np.float64], np.int64]):
@@ -410,32 +376,6 @@ class PrimitiveEnv(gym.Env[NDArray[np.float64], np.int64]):
             setattr(self.scene, name, value)
         # The scene draws its dispenser jitter from the env's generator, as after reset.
         self.scene.rng = self.np_random
-
-
-#: Bounds of observed positions (m), joint angles (rad) and joint speeds (rad/s).
-POSITION_BOUND_M = 5.0
-ANGLE_BOUND_RAD = 2 * np.pi
-SPEED_BOUND = 100.0
-
-
-def robot_fields() -> list[tuple[str, int, float, float]]:
-    """The observation fields every task starts with (see ``PrimitiveEnv._robot_obs``)."""
-    return [
-        ("arm_qpos", 7, -ANGLE_BOUND_RAD, ANGLE_BOUND_RAD),
-        ("arm_qvel", 7, -SPEED_BOUND, SPEED_BOUND),
-        ("gripper_opening", 1, 0.0, 2 * GRIPPER_OPEN_M),
-        ("gripper_command", 1, 0.0, 2 * GRIPPER_OPEN_M),
-    ]
-
-
-def pose_field(name: str, n_objects: int = 1) -> tuple[str, int, float, float]:
-    """A field of object poses: per object its position (m) and unit quaternion."""
-    return (name, 7 * n_objects, -POSITION_BOUND_M, POSITION_BOUND_M)
-
-
-def flag_field(name: str, size: int) -> tuple[str, int, float, float]:
-    """A field of 0/1 flags (or fractions)."""
-    return (name, size, 0.0, 1.0)
 
 
 def _action_index(action: Any, n_actions: int, env_name: str) -> int:

@@ -26,6 +26,21 @@ TASK_PACKAGES: list[str] = ["envs.tictactoe", "envs.toolbox", "envs.kitchen"]
 """The task folders, one line each."""
 
 NAMESPACE = "MPGrammar"
+SYMBOLIC_SUFFIX = "Symbolic"
+"""Inserted before the version of a task's env ID to name its physics-free twin."""
+
+
+def twin_env_id(env_id: str) -> str:
+    """The ID of a task env's physics-free twin (``envs.symbolic``):
+    ``MPGrammar/TicTacToeTurn-v0`` -> ``MPGrammar/TicTacToeTurnSymbolic-v0``.
+
+    Raises:
+        EnvError: the ID has no ``-v<N>`` version.
+    """
+    name, dash, version = env_id.rpartition("-v")
+    if not dash or not name or not version.isdigit():
+        raise EnvError(f"env ID {env_id!r} has no -v<N> version")
+    return f"{name}{SYMBOLIC_SUFFIX}-v{version}"
 
 
 @dataclass(frozen=True, slots=True)
@@ -66,6 +81,10 @@ class TaskSpec:
         n_demos: the default number of demonstrations (the paper's count where it has one).
         comparison: ``compare``'s budget per budget name (``ci``, ``full``).
         env_kwargs: default keyword arguments of ``gym.make``.
+        twin_entry_point: ``module:Class`` of the task's physics-free twin
+            (``envs.symbolic.SymbolicEnv``), registered as :attr:`twin_env_id` with the
+            ``env_kwargs`` it accepts; ``""``: no twin.
+        twin_kwargs: default keyword arguments of the twin's ``gym.make``.
     """
 
     name: str
@@ -80,6 +99,13 @@ class TaskSpec:
     n_demos: int = 1
     comparison: Mapping[str, ComparisonBudget] = field(default_factory=dict)
     env_kwargs: Mapping[str, Any] = field(default_factory=dict)
+    twin_entry_point: str = ""
+    twin_kwargs: Mapping[str, Any] = field(default_factory=dict)
+
+    @property
+    def twin_env_id(self) -> str:
+        """The Gymnasium ID of the task's physics-free twin (``""`` without one)."""
+        return twin_env_id(self.env_id) if self.twin_entry_point else ""
 
     @property
     def library_path(self) -> Path:
@@ -179,23 +205,29 @@ def get_task(name: str) -> TaskSpec:
 
 
 def task_for_env(env_id: str) -> TaskSpec | None:
-    """The task whose env is ``env_id`` (an ``envs:`` prefix allowed), or None."""
+    """The task whose env (or physics-free twin) is ``env_id`` (an ``envs:`` prefix allowed),
+    or None."""
     bare = env_id.split(":", 1)[-1]
-    return next((task for task in tasks().values() if task.env_id == bare), None)
+    return next((t for t in tasks().values() if bare in (t.env_id, t.twin_env_id)), None)
 
 
 def register_envs(specs: Sequence[TaskSpec] | None = None) -> None:
-    """Register the envs of ``specs`` (default: every task) with Gymnasium, once each."""
+    """Register the envs of ``specs`` (default: every task) with Gymnasium, once each, and
+    beside each env its physics-free twin (:attr:`TaskSpec.twin_env_id`) where it has one."""
     import gymnasium as gym
 
     for spec in tasks().values() if specs is None else specs:
-        if spec.env_id not in gym.registry:
-            gym.register(
-                id=spec.env_id,
-                entry_point=spec.env_entry_point,
-                max_episode_steps=None,  # truncation is the envs' own ``max_primitives``
-                kwargs=dict(spec.env_kwargs),
-            )
+        entries = [(spec.env_id, spec.env_entry_point, spec.env_kwargs)]
+        if spec.twin_entry_point:
+            entries.append((spec.twin_env_id, spec.twin_entry_point, spec.twin_kwargs))
+        for env_id, entry_point, kwargs in entries:
+            if env_id not in gym.registry:
+                gym.register(
+                    id=env_id,
+                    entry_point=entry_point,
+                    max_episode_steps=None,  # truncation is the envs' own ``max_primitives``
+                    kwargs=dict(kwargs),
+                )
 
 
 def register_task_package(package: str) -> tuple[TaskSpec, ...]:

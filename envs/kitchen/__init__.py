@@ -5,7 +5,9 @@
 - ``logic.py``: subtasks, primitive names, feasibility, outcomes, the valid sequences;
 - ``demonstration.py``: the scripted IK demonstrator of every primitive;
 - ``recording.py``: recorded demonstrations and the learned library (``mpgrammar demos kitchen``);
+- ``observation.py``: the observation layout, shared by the env and its twin;
 - ``env.py``: ``MPGrammar/KitchenPrimitives-v0``;
+- ``twin.py``: ``MPGrammar/KitchenPrimitivesSymbolic-v0``, the physics-free twin;
 - ``data/``: the shipped primitive library.
 
 Importing this package loads nothing heavy; ``gym.make`` of the env loads MuJoCo and the kitchen.
@@ -24,5 +26,6 @@ TASKS = (
         language_entry_point="envs.kitchen.logic:valid_sequences",
         recorder="envs.kitchen.recording:record_task",
         n_demos=40,
+        twin_entry_point="envs.kitchen.twin:KitchenPrimitivesSymbolicEnv",
     ),
 )

@@ -8,12 +8,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from envs.base import ObservationLayout, PrimitiveEnv, flag_field, robot_fields
+from envs.base import ObservationLayout, PrimitiveEnv
 from envs.errors import EnvError
 from envs.executor import conditioned_targets
 from envs.kitchen.logic import (
     HOME,
     KITCHEN_PRIMITIVES,
+    PRIMITIVES_PER_SUBTASK_BUDGET,
     SUBTASKS,
     blocked_subtasks,
     check_tasks,
@@ -22,17 +23,12 @@ from envs.kitchen.logic import (
     random_order,
     valid_sequences,
 )
+from envs.kitchen.observation import N_OBJECT_QPOS, observation_layout
 from envs.kitchen.scene import N_ARM, KitchenScene
 from envs.logic import Outcome
 
 DATA_DIR = Path(__file__).parent / "data"
 LIBRARY_PATH = DATA_DIR / "library.npz"
-#: Bounds of the kitchen's object joints in the observation (hinges in rad, slides in m, the
-#: kettle's position in m and its quaternion).
-OBJECT_BOUND = 5.0
-N_OBJECT_QPOS = 21
-#: Default truncation: six primitives per asked subtask (five do it).
-PRIMITIVES_PER_SUBTASK_BUDGET = 6
 
 
 class KitchenPrimitivesEnv(PrimitiveEnv):
@@ -202,17 +198,7 @@ class KitchenPrimitivesEnv(PrimitiveEnv):
         return self.scene.home_hand_position()
 
     def _observation_layout(self) -> ObservationLayout:
-        return ObservationLayout(
-            [
-                *robot_fields(),
-                ("object_qpos", N_OBJECT_QPOS, -OBJECT_BOUND, OBJECT_BOUND),
-                flag_field("hand_place", 1 + len(SUBTASKS)),
-                flag_field("tasks", len(SUBTASKS)),
-                flag_field("completed", len(SUBTASKS)),
-                flag_field("previous_primitive", len(self.primitive_order)),
-                flag_field("progress", 1),
-            ]
-        )
+        return observation_layout()
 
     def _init_task(self) -> None:
         self.tasks: tuple[str, ...] = self._fixed_tasks or SUBTASKS[: self.n_tasks]

@@ -71,6 +71,9 @@ MUST_PRECEDE: frozenset[tuple[str, str]] = frozenset(
 )
 
 HOME = "home"
+
+#: The env's default truncation: six primitives per asked subtask (five do it).
+PRIMITIVES_PER_SUBTASK_BUDGET = 6
 """The hand's place when it is at its home position (see :class:`KitchenHand`)."""
 
 

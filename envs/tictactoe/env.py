@@ -5,14 +5,12 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from envs.base import ObservationLayout, PrimitiveEnv, flag_field, pose_field, robot_fields
+from envs.base import ObservationLayout, PrimitiveEnv
 from envs.logic import HandState, Outcome, feasible_mask
 from envs.tictactoe.logic import PRIMITIVES, StoneState, tictactoe_outcome
+from envs.tictactoe.observation import CELL_NAMES, STONES, observation_layout
 
-STONES = ("stone_near", "stone_far")
 PICKS = {"stone_near": "pick_near", "stone_far": "pick_far"}
-#: Board cell index -> name; cells are row-major over (board x, board y), 9 cm each.
-CELL_NAMES = tuple({3: "right", 5: "left"}.get(i, f"cell{i}") for i in range(9))
 BOARD_HALF_M = 0.135
 CELL_M = 0.09
 #: A stone lying flat in a cell has its centre half its height above the board top, give or
@@ -110,17 +108,7 @@ class TicTacToeTurnEnv(PrimitiveEnv):
     task_state_attributes = ("_supply_xy", "_free_targets", "_outcome")
 
     def _observation_layout(self) -> ObservationLayout:
-        return ObservationLayout(
-            [
-                *robot_fields(),
-                pose_field("stone_near_pose"),
-                pose_field("stone_far_pose"),
-                flag_field("held", 2),
-                flag_field("occupied_cells", 9),
-                flag_field("previous_primitive", len(self.primitive_order)),
-                flag_field("progress", 1),
-            ]
-        )
+        return observation_layout()
 
     def _init_task(self) -> None:
         model = self.model

@@ -5,14 +5,13 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from envs.base import ObservationLayout, PrimitiveEnv, flag_field, pose_field, robot_fields
+from envs.base import ObservationLayout, PrimitiveEnv
 from envs.logic import HandState, Outcome, feasible_mask
 from envs.toolbox.logic import ITEMS as TOOLBOX_ITEMS
 from envs.toolbox.logic import KINDS as TOOLBOX_KINDS
 from envs.toolbox.logic import PRIMITIVES, toolbox_outcome
+from envs.toolbox.observation import ITEMS, ITEMS_PER_KIND, observation_layout
 
-ITEMS_PER_KIND = TOOLBOX_ITEMS // len(TOOLBOX_KINDS)
-ITEMS = tuple(f"{kind}_{i}" for kind in TOOLBOX_KINDS for i in range(ITEMS_PER_KIND))
 TAKES = {"board": "take_board", "screw": "take_screw"}
 #: Below this height an item has left the table top (z = 0).
 OFF_TABLE_Z_M = -0.05
@@ -121,19 +120,7 @@ class ToolboxAssemblyEnv(PrimitiveEnv):
     )
 
     def _observation_layout(self) -> ObservationLayout:
-        n_kinds = len(TOOLBOX_KINDS)
-        return ObservationLayout(
-            [
-                *robot_fields(),
-                pose_field("item_poses", len(ITEMS)),
-                flag_field("held", n_kinds),
-                flag_field("handed_counts", n_kinds),
-                flag_field("handed_sequence", TOOLBOX_ITEMS * n_kinds),
-                flag_field("supply", n_kinds),
-                flag_field("previous_primitive", len(self.primitive_order)),
-                flag_field("progress", 1),
-            ]
-        )
+        return observation_layout()
 
     def _init_task(self) -> None:
         model = self.model

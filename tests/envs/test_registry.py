@@ -15,10 +15,13 @@ import pytest
 
 import envs  # noqa: F401 - registers the MPGrammar IDs
 from envs.kitchen.logic import KITCHEN_PRIMITIVES
+from envs.registry import SYMBOLIC_SUFFIX, tasks, twin_env_id
 from envs.tictactoe.logic import PRIMITIVES as TICTACTOE_PRIMITIVES
 from envs.toolbox.logic import PRIMITIVES as TOOLBOX_PRIMITIVES
 
 ENV_IDS = sorted(env_id for env_id in gym.registry if env_id.startswith("MPGrammar/"))
+PHYSICS_IDS = [env_id for env_id in ENV_IDS if SYMBOLIC_SUFFIX not in env_id]
+TWIN_IDS = [env_id for env_id in ENV_IDS if SYMBOLIC_SUFFIX in env_id]
 MAX_PRIMITIVES = {
     "MPGrammar/TicTacToeTurn-v0": 10,
     "MPGrammar/ToolboxAssembly-v0": 60,
@@ -40,8 +43,10 @@ SECTIONS = (
 )
 
 
-def test_both_tasks_are_registered() -> None:
-    assert sorted(PRIMITIVES) == ENV_IDS
+def test_every_task_and_its_twin_are_registered() -> None:
+    assert sorted(PRIMITIVES) == PHYSICS_IDS
+    assert sorted(twin_env_id(env_id) for env_id in PHYSICS_IDS) == TWIN_IDS
+    assert sorted(task.twin_env_id for task in tasks().values()) == TWIN_IDS
 
 
 @pytest.mark.parametrize("env_id", ENV_IDS)
@@ -66,7 +71,7 @@ def test_sb3_check_env(env_id: str) -> None:
         env.close()
 
 
-@pytest.mark.parametrize("env_id", ENV_IDS)
+@pytest.mark.parametrize("env_id", PHYSICS_IDS)
 def test_action_order_documentation_and_layout(env_id: str) -> None:
     env = gym.make(env_id)
     base = env.unwrapped
@@ -295,7 +300,7 @@ def test_each_env_states_its_language(env_id: str) -> None:
     language = env.unwrapped.valid_sequences()
     env.close()
     assert language and all(isinstance(s, tuple) and s for s in language)
-    names = set(PRIMITIVES[env_id])
+    names = set(PRIMITIVES[env_id.replace(SYMBOLIC_SUFFIX, "")])
     assert {name for sequence in language for name in sequence} <= names
 
 

@@ -1,0 +1,206 @@
+"""Physics-free twins of the primitive-level tasks: the task's own logic, masks and rewards.
+
+A twin (``MPGrammar/<Task>Symbolic-v0``, registered beside each task that names one in its
+``TaskSpec.twin_entry_point``) steps a symbolic state instead of MuJoCo: each primitive changes
+a few facts (where the arm is, what is held, which cell a stone lies in, which items the person
+has taken), and the task's own functions of ``envs/<task>/logic.py`` turn those facts into the
+feasibility mask and the outcome, exactly as the physics env turns the facts it reads from the
+simulation into them. Its action space is the physics env's and its observation space too: the
+same :class:`envs.layout.ObservationLayout`, with the task's symbolic fields
+(``symbolic_fields``: flags, counts, the previous primitive, progress) filled as the physics env
+fills them and the physical fields (joint angles, object poses) left at 0.
+
+What a twin is for: it bounds an agent's sample cost from below. Every primitive of the twin
+does what its name says, so a policy needs at least as many decisions in physics, where a grasp
+can slip, as in the twin; and a twin step costs microseconds instead of a second of physics, so
+PPO can be run to 10^6 decisions in minutes. A policy trained in the twin is evaluated in
+physics through :class:`SymbolicObservation`, which zeroes the physical fields of the physics
+env's observation so that the policy sees what it saw in training.
+
+Where the twin differs from physics (by design, it models the demonstrated physics only): a
+grasp always holds the object at the slot the arm is at, a released object lands where the arm
+is (in a board cell, back at its supply, in the handover tray, or elsewhere on the table), and
+nothing falls off the table.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any, ClassVar
+
+import gymnasium as gym
+import numpy as np
+from numpy.typing import NDArray
+
+from envs.errors import EnvError
+from envs.layout import ObservationLayout
+from envs.logic import Outcome
+
+
+class SymbolicEnv(gym.Env[NDArray[np.float64], np.int64]):
+    """Base class of the twins: the step/reset machinery of ``envs.base.PrimitiveEnv`` without
+    physics. A task's twin fills in the hooks ``_reset_task``, ``_feasible``, ``_apply`` (the
+    symbolic effect of one feasible primitive), ``_evaluate`` (the task's :class:`Outcome` of
+    the state after a step, as the physics env's ``_reward`` computes it), ``_fill_obs`` (the
+    symbolic fields) and ``_step_info``.
+
+    Step semantics are the physics env's: an infeasible primitive is a counted no-op with reward
+    0 and ``info["feasible"] = False``; the episode is truncated after ``max_primitives``;
+    ``info`` holds ``primitive``, ``feasible``, ``physics_steps`` (always 0), ``reward_terms``,
+    ``is_success``, ``reason`` and ``action_mask``.
+
+    Args:
+        max_primitives: primitives after which the episode is truncated (task default if None).
+    """
+
+    metadata: dict[str, Any] = {"render_modes": []}  # noqa: RUF012
+    action_space: gym.spaces.Discrete
+    observation_space: gym.spaces.Box  # type: ignore[assignment]
+    task: ClassVar[str] = ""
+    primitive_order: ClassVar[tuple[str, ...]] = ()
+    default_max_primitives: ClassVar[int] = 0
+    #: The observation fields the twin fills; the others stay 0 (see the module docstring).
+    symbolic_fields: ClassVar[tuple[str, ...]] = ()
+
+    def __init__(self, max_primitives: int | None = None) -> None:
+        name = type(self).__name__
+        if max_primitives is not None and (
+            not isinstance(max_primitives, int | np.integer) or max_primitives < 1
+        ):
+            raise EnvError(
+                f"{name}: max_primitives must be a positive integer, got {max_primitives!r}"
+            )
+        self.render_mode = None
+        self.max_primitives = int(max_primitives or self.default_max_primitives)
+        self.primitive_names: tuple[str, ...] = self.primitive_order
+        self.layout = self._observation_layout()
+        missing = [f for f in self.symbolic_fields if f not in self.layout.names()]
+        if missing:
+            raise EnvError(f"{name}: symbolic fields {missing} are not in the layout")
+        self.action_space = gym.spaces.Discrete(len(self.primitive_names))
+        self.observation_space = self.layout.space()
+        self._n_primitives = 0
+        self._previous_action = -1
+
+    # --- hooks of a task ---------------------------------------------------------------------
+
+    def _observation_layout(self) -> ObservationLayout:
+        raise NotImplementedError
+
+    def _reset_task(self, options: dict[str, Any] | None) -> None:
+        """Reset the symbolic state (draw from ``self.np_random`` as the physics env does)."""
+        raise NotImplementedError
+
+    def _feasible(self) -> NDArray[np.bool_]:
+        """(n_actions,) feasible primitives in the current symbolic state."""
+        raise NotImplementedError
+
+    def _apply(self, name: str) -> None:
+        """Execute the feasible primitive ``name`` symbolically."""
+        raise NotImplementedError
+
+    def _evaluate(self) -> Outcome:
+        """The task's outcome of the state after a step (an infeasible one too, as in physics,
+        where ``_reward`` runs on the unchanged state)."""
+        raise NotImplementedError
+
+    def _fill_obs(self, obs: NDArray[np.float64]) -> None:
+        """Write the task's symbolic fields (``previous_primitive`` and ``progress`` are done)."""
+        raise NotImplementedError
+
+    def _step_info(self) -> dict[str, Any]:
+        """Task-specific entries of ``step``'s ``info`` (the physics env's)."""
+        return {}
+
+    # --- Gymnasium API -----------------------------------------------------------------------
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[NDArray[np.float64], dict[str, Any]]:
+        super().reset(seed=seed)
+        self._n_primitives = 0
+        self._previous_action = -1
+        self._reset_task(options)
+        return self._observation(), {"is_success": False, "action_mask": self.action_masks()}
+
+    def step(
+        self, action: int | np.integer
+    ) -> tuple[NDArray[np.float64], float, bool, bool, dict[str, Any]]:
+        action = _action_index(action, int(self.action_space.n), type(self).__name__)
+        name = self.primitive_names[action]
+        feasible = bool(self.action_masks()[action])
+        if feasible:
+            self._apply(name)
+        outcome = self._evaluate()
+        self._n_primitives += 1
+        self._previous_action = action
+        truncated = not outcome.terminated and self._n_primitives >= self.max_primitives
+        info: dict[str, Any] = {
+            "primitive": name,
+            "feasible": feasible,
+            "physics_steps": 0,
+            "reward_terms": dict(outcome.reward_terms),
+            "is_success": outcome.success,
+            "reason": outcome.reason,
+            "action_mask": self.action_masks(),
+            **self._step_info(),
+        }
+        return self._observation(), outcome.reward, outcome.terminated, truncated, info
+
+    def action_masks(self) -> NDArray[np.bool_]:
+        """(n_actions,) bool: the primitives that are feasible now (MaskablePPO)."""
+        return self._feasible()
+
+    def valid_sequences(self) -> tuple[tuple[str, ...], ...]:
+        """The task's valid sequences, as the physics env gives them."""
+        from envs.registry import get_task
+
+        return get_task(self.task).language
+
+    def _observation(self) -> NDArray[np.float64]:
+        obs = np.zeros(self.layout.size)
+        if self._previous_action >= 0:
+            obs[self.layout["previous_primitive"].start + self._previous_action] = 1.0
+        obs[self.layout["progress"]] = self._n_primitives / self.max_primitives
+        self._fill_obs(obs)
+        return obs
+
+
+class SymbolicObservation(
+    gym.ObservationWrapper[NDArray[np.float64], np.int64, NDArray[np.float64]]
+):
+    """A physics env's observation as its twin gives it: the fields not in ``fields`` set to 0.
+
+    Put around a physics env to evaluate a policy trained in the twin (the physical fields it
+    never saw vary in physics). ``action_masks`` passes through.
+
+    Args:
+        env: a primitive-level physics env with a ``layout``.
+        fields: the fields to keep (the twin's ``symbolic_fields``).
+    """
+
+    def __init__(self, env: gym.Env, fields: Sequence[str]) -> None:
+        super().__init__(env)
+        layout: ObservationLayout = env.unwrapped.layout  # type: ignore[attr-defined]
+        unknown = [f for f in fields if f not in layout.names()]
+        if unknown:
+            raise EnvError(f"SymbolicObservation: fields {unknown} are not in the layout")
+        self.keep = np.zeros(layout.size, dtype=bool)
+        for name in fields:
+            self.keep[layout[name]] = True
+
+    def observation(self, observation: NDArray[np.float64]) -> NDArray[np.float64]:
+        return np.where(self.keep, observation, 0.0)
+
+    def action_masks(self) -> NDArray[np.bool_]:
+        return self.env.unwrapped.action_masks()  # type: ignore[attr-defined]
+
+
+def _action_index(action: Any, n_actions: int, env_name: str) -> int:
+    """``action`` as an int in 0..n_actions-1 (Python or numpy integer, or a 1-element array)."""
+    value = np.asarray(action)
+    if value.size == 1 and np.issubdtype(value.dtype, np.integer):
+        index = int(value.reshape(()))
+        if 0 <= index < n_actions:
+            return index
+    raise EnvError(f"{env_name}.step: action {action!r} is not in 0..{n_actions - 1}")

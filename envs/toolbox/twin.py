@@ -1,0 +1,135 @@
+"""``MPGrammar/ToolboxAssemblySymbolic-v0``: the toolbox assembly without physics.
+
+The state is what ``envs.toolbox.env`` reads from the simulation: where the arm is, whether the
+gripper is closed, which kind of item it holds (and whether that item still lies at its slot),
+how many items of each kind the dispenser has given out, and the kinds the person has taken.
+Masks come from ``envs.logic.feasible_mask`` and outcomes from
+``envs.toolbox.logic.toolbox_outcome``, the physics env's own functions.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from envs.layout import ObservationLayout
+from envs.logic import HandState, Outcome, feasible_mask
+from envs.symbolic import SymbolicEnv
+from envs.toolbox.logic import ITEMS as TOOLBOX_ITEMS
+from envs.toolbox.logic import KINDS, PRIMITIVES, toolbox_outcome
+from envs.toolbox.observation import ITEMS_PER_KIND, SYMBOLIC_FIELDS, observation_layout
+from primitives.hand import GRIPPER_CLOSED_M, GRIPPER_OPEN_M
+
+HOME, TRAY = "home", "tray"
+
+
+class ToolboxAssemblySymbolicEnv(SymbolicEnv):
+    """The toolbox assembly's twin: the physics env's actions, masks, rewards and observation
+    space, without MuJoCo.
+
+    ## Description
+    ``MPGrammar/ToolboxAssembly-v0`` (``envs.toolbox.env.ToolboxAssemblyEnv``) with each
+    primitive executed symbolically: ``take_K`` puts the arm at kind K's dispenser slot,
+    ``close_*`` grasps the item at the slot the arm is at (either grasp width holds either
+    kind: both close fully), ``give_*`` carries the held item over the handover tray, ``home``
+    goes home carrying it, ``open_*`` releases it where the arm is: over the tray the person
+    takes it, at its slot (the arm never moved) it stays presented, at home it drops on the
+    table out of play. When a held item leaves its slot the dispenser presents the next one of
+    its kind (four of each).
+
+    ## Action Space
+    ``Discrete(9)``, the physics env's primitives in its order (``primitive_names``).
+
+    ## Observation Space
+    The physics env's ``Box((104,), float64)``. Filled: ``gripper_command`` (0.08 m open, 0
+    closed), ``held``, ``handed_counts``, ``handed_sequence``, ``supply``,
+    ``previous_primitive`` and ``progress``; the joint and pose entries are 0.
+
+    ## Rewards
+    The physics env's (``toolbox_outcome``): +1/8 (term ``"handover"``) per item taken while
+    the handed kinds are a prefix of a valid order.
+
+    ## Starting State
+    Arm at home, gripper open, one board and one screw presented, none handed. Nothing random.
+
+    ## Episode End
+    As in physics: terminated with success when all eight are handed in a valid order, with
+    failure when the handed kinds stop being a prefix of one; truncated after
+    ``max_primitives`` (default 60).
+
+    ## Arguments
+    ``gym.make("MPGrammar/ToolboxAssemblySymbolic-v0", max_primitives=60)``. ``info`` of
+    ``step`` also holds ``handed`` (kinds in order), as in physics.
+    """
+
+    task = "toolbox"
+    primitive_order = PRIMITIVES
+    default_max_primitives = 60
+    symbolic_fields = SYMBOLIC_FIELDS
+
+    def _observation_layout(self) -> ObservationLayout:
+        return observation_layout()
+
+    def _reset_task(self, options: dict[str, Any] | None) -> None:
+        self.arm = HOME
+        self.gripper_closed = False
+        self.held: str | None = None
+        self.held_at_slot = False
+        self.dispensed = dict.fromkeys(KINDS, 0)
+        self.handed: list[str] = []
+        self.handed_before: tuple[str, ...] = ()
+
+    def _supply(self) -> dict[str, bool]:
+        """Per kind: an item waits at its slot (the presented one has not left it)."""
+        return {kind: self.dispensed[kind] < ITEMS_PER_KIND for kind in KINDS}
+
+    def _move_arm(self, place: str) -> None:
+        self.arm = place
+        if self.held is not None and self.held_at_slot:  # the item leaves its slot
+            self.held_at_slot = False
+            self.dispensed[self.held] += 1
+
+    def _apply(self, name: str) -> None:
+        if name.startswith("take_"):
+            self._move_arm(name.removeprefix("take_"))
+        elif name.startswith("give_"):
+            self._move_arm(TRAY)
+        elif name == HOME:
+            self._move_arm(HOME)
+        elif name.startswith("close_"):
+            self.gripper_closed = True
+            if self.arm in KINDS and self._supply()[self.arm]:
+                self.held, self.held_at_slot = self.arm, True
+        elif name.startswith("open_"):
+            self.gripper_closed = False
+            if self.held is not None and not self.held_at_slot and self.arm == TRAY:
+                self.handed.append(self.held)
+            self.held, self.held_at_slot = None, False
+
+    def _evaluate(self) -> Outcome:
+        handed = tuple(self.handed)
+        outcome = toolbox_outcome(self.handed_before, handed)
+        self.handed_before = handed
+        return outcome
+
+    def _step_info(self) -> dict[str, Any]:
+        return {"handed": tuple(self.handed)}
+
+    def _feasible(self) -> NDArray[np.bool_]:
+        hand = HandState(self.gripper_closed, self.held is not None)
+        supply = {f"take_{kind}": stocked for kind, stocked in self._supply().items()}
+        return feasible_mask(self.primitive_names, hand, supply)
+
+    def _fill_obs(self, obs: NDArray[np.float64]) -> None:
+        lay = self.layout
+        obs[lay["gripper_command"]] = GRIPPER_CLOSED_M if self.gripper_closed else GRIPPER_OPEN_M
+        supply = self._supply()
+        for k, kind in enumerate(KINDS):
+            obs[lay["held"].start + k] = self.held == kind
+            obs[lay["handed_counts"].start + k] = self.handed.count(kind) / ITEMS_PER_KIND
+            obs[lay["supply"].start + k] = supply[kind]
+        sequence = lay["handed_sequence"].start
+        for i, kind in enumerate(self.handed[:TOOLBOX_ITEMS]):
+            obs[sequence + len(KINDS) * i + KINDS.index(kind)] = 1.0
