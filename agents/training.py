@@ -121,6 +121,9 @@ class _LearningCurve(BaseCallback):
     def _on_step(self) -> bool:
         if self.num_timesteps - self.run.last_eval >= self.run.eval_every:
             self.run.evaluate(self.num_timesteps)
+            assert self.run.last is not None
+            if self.run.stop_on_success and self.run.last.success_rate >= SUCCESS_THRESHOLD:
+                return False  # SB3 stops learning when a callback returns False
         return True
 
 
@@ -135,6 +138,7 @@ class _Run:
     language: Collection[tuple[str, ...]]
     csv_path: Path
     started: float
+    stop_on_success: bool = False
     last_eval: int = -1
     last: EvaluationResult | None = None
 
@@ -233,6 +237,7 @@ def train_gating(
     ppo_kwargs: dict[str, Any] | None = None,
     n_envs: int = 1,
     vec_env: str = "grouped",
+    stop_on_success: bool = False,
 ) -> TrainingResult:
     """Train a gating agent for ``steps`` env steps and save it.
 
@@ -256,6 +261,8 @@ def train_gating(
         ppo_kwargs: overrides of :data:`agents.gating.DEFAULT_PPO_KWARGS` (``n_steps`` per env).
         n_envs: training envs (see the module docstring).
         vec_env: the ``VecEnv`` backend for ``n_envs > 1`` (``grouped``, ``subproc``, ``dummy``).
+        stop_on_success: end training at the first evaluation with success >= 0.9 (the
+            budget is then an upper bound; ``env_steps`` says what was spent).
     """
     configure_torch()
     out = Path(out_dir)
@@ -275,6 +282,7 @@ def train_gating(
         language=language,
         csv_path=out / "learning_curve.csv",
         started=started,
+        stop_on_success=stop_on_success,
     )
     callbacks: list[BaseCallback] = [_LearningCurve(run)]
     if progress_bar:

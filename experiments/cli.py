@@ -36,6 +36,7 @@ COMMAND_MODULES = [
     "experiments.commands.demos_commands",
     "experiments.commands.agent_commands",
     "experiments.commands.bench_commands",
+    "experiments.commands.twin_commands",
 ]
 
 USAGE_ERROR = 2

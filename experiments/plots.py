@@ -155,3 +155,37 @@ def plot_tree(tree: Tree, path: str | Path, title: str = "") -> Path:
     finally:
         plt.close(figure)
     return path
+
+
+def plot_learning_curve(
+    rows: Sequence[Mapping[str, float]], path: str | Path, title: str = "", threshold: float = 0.9
+) -> Path:
+    """Success rate (with its 95% interval) against env steps, a dashed line at ``threshold``.
+
+    Args:
+        rows: learning-curve rows (``agents.training.CURVE_FIELDS``).
+        path: the PNG to write.
+        title: the figure's title.
+        threshold: the success rate marked as the target.
+    """
+    steps = [float(row["env_steps"]) for row in rows]
+    figure, axes = plt.subplots(figsize=(6, 3.5))
+    axes.plot(steps, [float(row["success_rate"]) for row in rows], marker=".", label="success")
+    axes.fill_between(
+        steps,
+        [float(row["success_low"]) for row in rows],
+        [float(row["success_high"]) for row in rows],
+        alpha=0.2,
+        label="95% Wilson interval",
+    )
+    axes.axhline(threshold, linestyle="--", color="grey", linewidth=1)
+    axes.set_xlabel("decisions (env steps)")
+    axes.set_ylabel("success rate")
+    axes.set_ylim(-0.02, 1.02)
+    axes.set_title(title)
+    axes.legend(loc="lower right")
+    figure.tight_layout()
+    with atomic_write(path, GrammarError, "plot", binary=True) as handle:
+        figure.savefig(handle, format="png", dpi=100)
+    plt.close(figure)
+    return Path(path)

@@ -1,0 +1,258 @@
+"""PPO in a task's physics-free twin: decisions to 90% success, and the policy in physics.
+
+The twin (``envs.symbolic``; ``MPGrammar/<Task>Symbolic-v0``) has the task's own masks,
+rewards and observation space, and a primitive costs microseconds there instead of a second of
+physics, so PPO can be given up to 10^6 decisions. Its decisions-to-90% bound PPO's sample
+cost in physics from below: every twin primitive does what its name says, while in physics a
+grasp can slip and the physical observation entries vary, so a policy cannot need fewer
+decisions in physics than in the twin.
+
+:func:`train_in_twin` trains with :func:`agents.training.train_gating` on the twin (stopping at
+the first evaluation with success >= 0.9 unless told not to), writes the learning curve and a
+``summary.json``, and evaluates the trained policy in physics through
+:class:`envs.symbolic.SymbolicObservation` (the physics env's observation with the entries the
+twin leaves at 0 zeroed, so the policy sees what it was trained on).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+from collections.abc import Mapping, Sequence
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+
+from agents.errors import AgentError
+from agents.evaluation import EvaluationResult, evaluate_agent
+from agents.gating import GatingAgent
+from agents.ppo_settings import task_ppo_kwargs
+from agents.training import EVAL_SEED_OFFSET, TrainingResult, train_gating
+from envs.registry import get_task, make_env
+from envs.symbolic import SymbolicObservation
+from mpgrammar.files import atomic_write
+
+TWIN_KINDS = ("ppo", "maskable-ppo")
+"""The PPO kinds trained in the twin (``grammar-ppo`` needs a grammar induced from
+demonstrations; its cost is measured by ``compare``)."""
+SUMMARY_FILE = "summary.json"
+TUNING_FILE = "tuning.csv"
+TWIN_N_ENVS = 8
+"""Twin copies stepped together in one process (SB3's ``DummyVecEnv``): a twin step costs
+microseconds, so batching the policy's forward passes over 8 envs is what speeds a rollout up,
+and worker processes would only add IPC."""
+PHYSICS_SEED_OFFSET = 2_000_000  # physics evaluation seeds differ from the twin's
+
+
+@dataclass(frozen=True, slots=True)
+class TwinRun:
+    """One PPO run in a task's twin, and its policy's evaluation in physics.
+
+    Attributes:
+        task, kind, seed: what was trained.
+        budget: the training budget in decisions (env steps).
+        decisions_to_90: env steps of the first evaluation with success >= 0.9, or None.
+        env_steps: decisions spent in training (less than ``budget`` when it stopped at 90%).
+        wall_clock_s: training seconds, evaluations included.
+        ppo_kwargs: the PPO settings used (the task's defaults with overrides).
+        twin: the last evaluation in the twin.
+        physics: the evaluation in physics, or None when not asked for.
+        training: the training result (agent and curve).
+    """
+
+    task: str
+    kind: str
+    seed: int
+    budget: int
+    decisions_to_90: int | None
+    env_steps: int
+    wall_clock_s: float
+    ppo_kwargs: dict[str, Any]
+    twin: EvaluationResult
+    physics: EvaluationResult | None
+    training: TrainingResult
+
+    def summary(self) -> dict[str, Any]:
+        """The run as plain JSON data (``summary.json``)."""
+        return {
+            "task": self.task,
+            "kind": self.kind,
+            "seed": self.seed,
+            "budget": self.budget,
+            "decisions_to_90": self.decisions_to_90,
+            "env_steps": self.env_steps,
+            "wall_clock_s": round(self.wall_clock_s, 3),
+            "ppo_kwargs": self.ppo_kwargs,
+            "twin": asdict(self.twin),
+            "physics": None if self.physics is None else asdict(self.physics),
+        }
+
+
+def twin_env_id(task: str) -> str:
+    """The Gymnasium ID of ``task``'s twin.
+
+    Raises:
+        EnvError: unknown task.
+        AgentError: the task has no twin.
+    """
+    spec = get_task(task)
+    if not spec.twin_env_id:
+        raise AgentError(f"task {task!r} has no physics-free twin")
+    return spec.twin_env_id
+
+
+def physics_env_for_twin_policy(task: str) -> gym.Env:
+    """The task's physics env as a twin-trained policy sees it (:class:`SymbolicObservation`)."""
+    spec = get_task(task)
+    twin = make_env(twin_env_id(task))
+    fields = twin.unwrapped.symbolic_fields
+    twin.close()
+    return SymbolicObservation(make_env(spec.env_id, **dict(spec.env_kwargs)), fields)
+
+
+def evaluate_in_physics(
+    agent: GatingAgent, task: str, episodes: int, seed: int
+) -> EvaluationResult:
+    """A twin-trained agent's success in physics over ``episodes`` reset seeds from ``seed``."""
+    env = physics_env_for_twin_policy(task)
+    try:
+        return evaluate_agent(agent, env, episodes, seed, language=get_task(task).language)
+    finally:
+        env.close()
+
+
+def train_in_twin(
+    task: str,
+    kind: str,
+    steps: int,
+    seed: int,
+    out_dir: str | Path,
+    eval_every: int = 2048,
+    eval_episodes: int = 50,
+    ppo_kwargs: dict[str, Any] | None = None,
+    physics_episodes: int = 0,
+    stop_on_success: bool = True,
+    progress_bar: bool = False,
+    n_envs: int = TWIN_N_ENVS,
+) -> TwinRun:
+    """Train ``kind`` in ``task``'s twin for up to ``steps`` decisions; evaluate it in physics.
+
+    Writes ``out_dir/learning_curve.csv`` (``agents.training.CURVE_FIELDS``), ``out_dir/agent/``
+    and ``out_dir/summary.json`` (:meth:`TwinRun.summary`).
+
+    Args:
+        task: a registered task with a twin.
+        kind: ``ppo`` or ``maskable-ppo``.
+        steps: the budget in decisions.
+        seed: seeds the model and the training resets.
+        out_dir: where to write.
+        eval_every: decisions between evaluations in the twin (the resolution of
+            ``decisions_to_90``).
+        eval_episodes: episodes per evaluation in the twin.
+        ppo_kwargs: overrides of the task's PPO settings (``agents.ppo_settings``).
+        physics_episodes: episodes of the physics evaluation at the end (0: none).
+        stop_on_success: stop at the first evaluation with success >= 0.9.
+        progress_bar: show a progress bar over decisions.
+        n_envs: twin copies in the training ``DummyVecEnv`` (``n_steps`` is per env).
+
+    Raises:
+        AgentError: a kind other than ``ppo``/``maskable-ppo``, or a task without a twin.
+    """
+    if kind not in TWIN_KINDS:
+        raise AgentError(f"twin training trains {' or '.join(TWIN_KINDS)}, not {kind!r}")
+    env_id = twin_env_id(task)
+    settings = {**task_ppo_kwargs(task, kind), **(ppo_kwargs or {})}
+    out = Path(out_dir)
+    trained = train_gating(
+        kind,
+        env_id,
+        steps,
+        seed,
+        out,
+        eval_every=eval_every,
+        eval_episodes=eval_episodes,
+        progress_bar=progress_bar,
+        tensorboard=False,
+        ppo_kwargs=settings,
+        stop_on_success=stop_on_success,
+        n_envs=n_envs,
+        vec_env="dummy",
+    )
+    physics = None
+    if physics_episodes > 0:
+        physics_seed = PHYSICS_SEED_OFFSET + EVAL_SEED_OFFSET + 1000 * seed
+        physics = evaluate_in_physics(trained.agent, task, physics_episodes, physics_seed)
+    run = TwinRun(
+        task=task,
+        kind=kind,
+        seed=seed,
+        budget=steps,
+        decisions_to_90=trained.steps_to_threshold,
+        env_steps=trained.env_steps,
+        wall_clock_s=trained.wall_clock_s,
+        ppo_kwargs=settings,
+        twin=trained.final,
+        physics=physics,
+        training=trained,
+    )
+    with atomic_write(out / SUMMARY_FILE, AgentError, "twin-training summary") as handle:
+        handle.write(json.dumps(run.summary(), indent=2) + "\n")
+    return run
+
+
+def tune_in_twin(
+    task: str,
+    kind: str,
+    steps: int,
+    seed: int,
+    out_dir: str | Path,
+    grid: Sequence[Mapping[str, Any]],
+    eval_every: int = 2048,
+    eval_episodes: int = 50,
+) -> list[TwinRun]:
+    """One twin run per setting of ``grid`` (overrides of the task's PPO settings), each in
+    ``out_dir/<i>/``; writes ``out_dir/tuning.csv`` (one row per setting, as it goes).
+
+    The best setting is the one with the fewest decisions to 90% (:func:`best_setting`).
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    keys = sorted({key for setting in grid for key in setting})
+    fields = ["setting", *keys, "decisions_to_90", "env_steps", "final_success", "wall_clock_s"]
+    with (out / TUNING_FILE).open("w", newline="", encoding="utf-8") as handle:
+        csv.writer(handle).writerow(fields)
+    runs = []
+    for index, setting in enumerate(grid):
+        run = train_in_twin(
+            task,
+            kind,
+            steps,
+            seed,
+            out / str(index),
+            eval_every=eval_every,
+            eval_episodes=eval_episodes,
+            ppo_kwargs=dict(setting),
+        )
+        runs.append(run)
+        row = [index, *(setting.get(key, "") for key in keys)]
+        row += [run.decisions_to_90 or "", run.env_steps, run.twin.success_rate]
+        row += [round(run.wall_clock_s, 1)]
+        with (out / TUNING_FILE).open("a", newline="", encoding="utf-8") as handle:
+            csv.writer(handle).writerow(row)
+    return runs
+
+
+def best_setting(runs: Sequence[TwinRun]) -> int:
+    """The index of the run with the fewest decisions to 90% (ties and runs that never got
+    there: the higher final success in the twin, then the earlier setting)."""
+    if not runs:
+        raise AgentError("best_setting: no runs")
+
+    def key(index: int) -> tuple[float, float, int]:
+        run = runs[index]
+        reached = run.decisions_to_90 if run.decisions_to_90 is not None else float("inf")
+        return (reached, -run.twin.success_rate, index)
+
+    return min(range(len(runs)), key=key)

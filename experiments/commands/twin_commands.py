@@ -1,0 +1,145 @@
+"""``mpgrammar twin-train | twin-tune``: PPO in a task's physics-free twin (``envs.symbolic``).
+
+``twin-train TASK --agent ppo --steps N --seed S --out DIR`` trains up to N decisions in the
+twin (stopping at 90% success unless ``--no-stop``), writes ``DIR/learning_curve.csv``,
+``DIR/learning_curve.png``, ``DIR/summary.json`` and ``DIR/agent/``, and with
+``--physics-episodes K`` evaluates the policy in physics. ``twin-tune`` runs the documented grid
+(``agents.ppo_settings.TUNING_GRID``) and writes ``DIR/tuning.csv``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+from typing import Any
+
+from experiments.cli_checks import int_at_least, positive_int, seed
+
+TWIN_AGENTS = ("ppo", "maskable-ppo")
+
+
+def _task_names() -> tuple[str, ...]:
+    from envs.registry import tasks
+
+    return tuple(name for name, spec in tasks().items() if spec.twin_entry_point)
+
+
+def _setting(text: str) -> tuple[str, Any]:
+    key, equals, value = text.partition("=")
+    if not equals or not key:
+        raise argparse.ArgumentTypeError(f"{text!r} is not KEY=VALUE")
+    try:
+        return key, json.loads(value)
+    except json.JSONDecodeError:
+        raise argparse.ArgumentTypeError(f"{text!r}: VALUE must be a JSON number") from None
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[type-arg,unused-ignore]
+    train = subparsers.add_parser(
+        "twin-train", help="train PPO in a task's physics-free twin, evaluate it in physics"
+    )
+    train.add_argument("task", choices=_task_names())
+    train.add_argument("--agent", required=True, choices=TWIN_AGENTS)
+    train.add_argument("--steps", type=positive_int, default=1_000_000, help="decision budget")
+    train.add_argument("--seed", type=seed, default=0, help="random seed (default 0)")
+    train.add_argument("--out", required=True, help="output directory")
+    train.add_argument(
+        "--eval-every", type=positive_int, default=4096, help="decisions between evaluations"
+    )
+    train.add_argument(
+        "--eval-episodes", type=positive_int, default=50, help="episodes per evaluation"
+    )
+    train.add_argument(
+        "--physics-episodes",
+        type=int_at_least(0),
+        default=0,
+        help="episodes of the physics evaluation at the end (default 0: none)",
+    )
+    train.add_argument("--no-stop", action="store_true", help="train on after reaching 90%%")
+    train.add_argument(
+        "--set",
+        type=_setting,
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a PPO setting (n_steps is per env), e.g. --set learning_rate=1e-3",
+    )
+    train.add_argument("--no-progress", action="store_true", help="no progress bar")
+    train.set_defaults(handler=twin_train_command)
+
+    tune = subparsers.add_parser("twin-tune", help="PPO's documented grid in a task's twin")
+    tune.add_argument("task", choices=_task_names())
+    tune.add_argument("--agent", required=True, choices=TWIN_AGENTS)
+    tune.add_argument("--steps", type=positive_int, default=200_000, help="budget per setting")
+    tune.add_argument("--seed", type=seed, default=0, help="random seed (default 0)")
+    tune.add_argument("--out", required=True, help="output directory")
+    tune.add_argument("--eval-every", type=positive_int, default=4096)
+    tune.add_argument("--eval-episodes", type=positive_int, default=50)
+    tune.set_defaults(handler=twin_tune_command)
+
+
+def _describe(run: Any) -> str:
+    reached = "not reached" if run.decisions_to_90 is None else f"{run.decisions_to_90}"
+    twin = run.twin
+    line = (
+        f"{run.kind} in the {run.task} twin: {run.env_steps} decisions of {run.budget}, "
+        f"{run.wall_clock_s:.1f} s; decisions to 90%: {reached}; final twin success "
+        f"{twin.success_rate:.2f} [{twin.success_low:.2f}, {twin.success_high:.2f}]"
+    )
+    if run.physics is not None:
+        physics = run.physics
+        line += (
+            f"; in physics {physics.success_rate:.2f} [{physics.success_low:.2f}, "
+            f"{physics.success_high:.2f}] over {physics.episodes} episodes"
+        )
+    return line
+
+
+def twin_train_command(args: argparse.Namespace) -> int:
+    from agents.twin_training import train_in_twin
+    from experiments.plots import plot_learning_curve
+
+    run = train_in_twin(
+        args.task,
+        args.agent,
+        args.steps,
+        args.seed,
+        args.out,
+        eval_every=args.eval_every,
+        eval_episodes=args.eval_episodes,
+        ppo_kwargs=dict(args.set),
+        physics_episodes=args.physics_episodes,
+        stop_on_success=not args.no_stop,
+        progress_bar=not args.no_progress,
+    )
+    out = Path(args.out)
+    plot_learning_curve(
+        run.training.curve, out / "learning_curve.png", f"{args.agent}, {args.task} twin"
+    )
+    print(_describe(run))
+    print(f"learning curve: {out / 'learning_curve.csv'} and {out / 'learning_curve.png'}")
+    print(f"summary: {out / 'summary.json'}")
+    return 0
+
+
+def twin_tune_command(args: argparse.Namespace) -> int:
+    from agents.ppo_settings import TUNING_GRID
+    from agents.twin_training import TUNING_FILE, best_setting, tune_in_twin
+
+    runs = tune_in_twin(
+        args.task,
+        args.agent,
+        args.steps,
+        args.seed,
+        args.out,
+        TUNING_GRID,
+        eval_every=args.eval_every,
+        eval_episodes=args.eval_episodes,
+    )
+    for index, run in enumerate(runs):
+        print(f"setting {index} {dict(TUNING_GRID[index])}: {_describe(run)}")
+    best = best_setting(runs)
+    print(f"best: setting {best} {dict(TUNING_GRID[best])}")
+    print(f"table: {Path(args.out) / TUNING_FILE}")
+    return 0
