@@ -37,9 +37,10 @@ from agents.gating import (
     make_gating_agent,
     wrap_for_kind,
 )
+from agents.ppo_settings import task_ppo_kwargs
 from agents.registry import BuildRequest, BuiltAgent, get_agent_kind
 from agents.vec_env import make_vec_env
-from envs.registry import make_env
+from envs.registry import make_env, task_for_env
 from grammar.model import Grammar
 from grammar.text import parse_grammar
 
@@ -213,11 +214,16 @@ def training_vec_env(
     return VecCostCounter(make_vec_env(env_fn, n_envs, backend, num_workers))
 
 
-def per_env_ppo_kwargs(n_envs: int, ppo_kwargs: dict[str, Any] | None = None) -> dict[str, Any]:
-    """``ppo_kwargs`` with SB3's per-env ``n_steps`` set, unless given, to the default rollout
-    (:data:`agents.gating.DEFAULT_PPO_KWARGS`) shared among ``n_envs`` envs."""
-    settings = dict(ppo_kwargs or {})
-    settings.setdefault("n_steps", max(1, DEFAULT_PPO_KWARGS["n_steps"] // n_envs))
+def per_env_ppo_kwargs(
+    n_envs: int, ppo_kwargs: dict[str, Any] | None = None, defaults: dict[str, Any] | None = None
+) -> dict[str, Any]:
+    """``defaults`` (:data:`agents.gating.DEFAULT_PPO_KWARGS` if None) with ``ppo_kwargs`` over
+    them and SB3's per-env ``n_steps`` set, unless ``ppo_kwargs`` gives it, to the defaults'
+    rollout shared among ``n_envs`` envs."""
+    base = dict(DEFAULT_PPO_KWARGS if defaults is None else defaults)
+    settings = {**base, **(ppo_kwargs or {})}
+    if "n_steps" not in (ppo_kwargs or {}):
+        settings["n_steps"] = max(1, int(base["n_steps"]) // n_envs)
     return settings
 
 
@@ -258,7 +264,9 @@ def train_gating(
         progress_bar: show a tqdm progress bar over env steps.
         tensorboard: write SB3's TensorBoard logs (the tensorboard package is a dependency).
         env_kwargs: passed to ``gym.make``.
-        ppo_kwargs: overrides of :data:`agents.gating.DEFAULT_PPO_KWARGS` (``n_steps`` per env).
+        ppo_kwargs: overrides of the task's PPO settings (``agents.ppo_settings``: the tuned
+            ones of the env's task fitted to ``steps``, else
+            :data:`agents.gating.DEFAULT_PPO_KWARGS`; ``n_steps`` per env).
         n_envs: training envs (see the module docstring).
         vec_env: the ``VecEnv`` backend for ``n_envs > 1`` (``grouped``, ``subproc``, ``dummy``).
         stop_on_success: end training at the first evaluation with success >= 0.9 (the
@@ -268,7 +276,9 @@ def train_gating(
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     counter = training_vec_env(kind, env_id, grammar, n_envs, vec_env, env_kwargs)
-    settings = per_env_ppo_kwargs(n_envs, ppo_kwargs)
+    task = task_for_env(env_id)
+    defaults = task_ppo_kwargs(task.name if task is not None else None, steps)
+    settings = per_env_ppo_kwargs(n_envs, ppo_kwargs, defaults)
     log_dir = str(out / "tensorboard") if tensorboard else None
     agent = make_gating_agent(kind, counter, seed, grammar, log_dir, settings)
     started = time.perf_counter()

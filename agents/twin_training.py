@@ -56,7 +56,8 @@ class TwinRun:
         decisions_to_90: env steps of the first evaluation with success >= 0.9, or None.
         env_steps: decisions spent in training (less than ``budget`` when it stopped at 90%).
         wall_clock_s: training seconds, evaluations included.
-        ppo_kwargs: the PPO settings used (the task's defaults with overrides).
+        ppo_kwargs: the PPO settings used (the task's defaults with overrides; ``n_steps``
+            over all training envs).
         twin: the last evaluation in the twin.
         physics: the evaluation in physics, or None when not asked for.
         training: the training result (agent and curve).
@@ -151,7 +152,8 @@ def train_in_twin(
         eval_every: decisions between evaluations in the twin (the resolution of
             ``decisions_to_90``).
         eval_episodes: episodes per evaluation in the twin.
-        ppo_kwargs: overrides of the task's PPO settings (``agents.ppo_settings``).
+        ppo_kwargs: overrides of the task's PPO settings (``agents.ppo_settings``; ``n_steps``
+            is the rollout of one update over all ``n_envs`` envs).
         physics_episodes: episodes of the physics evaluation at the end (0: none).
         stop_on_success: stop at the first evaluation with success >= 0.9.
         progress_bar: show a progress bar over decisions.
@@ -163,7 +165,8 @@ def train_in_twin(
     if kind not in TWIN_KINDS:
         raise AgentError(f"twin training trains {' or '.join(TWIN_KINDS)}, not {kind!r}")
     env_id = twin_env_id(task)
-    settings = {**task_ppo_kwargs(task, kind), **(ppo_kwargs or {})}
+    settings = {**task_ppo_kwargs(task, steps), **(ppo_kwargs or {})}
+    per_env = {**settings, "n_steps": max(1, int(settings["n_steps"]) // n_envs)}
     out = Path(out_dir)
     trained = train_gating(
         kind,
@@ -175,7 +178,7 @@ def train_in_twin(
         eval_episodes=eval_episodes,
         progress_bar=progress_bar,
         tensorboard=False,
-        ppo_kwargs=settings,
+        ppo_kwargs=per_env,
         stop_on_success=stop_on_success,
         n_envs=n_envs,
         vec_env="dummy",

@@ -24,7 +24,7 @@ from agents.twin_training import (
 from envs.registry import tasks
 from experiments.cli import main
 
-TINY = {"n_steps": 16, "batch_size": 32, "n_epochs": 1}
+TINY = {"n_steps": 32, "batch_size": 32, "n_epochs": 1}
 
 
 def test_run_writes_curve_summary_and_agent_and_evaluates_in_physics(tmp_path) -> None:
@@ -48,7 +48,8 @@ def test_run_writes_curve_summary_and_agent_and_evaluates_in_physics(tmp_path) -
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["task"] == "tictactoe" and summary["budget"] == 256
     assert summary["env_steps"] == run.env_steps == 256
-    assert summary["ppo_kwargs"]["n_steps"] == 16
+    assert summary["ppo_kwargs"]["n_steps"] == 32  # over both envs
+    assert run.training.agent.model.n_steps == 16  # per env
     assert run.physics is not None and run.physics.episodes == 1
     assert run.physics.physics_steps > 0  # the evaluation ran in MuJoCo
     assert summary["physics"]["episodes"] == 1
@@ -100,23 +101,50 @@ def test_best_setting_prefers_fewest_decisions_then_final_success() -> None:
 
 
 def test_tuned_settings_cover_the_tasks_and_override_the_defaults() -> None:
-    for task, kinds in TUNED_PPO_KWARGS.items():
-        assert task in tasks()
-        for kind, tuned in kinds.items():
-            assert set(tuned) <= set(DEFAULT_PPO_KWARGS) and tuned in TUNING_GRID
-            assert task_ppo_kwargs(task, kind) == {**DEFAULT_PPO_KWARGS, **tuned}
-    assert task_ppo_kwargs(None, "ppo") == DEFAULT_PPO_KWARGS
-    assert task_ppo_kwargs("no-such-task", "ppo") == DEFAULT_PPO_KWARGS
+    assert set(TUNED_PPO_KWARGS) == set(tasks())
+    for task, tuned in TUNED_PPO_KWARGS.items():
+        assert set(tuned) <= set(DEFAULT_PPO_KWARGS) and tuned in TUNING_GRID
+        assert task_ppo_kwargs(task) == {**DEFAULT_PPO_KWARGS, **tuned}
+    assert task_ppo_kwargs(None) == DEFAULT_PPO_KWARGS
+    assert task_ppo_kwargs("no-such-task") == DEFAULT_PPO_KWARGS
+
+
+def test_a_short_budget_gets_a_shorter_rollout() -> None:
+    long = task_ppo_kwargs("toolbox", 10**6)
+    assert long["n_steps"] == TUNED_PPO_KWARGS["toolbox"].get("n_steps", long["n_steps"])
+    short = task_ppo_kwargs("toolbox", 3072)  # compare's ci budget: at least 10 updates
+    assert short["n_steps"] == min(long["n_steps"], 256)
+    assert short["batch_size"] <= short["n_steps"]
+    assert task_ppo_kwargs("toolbox", 100)["n_steps"] == min(long["n_steps"], 128)
+
+
+def test_training_on_a_task_uses_its_tuned_settings(tmp_path) -> None:
+    from agents.training import train_gating
+
+    result = train_gating(
+        "ppo",
+        "MPGrammar/TicTacToeTurnSymbolic-v0",
+        8,
+        0,
+        tmp_path,
+        eval_every=8,
+        eval_episodes=1,
+        tensorboard=False,
+        ppo_kwargs={"n_steps": 8, "batch_size": 8, "n_epochs": 1},
+    )
+    tuned = task_ppo_kwargs("tictactoe")
+    assert result.agent.model.learning_rate == tuned["learning_rate"]
+    assert result.agent.model.ent_coef == tuned["ent_coef"]
 
 
 def test_twin_train_command(tmp_path, capsys) -> None:
     out = tmp_path / "run"
     argv = ["twin-train", "tictactoe", "--agent", "ppo", "--steps", "64", "--out", str(out)]
     argv += ["--eval-every", "64", "--eval-episodes", "2", "--no-progress"]
-    argv += ["--set", "n_steps=8", "--set", "batch_size=16", "--set", "n_epochs=1"]
+    argv += ["--set", "n_steps=16", "--set", "batch_size=16", "--set", "n_epochs=1"]
     assert main(argv) == 0
     printed = capsys.readouterr().out
     assert "decisions to 90%" in printed
     assert (out / "learning_curve.png").stat().st_size > 0
-    assert json.loads((out / "summary.json").read_text())["ppo_kwargs"]["n_steps"] == 8
+    assert json.loads((out / "summary.json").read_text())["ppo_kwargs"]["n_steps"] == 16
     assert main([*argv[:-2], "--set", "n_epochs"]) == 2  # not KEY=VALUE: a usage error
