@@ -23,6 +23,9 @@ from envs.toolbox.observation import ITEMS_PER_KIND, SYMBOLIC_FIELDS, observatio
 from primitives.hand import GRIPPER_CLOSED_M, GRIPPER_OPEN_M
 
 HOME, TRAY = "home", "tray"
+#: Where ``take_K`` leaves the arm when it did not start at home: near K's slot but not at
+#: the grasp pose (``OFF_PATH + K``), where a close grasps nothing.
+OFF_PATH = "off_path_"
 
 
 class ToolboxAssemblySymbolicEnv(SymbolicEnv):
@@ -33,11 +36,14 @@ class ToolboxAssemblySymbolicEnv(SymbolicEnv):
     ``MPGrammar/ToolboxAssembly-v0`` (``envs.toolbox.env.ToolboxAssemblyEnv``) with each
     primitive executed symbolically: ``take_K`` puts the arm at kind K's dispenser slot,
     ``close_*`` grasps the item at the slot the arm is at (either grasp width holds either
-    kind: both close fully), ``give_*`` carries the held item over the handover tray, ``home``
-    goes home carrying it, ``open_*`` releases it where the arm is: over the tray the person
-    takes it, at its slot (the arm never moved) it stays presented, at home it drops on the
-    table out of play. When a held item leaves its slot the dispenser presents the next one of
-    its kind (four of each).
+    kind: both close fully), but only when ``take_K`` started at home, as in every
+    demonstration (measured in physics: a screw taken straight from the tray or from its slot
+    again is pushed aside or dropped on the way to the tray; the twin applies this to both
+    kinds, though a board taken from the tray still holds), ``give_*`` carries the held item
+    over the handover tray, ``home`` goes home carrying it, ``open_*`` releases it where the
+    arm is: over the tray the person takes it, at its slot (the arm never moved) it stays
+    presented, at home it drops on the table out of play. When a held item leaves its slot the
+    dispenser presents the next one of its kind (four of each).
 
     ## Action Space
     ``Discrete(9)``, the physics env's primitives in its order (``primitive_names``).
@@ -93,7 +99,8 @@ class ToolboxAssemblySymbolicEnv(SymbolicEnv):
 
     def _apply(self, name: str) -> None:
         if name.startswith("take_"):
-            self._move_arm(name.removeprefix("take_"))
+            kind = name.removeprefix("take_")
+            self._move_arm(kind if self.arm == HOME else OFF_PATH + kind)
         elif name.startswith("give_"):
             self._move_arm(TRAY)
         elif name == HOME:

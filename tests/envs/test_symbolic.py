@@ -207,3 +207,19 @@ def test_symbolic_observation_keeps_only_the_twin_fields() -> None:
     with pytest.raises(EnvError, match="not in the layout"):
         SymbolicObservation(physics, ["no_such_field"])
     physics.close()
+
+
+def test_toolbox_take_grasps_only_when_it_starts_at_home() -> None:
+    """In physics a screw taken straight from the tray (or from its slot again) is pushed
+    aside or dropped; the twin makes any take that does not start at home miss its grasp."""
+    env = gym.make(TWINS["toolbox"])
+    names = env.unwrapped.primitive_names
+    env.reset(seed=0)
+    for name in ("take_screw", "close_screw", "give_screw", "open_screw"):
+        env.step(names.index(name))
+    for name in ("take_screw", "close_screw"):  # from the tray, not from home
+        _, _, _, _, info = env.step(names.index(name))
+    assert not info["action_mask"][names.index("give_screw")]  # nothing held
+    for name in ("open_screw", "home", "take_screw", "close_screw"):
+        _, _, _, _, info = env.step(names.index(name))
+    assert info["action_mask"][names.index("give_screw")]  # from home it holds
