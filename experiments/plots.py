@@ -189,3 +189,28 @@ def plot_learning_curve(
         figure.savefig(handle, format="png", dpi=100)
     plt.close(figure)
     return Path(path)
+
+
+def plot_learning_curves(
+    panels: Mapping[str, Mapping[str, Sequence[Mapping[str, float]]]],
+    path: str | Path,
+    threshold: float = 0.9,
+) -> Path:
+    """One panel per title, one success-rate line per label (learning-curve rows), a dashed
+    line at ``threshold``; the x axes in decisions (env steps)."""
+    figure, axes = plt.subplots(1, len(panels), figsize=(4.5 * len(panels), 3.5), squeeze=False)
+    for panel, (title, series) in zip(axes[0], panels.items(), strict=True):
+        for label, rows in series.items():
+            steps = [float(row["env_steps"]) for row in rows]
+            panel.plot(steps, [float(row["success_rate"]) for row in rows], marker=".", label=label)
+        panel.axhline(threshold, linestyle="--", color="grey", linewidth=1)
+        panel.set_title(title)
+        panel.set_xlabel("decisions (env steps)")
+        panel.set_ylim(-0.02, 1.02)
+        panel.legend(loc="lower right", fontsize="small")
+    axes[0][0].set_ylabel("success rate in the twin")
+    figure.tight_layout()
+    with atomic_write(path, GrammarError, "plot", binary=True) as handle:
+        figure.savefig(handle, format="png", dpi=100)
+    plt.close(figure)
+    return Path(path)

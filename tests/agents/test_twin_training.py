@@ -148,3 +148,16 @@ def test_twin_train_command(tmp_path, capsys) -> None:
     assert (out / "learning_curve.png").stat().st_size > 0
     assert json.loads((out / "summary.json").read_text())["ppo_kwargs"]["n_steps"] == 16
     assert main([*argv[:-2], "--set", "n_epochs"]) == 2  # not KEY=VALUE: a usage error
+
+
+def test_learning_curve_plots(tmp_path) -> None:
+    from experiments.plots import plot_learning_curve, plot_learning_curves
+
+    rows = [
+        dict.fromkeys(CURVE_FIELDS, 0.0),
+        {**dict.fromkeys(CURVE_FIELDS, 0.5), "env_steps": 4096.0},
+    ]
+    single = plot_learning_curve(rows, tmp_path / "one.png", "ppo")
+    panels = {"tic-tac-toe": {"ppo": rows, "maskable-ppo": rows}, "toolbox": {"ppo": rows}}
+    both = plot_learning_curves(panels, tmp_path / "all.png")
+    assert single.read_bytes()[:4] == both.read_bytes()[:4] == b"\x89PNG"
