@@ -40,10 +40,12 @@ class ToolboxAssemblySymbolicEnv(SymbolicEnv):
     demonstration (measured in physics: a screw taken straight from the tray or from its slot
     again is pushed aside or dropped on the way to the tray; the twin applies this to both
     kinds, though a board taken from the tray still holds), ``give_*`` carries the held item
-    over the handover tray, ``home`` goes home carrying it, ``open_*`` releases it where the
-    arm is: over the tray the person takes it, at its slot (the arm never moved) it stays
-    presented, at home it drops on the table out of play. When a held item leaves its slot the
-    dispenser presents the next one of its kind (four of each).
+    over the handover tray (``give_K`` with an item of the other kind loses it: lowered to the
+    other kind's height it slips out), ``home`` goes home carrying it, ``open_*`` releases it
+    where the arm is: over the tray the person takes it, at its slot (the arm never moved) it
+    stays presented, anywhere else it is lost (in physics it drops on the table, where the arm
+    later knocks it off: ``item_off_table``; the twin ends the episode at once). When a held
+    item leaves its slot the dispenser presents the next one of its kind (four of each).
 
     ## Action Space
     ``Discrete(9)``, the physics env's primitives in its order (``primitive_names``).
@@ -62,8 +64,8 @@ class ToolboxAssemblySymbolicEnv(SymbolicEnv):
 
     ## Episode End
     As in physics: terminated with success when all eight are handed in a valid order, with
-    failure when the handed kinds stop being a prefix of one; truncated after
-    ``max_primitives`` (default 60).
+    failure when the handed kinds stop being a prefix of one or an item is lost
+    (``"item_off_table"``); truncated after ``max_primitives`` (default 60).
 
     ## Arguments
     ``gym.make("MPGrammar/ToolboxAssemblySymbolic-v0", max_primitives=60)``. ``info`` of
@@ -86,6 +88,7 @@ class ToolboxAssemblySymbolicEnv(SymbolicEnv):
         self.dispensed = dict.fromkeys(KINDS, 0)
         self.handed: list[str] = []
         self.handed_before: tuple[str, ...] = ()
+        self.item_lost = False
 
     def _supply(self) -> dict[str, bool]:
         """Per kind: an item waits at its slot (the presented one has not left it)."""
@@ -103,6 +106,8 @@ class ToolboxAssemblySymbolicEnv(SymbolicEnv):
             self._move_arm(kind if self.arm == HOME else OFF_PATH + kind)
         elif name.startswith("give_"):
             self._move_arm(TRAY)
+            if self.held is not None and name != f"give_{self.held}":
+                self._lose_held_item()  # lowered at the other kind's height, it slips out
         elif name == HOME:
             self._move_arm(HOME)
         elif name.startswith("close_"):
@@ -111,13 +116,22 @@ class ToolboxAssemblySymbolicEnv(SymbolicEnv):
                 self.held, self.held_at_slot = self.arm, True
         elif name.startswith("open_"):
             self.gripper_closed = False
-            if self.held is not None and not self.held_at_slot and self.arm == TRAY:
-                self.handed.append(self.held)
+            if self.held is not None and not self.held_at_slot:
+                if self.arm == TRAY:
+                    self.handed.append(self.held)
+                else:
+                    self._lose_held_item()
             self.held, self.held_at_slot = None, False
+
+    def _lose_held_item(self) -> None:
+        """The held item drops on the table away from its slot and the tray: the arm knocks it
+        off the table later (measured in physics), so it counts as lost at once."""
+        self.held, self.held_at_slot = None, False
+        self.item_lost = True
 
     def _evaluate(self) -> Outcome:
         handed = tuple(self.handed)
-        outcome = toolbox_outcome(self.handed_before, handed)
+        outcome = toolbox_outcome(self.handed_before, handed, item_lost=self.item_lost)
         self.handed_before = handed
         return outcome
 

@@ -56,6 +56,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
         default=0,
         help="episodes of the physics evaluation at the end (default 0: none)",
     )
+    train.add_argument(
+        "--n-envs", type=positive_int, default=8, help="twin copies per rollout (default 8)"
+    )
     train.add_argument("--no-stop", action="store_true", help="train on after reaching 90%%")
     train.add_argument(
         "--set",
@@ -112,6 +115,7 @@ def twin_train_command(args: argparse.Namespace) -> int:
         physics_episodes=args.physics_episodes,
         stop_on_success=not args.no_stop,
         progress_bar=not args.no_progress,
+        n_envs=args.n_envs,
     )
     out = Path(args.out)
     plot_learning_curve(

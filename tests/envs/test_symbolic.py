@@ -223,3 +223,26 @@ def test_toolbox_take_grasps_only_when_it_starts_at_home() -> None:
     for name in ("open_screw", "home", "take_screw", "close_screw"):
         _, _, _, _, info = env.step(names.index(name))
     assert info["action_mask"][names.index("give_screw")]  # from home it holds
+
+
+@pytest.mark.parametrize(
+    "sequence",
+    [
+        ("take_screw", "close_screw", "home", "open_screw"),  # released at home
+        ("take_screw", "close_board", "give_board"),  # lowered at the board's height
+    ],
+)
+def test_toolbox_item_released_away_from_tray_and_slot_is_lost(sequence) -> None:
+    """In physics such an item ends on the table where the arm knocks it off later
+    (``item_off_table``); the twin ends the episode at once."""
+    env = gym.make(TWINS["toolbox"])
+    names = env.unwrapped.primitive_names
+    env.reset(seed=0)
+    for name in sequence:
+        _, reward, terminated, _, info = env.step(names.index(name))
+    assert terminated and info["reason"] == "item_off_table" and reward == 0.0
+    # Released where it was grasped (the arm never moved), it stays at its slot.
+    env.reset(seed=0)
+    for name in ("take_screw", "close_screw", "open_screw", "home", "take_screw", "close_screw"):
+        _, _, terminated, _, info = env.step(names.index(name))
+    assert not terminated and info["action_mask"][names.index("give_screw")]
