@@ -23,8 +23,9 @@ from envs.toolbox.observation import ITEMS_PER_KIND, SYMBOLIC_FIELDS, observatio
 from primitives.hand import GRIPPER_CLOSED_M, GRIPPER_OPEN_M
 
 HOME, TRAY = "home", "tray"
-#: Where ``take_K`` leaves the arm when it did not start at home: near K's slot but not at
-#: the grasp pose (``OFF_PATH + K``), where a close grasps nothing.
+#: Where ``take_K`` leaves the arm when it did not start at home (nor, for a board, at the
+#: tray): near K's slot but not at the grasp pose (``OFF_PATH + K``), where a close grasps
+#: nothing.
 OFF_PATH = "off_path_"
 
 
@@ -37,9 +38,9 @@ class ToolboxAssemblySymbolicEnv(SymbolicEnv):
     primitive executed symbolically: ``take_K`` puts the arm at kind K's dispenser slot,
     ``close_*`` grasps the item at the slot the arm is at (either grasp width holds either
     kind: both close fully), but only when ``take_K`` started at home, as in every
-    demonstration (measured in physics: a screw taken straight from the tray or from its slot
-    again is pushed aside or dropped on the way to the tray; the twin applies this to both
-    kinds, though a board taken from the tray still holds), ``give_*`` carries the held item
+    demonstration, or, for a board, at the tray (measured in physics: a board taken straight
+    from the tray holds; a screw taken from the tray or from its slot again is pushed aside or
+    dropped on the way to the tray), ``give_*`` carries the held item
     over the handover tray (``give_K`` with an item of the other kind loses it: lowered to the
     other kind's height it slips out), ``home`` goes home carrying it, ``open_*`` releases it
     where the arm is: over the tray the person takes it, at its slot (the arm never moved) it
@@ -103,7 +104,8 @@ class ToolboxAssemblySymbolicEnv(SymbolicEnv):
     def _apply(self, name: str) -> None:
         if name.startswith("take_"):
             kind = name.removeprefix("take_")
-            self._move_arm(kind if self.arm == HOME else OFF_PATH + kind)
+            on_path = self.arm == HOME or (kind == "board" and self.arm == TRAY)
+            self._move_arm(kind if on_path else OFF_PATH + kind)
         elif name.startswith("give_"):
             self._move_arm(TRAY)
             if self.held is not None and name != f"give_{self.held}":

@@ -223,6 +223,9 @@ def test_toolbox_take_grasps_only_when_it_starts_at_home() -> None:
     for name in ("open_screw", "home", "take_screw", "close_screw"):
         _, _, _, _, info = env.step(names.index(name))
     assert info["action_mask"][names.index("give_screw")]  # from home it holds
+    for name in ("give_screw", "open_screw", "take_board", "close_board"):
+        _, _, _, _, info = env.step(names.index(name))
+    assert info["action_mask"][names.index("give_board")]  # a board holds from the tray
 
 
 @pytest.mark.parametrize(
