@@ -20,28 +20,34 @@ TUNING_GRID: tuple[Mapping[str, Any], ...] = (
     {"n_steps": 2048, "batch_size": 256, "learning_rate": 3e-4, "ent_coef": 0.01},
     {"n_steps": 2048, "batch_size": 256, "learning_rate": 1e-3, "ent_coef": 0.01},
     {"n_steps": 2048, "batch_size": 256, "learning_rate": 3e-4, "ent_coef": 0.05},
+    {"n_steps": 128, "batch_size": 64, "learning_rate": 3e-4, "ent_coef": 0.01},
 )
-"""The grid tuned over in each task's twin: 2048 decisions per update (8 twin copies of 256
-steps), minibatches of 256, and the learning rate and the entropy bonus, PPO's most sensitive
-settings on sparse-reward tasks, around SB3's defaults; the other settings (10 epochs,
-gamma 0.99, GAE lambda 0.95) are :data:`agents.gating.DEFAULT_PPO_KWARGS`. (The defaults' own
-rollout of 128 decisions is not in the grid: it makes PPO collapse to a never-succeeding policy
-in the tic-tac-toe twin for some seeds, and costs 16x the updates per decision.)"""
+"""The grid tuned over in each task's twin (8 twin copies per rollout): settings 0-2 take
+2048 decisions per update in minibatches of 256 and vary the learning rate and the entropy
+bonus, PPO's most sensitive settings on sparse rewards, around SB3's defaults; setting 3 is
+:data:`agents.gating.DEFAULT_PPO_KWARGS` itself (128 decisions per update, minibatches of 64).
+The other settings (10 epochs, gamma 0.99, GAE lambda 0.95) are the defaults throughout. The
+small rollout learns in the fewest decisions but can collapse: one 1-env MaskablePPO run in the
+tic-tac-toe twin (seed 0) went from 16% success to 0% within 4,096 decisions and stayed there
+to 50,000, and MaskablePPO with it never succeeded in the final toolbox twin (0.00 at every
+evaluation to 147,456 decisions). Training stops at 90%, so a collapse after it is not seen."""
 
 TUNED_PPO_KWARGS: Mapping[str, Mapping[str, Any]] = MappingProxyType(
     {
-        # Decisions to 90% in the twin per setting of TUNING_GRID (seed 0; plain PPO on
-        # tic-tac-toe, MaskablePPO on the toolbox and the kitchen, where plain PPO did not get
-        # there within the time; runs/twin/tune/<task>-<kind>/tuning.csv, README "PPO in the
-        # physics-free twins"): tic-tac-toe 28,672 / 20,480 / 28,672; toolbox 49,152 /
-        # 28,672 / (see README); kitchen 24,576 / 16,384 / 28,672.
-        "tictactoe": TUNING_GRID[1],
+        # Decisions to 90% in the twin for settings 0 / 1 / 2 / 3 of TUNING_GRID (seed 0,
+        # evaluations every 4,096 decisions of 50 episodes; plain PPO on tic-tac-toe,
+        # MaskablePPO on the kitchen and the toolbox, where plain PPO's runs take 5-50x as
+        # many decisions; runs in docs/twin/, README "PPO in the physics-free twins"):
+        # tic-tac-toe 28,672 / 20,480 / 28,672 / 12,288; kitchen 24,576 / 16,384 / 28,672 /
+        # 8,192; toolbox (its final twin, settings 1 and 3 only) 40,960 / not reached in 147,456
+        # (success 0.00 at every evaluation).
+        "tictactoe": TUNING_GRID[3],
         "toolbox": TUNING_GRID[1],
-        "kitchen": TUNING_GRID[1],
+        "kitchen": TUNING_GRID[3],
     }
 )
 """Task name -> the setting of :data:`TUNING_GRID` that reached 90% success in the task's twin
-in the fewest decisions: on all three tasks the larger learning rate (1e-3)."""
+in the fewest decisions."""
 
 
 MIN_UPDATES = 10
