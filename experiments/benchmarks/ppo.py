@@ -84,13 +84,18 @@ def measure(
     return counter.env_steps, counter.physics_steps, seconds
 
 
-def run(steps: int = 512, rounds: int = 3, tasks: tuple[str, ...] = TASKS) -> list[Measurement]:
+def run(
+    steps: int = 512,
+    rounds: int = 3,
+    tasks: tuple[str, ...] = TASKS,
+    configs: tuple[tuple[str, str, int, int], ...] = CONFIGS,
+) -> list[Measurement]:
     configure_torch()
     rows = []
     for env_id in tasks:
         for index in range(rounds):
-            shift = index % len(CONFIGS)
-            for label, backend, n_envs, workers in CONFIGS[shift:] + CONFIGS[:shift]:
+            shift = index % len(configs)
+            for label, backend, n_envs, workers in configs[shift:] + configs[:shift]:
                 env_steps, physics_steps, seconds = measure(
                     env_id, backend, n_envs, workers, steps, index
                 )
@@ -98,7 +103,9 @@ def run(steps: int = 512, rounds: int = 3, tasks: tuple[str, ...] = TASKS) -> li
     return rows
 
 
-def format_table(rows: list[Measurement]) -> str:
+def format_table(
+    rows: list[Measurement], configs: tuple[tuple[str, str, int, int], ...] = CONFIGS
+) -> str:
     """One line per task and configuration: best rates over the rounds, their ratio to the best
     1-env rates, and every round's env steps per second (in round order)."""
     lines = [
@@ -108,13 +115,13 @@ def format_table(rows: list[Measurement]) -> str:
     ]
     for env_id in dict.fromkeys(r.env_id for r in rows):
         best: dict[str, tuple[float, float]] = {}
-        for label, *_ in CONFIGS:
+        for label, *_ in configs:
             runs = sorted(
                 (r for r in rows if r.env_id == env_id and r.label == label),
                 key=lambda r: r.round,
             )
             best[label] = (max(r.env_rate for r in runs), max(r.physics_rate for r in runs))
-            base_env, base_physics = best[CONFIGS[0][0]]
+            base_env, base_physics = best[configs[0][0]]
             every = " / ".join(f"{r.env_rate:.1f}" for r in runs)
             lines.append(
                 f"| {env_id.split('/')[-1]} | {label} | {best[label][0]:.1f} "
@@ -128,11 +135,19 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=512, help="env steps per training run")
     parser.add_argument("--rounds", type=int, default=3, help="rounds of all configurations")
+    parser.add_argument("--tasks", nargs="+", default=list(TASKS), help="env IDs")
+    parser.add_argument(
+        "--configs",
+        type=lambda text: [int(i) for i in text.split(",")],
+        default=list(range(len(CONFIGS))),
+        help="indices into CONFIGS, comma-separated (the first is the baseline; default all)",
+    )
     args = parser.parse_args(sys.argv[1:] if argv is None else argv)
+    configs = tuple(CONFIGS[i] for i in args.configs)
     before = os.getloadavg()
-    rows = run(args.steps, args.rounds)
+    rows = run(args.steps, args.rounds, tuple(args.tasks), configs)
     after = os.getloadavg()
-    print(format_table(rows))
+    print(format_table(rows, configs))
     print(f"\nload average before: {before[0]:.2f} {before[1]:.2f} {before[2]:.2f}")
     print(f"load average after:  {after[0]:.2f} {after[1]:.2f} {after[2]:.2f}")
     print(
