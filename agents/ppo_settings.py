@@ -40,14 +40,16 @@ TUNED_PPO_KWARGS: Mapping[str, Mapping[str, Any]] = MappingProxyType(
         # many decisions; runs in docs/twin/, README "PPO in the physics-free twins"):
         # tic-tac-toe 28,672 / 20,480 / 28,672 / 12,288; kitchen 24,576 / 16,384 / 28,672 /
         # 8,192; toolbox (its final twin, settings 1 and 3 only) 40,960 / not reached in 147,456
-        # (success 0.00 at every evaluation).
-        "tictactoe": TUNING_GRID[3],
+        # (success 0.00 at every evaluation). Tic-tac-toe takes setting 1, not 3: with seed 1
+        # setting 3 never succeeded (0.00 from 8,192 to 40,960 decisions), setting 1 reached
+        # 90% at 20,480 with both seeds.
+        "tictactoe": TUNING_GRID[1],
         "toolbox": TUNING_GRID[1],
         "kitchen": TUNING_GRID[3],
     }
 )
 """Task name -> the setting of :data:`TUNING_GRID` that reached 90% success in the task's twin
-in the fewest decisions."""
+in the fewest decisions (seed 0), unless a second seed showed it collapsing."""
 
 
 MIN_UPDATES = 10
