@@ -41,7 +41,7 @@ TUNED_PPO_KWARGS: Mapping[str, Mapping[str, Any]] = MappingProxyType(
         # tic-tac-toe 28,672 / 20,480 / 28,672 / 12,288; kitchen 24,576 / 16,384 / 28,672 /
         # 8,192; toolbox (its final twin, settings 1 and 3 only) 40,960 / not reached in 147,456
         # (success 0.00 at every evaluation). Tic-tac-toe and the kitchen take setting 1, not 3:
-        # with seed 1, setting 3 never succeeded on tic-tac-toe (0.00 from 8,192 to 40,960
+        # with seed 1, setting 3 never passed 0.02 on tic-tac-toe (0.00 from 8,192 to 40,960
         # decisions) and on the kitchen peaked at 0.56 (32,768), then did the 4 subtasks without
         # returning home (0.02 at 126,976), while setting 1 reached 90% at 20,480 and 16,384
         # with both seeds.
