@@ -37,6 +37,7 @@ COMMAND_MODULES = [
     "experiments.commands.agent_commands",
     "experiments.commands.generalization_commands",
     "experiments.commands.bench_commands",
+    "experiments.commands.twin_commands",
 ]
 
 USAGE_ERROR = 2

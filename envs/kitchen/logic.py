@@ -71,6 +71,10 @@ MUST_PRECEDE: frozenset[tuple[str, str]] = frozenset(
 )
 
 HOME = "home"
+"""The hand's place when it is at its home position (see :class:`KitchenHand`)."""
+
+#: The env's default truncation: six primitives per asked subtask (five do it).
+PRIMITIVES_PER_SUBTASK_BUDGET = 6
 
 #: Three demonstrated orders that together show every subtask: the demonstrations of the
 #: kitchen's pipeline benchmark and of ``compare`` (cut per subtask, :func:`subtask_blocks`).
@@ -79,7 +83,6 @@ DEMONSTRATED_ORDERS: tuple[tuple[str, ...], ...] = (
     ("top burner", "bottom burner", "hinge cabinet", "microwave"),
     ("slide cabinet", "light switch", "kettle", "bottom burner"),
 )
-"""The hand's place when it is at its home position (see :class:`KitchenHand`)."""
 
 
 def subtask_primitives(subtask: str) -> tuple[str, str, str, str, str]:

@@ -3,11 +3,12 @@
 The folder holds the task whole: ``tictactoe.xml`` (the scene's MJCF, including the shared
 Panda and table of ``envs/assets``), ``scene.py`` (the MuJoCo scene), ``demonstration.py``
 (the scripted demonstration of each primitive), ``logic.py`` (primitives, demonstrated turns,
-outcome), ``env.py`` (``MPGrammar/TicTacToeTurn-v0``), ``tictactoe_v1.xml`` and ``env_v1.py``
-(``MPGrammar/TicTacToeTurn-v1``: the full board, randomised situations, contextual picks) and
-``data/`` (the shipped libraries, and the paper's demonstrations ``tictactoe.demos`` and best
-grammar ``tictactoe_fig4b.pcfg`` that ``PAPER`` names). This module is what the registry
-(``envs.registry``) reads: plain data, no MuJoCo import.
+outcome), ``env.py`` (``MPGrammar/TicTacToeTurn-v0``), ``observation.py`` (the observation layout),
+``twin.py`` (``MPGrammar/TicTacToeTurnSymbolic-v0``, the physics-free twin), ``tictactoe_v1.xml``
+and ``env_v1.py`` (``MPGrammar/TicTacToeTurn-v1``: the full board, randomised situations,
+contextual picks) and ``data/`` (the shipped libraries, and the paper's demonstrations
+``tictactoe.demos`` and best grammar ``tictactoe_fig4b.pcfg`` that ``PAPER`` names). This module
+is what the registry (``envs.registry``) reads: plain data, no MuJoCo import.
 """
 
 from pathlib import Path
@@ -38,6 +39,7 @@ TASKS = (
         demonstrations=DEMONSTRATED_TURNS,
         n_demos=16,
         paper=PAPER,
+        twin_entry_point="envs.tictactoe.twin:TicTacToeTurnSymbolicEnv",
         comparison={
             "ci": ComparisonBudget(ppo_steps=3072, eval_every=512, checked_episodes=200),
             "full": ComparisonBudget(ppo_steps=10_240, eval_every=512),

@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from envs.base import ObservationLayout, PrimitiveEnv, flag_field, pose_field, robot_fields
+from envs.base import PrimitiveEnv
+from envs.layout import ObservationLayout, flag_field, pose_field, robot_fields
 from envs.logic import HandState, feasible_mask
 from envs.tictactoe.logic import CELLS, PRIMITIVES_V1, SOURCES, StoneState, tictactoe_v1_outcome
 from envs.tictactoe.scene import ROBOT_STONES, TicTacToeV1Scene

@@ -3,11 +3,13 @@
 The folder holds the task whole: ``toolbox.xml`` (the scene's MJCF, including the shared Panda
 and table of ``envs/assets``), ``scene.py`` (the MuJoCo scene with its dispenser and person),
 ``demonstration.py`` (the scripted demonstration of each primitive), ``logic.py`` (primitives,
-valid orders, outcome), ``env.py`` (``MPGrammar/ToolboxAssembly-v0``) and ``data/`` (the shipped
-library, and the paper's demonstrations ``toolbox.demos`` and best grammar ``toolbox_fig8.pcfg``
-that ``PAPER`` names). ``MPGrammar/ToolboxAssembly-v1`` (randomised situations, the ballot rule,
-the scene fixes) adds ``toolbox_v1.xml``, ``scene_v1.py``, ``logic_v1.py``, ``env_v1.py``,
-``recording_v1.py`` and ``data/library_v1.npz``. This module is what the registry
+valid orders, outcome), ``env.py`` (``MPGrammar/ToolboxAssembly-v0``), ``observation.py`` (the
+observation layout), ``twin.py`` (``MPGrammar/ToolboxAssemblySymbolic-v0``, the physics-free
+twin) and ``data/`` (the shipped library, and the paper's demonstrations ``toolbox.demos`` and
+best grammar ``toolbox_fig8.pcfg`` that ``PAPER`` names). ``MPGrammar/ToolboxAssembly-v1``
+(randomised situations, the ballot rule, the scene fixes) adds ``toolbox_v1.xml``,
+``scene_v1.py``, ``logic_v1.py``, ``env_v1.py``, ``recording_v1.py`` and
+``data/library_v1.npz``. This module is what the registry
 (``envs.registry``) reads: plain data, no MuJoCo.
 """
 
@@ -38,6 +40,7 @@ TASKS = (
         demonstrations=DEMONSTRATED_ASSEMBLIES,
         n_demos=3,
         paper=PAPER,
+        twin_entry_point="envs.toolbox.twin:ToolboxAssemblySymbolicEnv",
         comparison={
             "ci": ComparisonBudget(ppo_steps=2048, eval_every=1024, checked_episodes=200),
             "full": ComparisonBudget(ppo_steps=20_480, eval_every=2048),
