@@ -20,7 +20,8 @@ from envs.symbolic import SymbolicEnv, SymbolicObservation
 from envs.tictactoe.logic import DEMONSTRATED_TURNS
 from envs.toolbox.logic import DEMONSTRATED_ASSEMBLIES
 
-TWINS = {task.name: task.twin_env_id for task in tasks().values()}
+# Every task with a twin (the v1 tasks have none yet; tests/envs/test_registry.py checks which).
+TWINS = {task.name: task.twin_env_id for task in tasks().values() if task.twin_env_id}
 SECTIONS = ("## Description", "## Action Space", "## Observation Space", "## Rewards")
 
 
