@@ -57,10 +57,18 @@ def test_a_task_without_paper_settings_has_no_paper_experiment(task: str) -> Non
         paper_experiment(task)
 
 
-@pytest.mark.parametrize("task", ["kitchen", "no-such-task", "kitchen-v1"])
+@pytest.mark.parametrize("task", ["no-such-task", "kitchen-v1"])
 def test_paper_settings_refuse_a_task_the_paper_did_not_run(task: str) -> None:
     with pytest.raises(AgentError, match=f"no induction settings for task '{task}'"):
         paper_settings(task, seed=0)
+
+
+def test_a_task_takes_the_paper_settings_its_spec_names() -> None:
+    # The kitchen (no paper settings of its own) names the toolbox's; the v1 tasks their v0's.
+    assert paper_settings("kitchen", seed=3) == paper_settings("toolbox", seed=3)
+    assert paper_settings("toolbox-v1", seed=3) == paper_settings("toolbox", seed=3)
+    with pytest.raises(AgentError, match="no induction settings for task 'kitchen'"):
+        paper_experiment("kitchen")
 
 
 PAPER_TASK_INIT = """

@@ -101,7 +101,9 @@ def test_best_setting_prefers_fewest_decisions_then_final_success() -> None:
 
 
 def test_tuned_settings_cover_the_tasks_and_override_the_defaults() -> None:
-    assert set(TUNED_PPO_KWARGS) == set(tasks())
+    # Tuned once per task in its twin: every task that has one (the v1 tasks have none yet and
+    # train with the defaults).
+    assert set(TUNED_PPO_KWARGS) == {name for name, spec in tasks().items() if spec.twin_env_id}
     for task, tuned in TUNED_PPO_KWARGS.items():
         assert set(tuned) <= set(DEFAULT_PPO_KWARGS) and tuned in TUNING_GRID
         assert task_ppo_kwargs(task) == {**DEFAULT_PPO_KWARGS, **tuned}
