@@ -150,18 +150,25 @@ def compared_tasks() -> tuple[str, ...]:
 
 
 def induce_for_task(
-    task: TaskSpec, demonstrations: Sequence[tuple[str, ...]], seed: int, iterations: int
+    task: TaskSpec,
+    demonstrations: Sequence[tuple[str, ...]],
+    seed: int,
+    iterations: int,
+    prior: str | None = None,
 ) -> tuple[str, float]:
     """The grammar induced from the task's demonstrations (text format) and the seconds taken.
 
-    Merges are restricted by the ``can_follow`` relation of the task's shipped library.
+    Merges are restricted by the ``can_follow`` relation of the task's shipped library;
+    ``prior`` replaces the paper's prior (None: the paper's, ``grammar-poisson``).
     """
     from agents.induction import induce_from_demonstrations, library_follow_relation
     from grammar.text import format_grammar
 
     started = time.perf_counter()
     relation = library_follow_relation(task.library_path)
-    grammar = induce_from_demonstrations(task.name, demonstrations, seed, iterations, relation)
+    grammar = induce_from_demonstrations(
+        task.name, demonstrations, seed, iterations, relation, prior
+    )
     return format_grammar(grammar), time.perf_counter() - started
 
 

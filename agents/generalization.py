@@ -42,6 +42,8 @@ from agents.registry import AGENT_KINDS, BuildRequest, build_agent, check_agent_
 from envs.registry import TaskSpec, get_task, make_env
 
 DEFAULT_COUNTS = (1, 2, 4, 8, 16)
+PAPER_PRIOR = "grammar-poisson"
+"""The prior of the paper's settings (``agents.induction.paper_settings``)."""
 ROLLOUT_AGENTS = frozenset({"bc"})
 """Agents whose language is not a property of a sequence model: sampled from physics rollouts."""
 
@@ -110,6 +112,8 @@ class GeneralizationJob:
     induction_iterations: int
     out_dir: str
     env_kwargs: dict[str, Any] = field(default_factory=dict)
+    prior: str | None = None
+    """The pcfg induction's prior (None: the paper's, ``grammar-poisson``)."""
 
     @property
     def label(self) -> str:
@@ -155,7 +159,7 @@ def _run(job: GeneralizationJob) -> dict[str, Any]:
         grammar_text, induction_s = "", 0.0
         if kind.uses_grammar:
             grammar_text, induction_s = induce_for_task(
-                task, job.demonstrations, job.seed, job.induction_iterations
+                task, job.demonstrations, job.seed, job.induction_iterations, job.prior
             )
         run_dir = Path(job.out_dir) / "runs"
         built = build_agent(
@@ -191,6 +195,7 @@ def _run(job: GeneralizationJob) -> dict[str, Any]:
         "agent": job.agent,
         "demos": job.demos,
         "seed": job.seed,
+        "prior": (job.prior or PAPER_PRIOR) if kind.uses_grammar else "",
         "precision": score.precision,
         "recall": score.recall,
         "success": successes / job.episodes if job.episodes else None,
@@ -234,6 +239,7 @@ def build_generalization_jobs(
     out_dir: Path,
     induction_iterations: int = 400,
     env_kwargs: dict[str, Any] | None = None,
+    prior: str | None = None,
 ) -> list[GeneralizationJob]:
     """Every (agent, count, seed) job; the seed's draws are nested (:func:`draw_demonstrations`)."""
     from agents.training import EVAL_SEED_OFFSET
@@ -256,6 +262,7 @@ def build_generalization_jobs(
                         induction_iterations=induction_iterations,
                         out_dir=str(out_dir),
                         env_kwargs=dict(env_kwargs or {}),
+                        prior=prior,
                     )
                 )
     # physics-heavy jobs (bc collects its pairs in physics; many demos) first
@@ -276,6 +283,7 @@ def generalization(
     progress: Callable[[str], None] = lambda message: None,
     env_kwargs: dict[str, Any] | None = None,
     task_spec: TaskSpec | None = None,
+    prior: str | None = None,
 ) -> GeneralizationResult:
     """Run the generalisation grid of one task and write its table, summary and plot.
 
@@ -299,10 +307,12 @@ def generalization(
         progress: called with one line per finished job.
         env_kwargs: passed to ``gym.make``.
         task_spec: an explicit task instead of ``task`` (tests use symbolic envs).
+        prior: the prior of the pcfg agent's induction (``grammar.priors.PRIORS``; None: the
+            paper's, ``grammar-poisson``); the other agents do not use it.
 
     Raises:
         AgentError: an agent that is unknown or not demonstration-based, bad counts, too few
-            demonstrations, no seeds, or every job failed.
+            demonstrations, no seeds, an unknown prior, or every job failed.
     """
     from agents.compare import run_jobs
     from agents.generalization_report import write_generalization_report
@@ -319,6 +329,11 @@ def generalization(
             )
     if seeds < 1 or not counts or episodes < 0:
         raise AgentError("generalization needs >= 1 seed, >= 1 count and episodes >= 0")
+    if prior is not None:
+        from grammar.priors import PRIORS
+
+        if prior not in PRIORS:
+            raise AgentError(f"unknown prior {prior!r} (choose from {', '.join(PRIORS)})")
     omitted: dict[str, str] = {}
     if episodes == 0:
         for name in sorted(ROLLOUT_AGENTS & set(chosen)):
@@ -340,6 +355,7 @@ def generalization(
         out,
         induction_iterations,
         env_kwargs,
+        prior,
     )
     n_workers = workers if workers is not None else min(len(jobs), os.cpu_count() or 1)
     done = run_jobs(jobs, n_workers, ray_address, progress, runner=run_generalization_job)

@@ -36,6 +36,7 @@ CSV_FIELDS = (
     "distinct_demonstrations",
     "valid_sentences",
     "build_s",
+    "prior",
 )
 
 

@@ -21,7 +21,11 @@ from primitives.library import PrimitiveLibrary
 
 
 def paper_settings(
-    task: str, seed: int, iterations: int = 400, can_follow: CanFollow | None = None
+    task: str,
+    seed: int,
+    iterations: int = 400,
+    can_follow: CanFollow | None = None,
+    prior: str | None = None,
 ) -> InductionSettings:
     """The paper's settings for ``task`` as one chain of ``iterations`` MCMC iterations.
 
@@ -32,15 +36,23 @@ def paper_settings(
         seed: the chain's seed.
         iterations: MCMC iterations.
         can_follow: the merge continuity relation (None: every merge allowed).
+        prior: a prior of ``grammar.priors.PRIORS`` instead of the paper's
+            (``grammar-poisson``); the eta values stay the task's.
 
     Raises:
-        AgentError: no paper settings for ``task``.
+        AgentError: no paper settings for ``task``, or an unknown ``prior``.
     """
+    from grammar.priors import PRIORS
+
+    if prior is not None and prior not in PRIORS:
+        raise AgentError(f"unknown prior {prior!r} (choose from {', '.join(PRIORS)})")
     name = task if task in EXPERIMENTS else task.rsplit("-v", 1)[0]
     if name not in EXPERIMENTS:
         raise AgentError(f"no induction settings for task {task!r}")
+    settings = EXPERIMENTS[name].settings
     return replace(
-        EXPERIMENTS[name].settings,
+        settings,
+        prior=settings.prior if prior is None else prior,
         seed=seed,
         iterations=iterations,
         chains=1,
@@ -54,16 +66,18 @@ def induce_from_demonstrations(
     seed: int,
     iterations: int = 400,
     can_follow: CanFollow | None = None,
+    prior: str | None = None,
 ) -> Grammar:
     """The best grammar of one MCMC chain with the paper's settings for ``task``.
 
     Args:
         can_follow: the merge continuity relation (``library_follow_relation``), or None.
+        prior: the prior (:func:`paper_settings`; None: the paper's).
 
     Raises:
-        AgentError: no paper settings for ``task``.
+        AgentError: no paper settings for ``task``, or an unknown ``prior``.
     """
-    settings = paper_settings(task, seed, iterations, can_follow)
+    settings = paper_settings(task, seed, iterations, can_follow, prior)
     return induce([tuple(d) for d in demos], settings).grammar
 
 

@@ -18,9 +18,10 @@ def _counts(text: str) -> tuple[int, ...]:
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[type-arg,unused-ignore]
-    from agents.generalization import DEFAULT_COUNTS, demonstration_agents
+    from agents.generalization import DEFAULT_COUNTS, PAPER_PRIOR, demonstration_agents
     from envs.registry import task_names
     from experiments.cli_checks import non_negative_int, positive_int
+    from grammar.priors import PRIORS
 
     parser = subparsers.add_parser(
         "generalization",
@@ -66,6 +67,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
     parser.add_argument(
         "--iterations", type=positive_int, default=400, help="pcfg induction MCMC iterations"
     )
+    parser.add_argument(
+        "--prior",
+        choices=list(PRIORS),
+        default=PAPER_PRIOR,
+        help=f"the pcfg induction's prior (default {PAPER_PRIOR}, the paper's)",
+    )
     parser.set_defaults(handler=run)
 
 
@@ -89,6 +96,7 @@ def run(args: argparse.Namespace) -> int:
         ray_address=args.ray,
         induction_iterations=args.iterations,
         progress=progress,
+        prior=args.prior,
     )
     print((result.out_dir / "generalization.md").read_text(), end="")
     print(f"written: {result.out_dir}/generalization.csv, generalization.md, generalization.png")

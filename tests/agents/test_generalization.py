@@ -217,3 +217,44 @@ def test_a_later_version_of_a_task_takes_its_papers_induction_settings():
     assert paper_settings("toolbox-v1", 3) == paper_settings("toolbox", 3)
     with pytest.raises(AgentError, match="no induction settings for task 'kitchen'"):
         paper_settings("kitchen", 0)
+
+
+def test_a_prior_replaces_the_papers_and_an_unknown_one_is_refused():
+    from agents.induction import paper_settings
+
+    assert paper_settings("tictactoe-v1", 3).prior == "grammar-poisson"
+    mdl = paper_settings("tictactoe-v1", 3, prior="mdl")
+    assert mdl.prior == "mdl"
+    assert replace(mdl, prior="grammar-poisson") == paper_settings("tictactoe-v1", 3)
+    with pytest.raises(AgentError, match="unknown prior 'nope'"):
+        paper_settings("tictactoe", 0, prior="nope")
+    with pytest.raises(AgentError, match="unknown prior 'nope'"):
+        generalization("tictactoe", prior="nope", out_dir="unused", task_spec=SYMBOLIC_TICTACTOE)
+
+
+def test_the_prior_reaches_the_pcfg_induction_and_its_row(tmp_path, monkeypatch):
+    import agents.induction
+
+    priors = []
+    induce = agents.induction.induce
+
+    def recording_induce(demos, settings, **kwargs):
+        priors.append(settings.prior)
+        return induce(demos, settings, **kwargs)
+
+    monkeypatch.setattr(agents.induction, "induce", recording_induce)
+    result = generalization(
+        "tictactoe",
+        counts=(2,),
+        seeds=1,
+        out_dir=tmp_path,
+        agents=("pcfg", "replay"),
+        episodes=0,
+        workers=1,
+        task_spec=SYMBOLIC_TICTACTOE,
+        prior="mdl",
+        induction_iterations=20,
+    )
+    assert priors == ["mdl"]  # one induction, the pcfg's
+    assert {r["agent"]: r["prior"] for r in result.rows} == {"pcfg": "mdl", "replay": ""}
+    assert {r["agent"]: r["prior"] for r in _rows(tmp_path)} == {"pcfg": "mdl", "replay": ""}
