@@ -208,6 +208,10 @@ def _run(job: GeneralizationJob) -> dict[str, Any]:
         "language_method": score.method,
         "valid_sentences": len(valid),
         "distinct_demonstrations": len(set(job.demonstrations)),
+        # one character per episode, reset seed eval_seed + i: "1" success, "0" failure (the
+        # agents of one seed meet the same situations, so their outcomes pair)
+        "episode_successes": "".join("1" if r.success else "0" for r in runs),
+        "eval_seed": job.eval_seed,
         "build_s": round(build_s, 2),
         "wall_clock_s": round(time.perf_counter() - started, 2),
     }

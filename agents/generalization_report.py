@@ -37,6 +37,8 @@ CSV_FIELDS = (
     "valid_sentences",
     "build_s",
     "prior",
+    "eval_seed",
+    "episode_successes",
 )
 
 

@@ -133,6 +133,8 @@ def test_grid_on_the_symbolic_tictactoe(tmp_path):
     for row in result.rows:
         assert 0.0 <= row["precision"] <= 1.0 + 1e-9 and 0.0 <= row["recall"] <= 1.0
         assert row["success_low"] <= row["success"] <= row["success_high"]
+        outcomes = row["episode_successes"]  # per reset seed, for paired differences
+        assert len(outcomes) == 6 and outcomes.count("1") == row["successes"]
         if row["agent"] == "replay":  # its language is the distinct demonstrations, all valid
             assert row["precision"] == pytest.approx(1.0)
             assert row["recall"] == row["distinct_demonstrations"] / len(language)
