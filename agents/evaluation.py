@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Collection
+from collections.abc import Collection, Sequence
 from dataclasses import asdict, dataclass
 from typing import Any, Protocol
 
@@ -52,6 +52,51 @@ def wilson_interval(successes: int, trials: int, z: float = Z_95) -> tuple[float
     centre = (p + z * z / (2 * trials)) / denominator
     half = z * math.sqrt(p * (1 - p) / trials + z * z / (4 * trials * trials)) / denominator
     return max(0.0, centre - half), min(1.0, centre + half)
+
+
+def paired_difference_interval(
+    first: Sequence[bool], second: Sequence[bool], z: float = Z_95
+) -> tuple[float, float, float]:
+    """The difference of two success rates measured on the same episodes (reset seeds), with
+    Newcombe's interval for paired proportions (1998, *Statistics in Medicine* 17:2635, method
+    10: the two rates' Wilson intervals combined with the pairs' phi correlation, its
+    numerator ad - bc reduced by n/2 when positive as he does; phi = 0 when a margin is empty).
+
+    Args:
+        first, second: each episode's success for the two agents, in the same order.
+
+    Returns:
+        ``(difference, low, high)``: first's rate minus second's, and its 95% interval.
+
+    Raises:
+        ValueError: the sequences differ in length or are empty.
+    """
+    if len(first) != len(second) or not first:
+        raise ValueError(
+            f"paired outcomes of equal, positive length needed: {len(first)}, {len(second)}"
+        )
+    n = len(first)
+    both = sum(1 for x, y in zip(first, second, strict=True) if x and y)
+    only_first = sum(1 for x, y in zip(first, second, strict=True) if x and not y)
+    only_second = sum(1 for x, y in zip(first, second, strict=True) if y and not x)
+    neither = n - both - only_first - only_second
+    p1, p2 = (both + only_first) / n, (both + only_second) / n
+    l1, u1 = wilson_interval(both + only_first, n, z)
+    l2, u2 = wilson_interval(both + only_second, n, z)
+    margins = (
+        (both + only_first)
+        * (only_second + neither)
+        * (both + only_second)
+        * (only_first + neither)
+    )
+    # Newcombe's phi: ad - bc, reduced by n/2 when positive (0 if it is below n/2)
+    cross = both * neither - only_first * only_second
+    corrected = cross - n / 2 if cross > n / 2 else min(cross, 0)
+    phi = corrected / math.sqrt(margins) if margins else 0.0
+    delta = math.sqrt(max(0.0, (p1 - l1) ** 2 - 2 * phi * (p1 - l1) * (u2 - p2) + (u2 - p2) ** 2))
+    epsilon = math.sqrt(max(0.0, (u1 - p1) ** 2 - 2 * phi * (u1 - p1) * (p2 - l2) + (p2 - l2) ** 2))
+    difference = p1 - p2
+    return difference, max(-1.0, difference - delta), min(1.0, difference + epsilon)
 
 
 @dataclass(frozen=True, slots=True)

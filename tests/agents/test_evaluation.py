@@ -6,7 +6,12 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from agents.evaluation import covered_sentences, evaluate_agent, wilson_interval
+from agents.evaluation import (
+    covered_sentences,
+    evaluate_agent,
+    paired_difference_interval,
+    wilson_interval,
+)
 from agents.pcfg_policy import PCFGPolicy
 
 TTT = "MPGrammarTest/SymbolicTicTacToe-v0"
@@ -64,3 +69,22 @@ def test_covered_sentences_accepts_prefixes():
     language = {("a", "b", "c"), ("a", "c", "c")}
     assert covered_sentences({("a", "b")}, language) == {("a", "b", "c")}
     assert covered_sentences({("b",)}, language) == set()
+
+
+def test_paired_difference_interval_is_newcombes_method_10():
+    # Newcombe (1998) Table II, example (a): 36 pairs both succeed, 12 only the first, 2 only
+    # the second; method 10 gives 0.2000 with 0.0569 to 0.3404
+    first = [True] * 48 + [False] * 2
+    second = [True] * 36 + [False] * 12 + [True] * 2
+    difference, low, high = paired_difference_interval(first, second)
+    assert (round(difference, 4), round(low, 4), round(high, 4)) == (0.2, 0.0569, 0.3404)
+    # reversed, the interval mirrors
+    assert paired_difference_interval(second, first) == pytest.approx(
+        (-0.2, -0.3404, -0.0569), abs=1e-4
+    )
+    # equal outcomes: 0, inside an interval as wide as the Wilson intervals allow
+    same = [True] * 30
+    difference, low, high = paired_difference_interval(same, same)
+    assert difference == 0.0 and low < 0.0 < high and high == pytest.approx(-low)
+    with pytest.raises(ValueError, match="equal, positive length"):
+        paired_difference_interval([True], [True, False])
