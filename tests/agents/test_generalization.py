@@ -260,3 +260,41 @@ def test_the_prior_reaches_the_pcfg_induction_and_its_row(tmp_path, monkeypatch)
     assert priors == ["mdl"]  # one induction, the pcfg's
     assert {r["agent"]: r["prior"] for r in result.rows} == {"pcfg": "mdl", "replay": ""}
     assert {r["agent"]: r["prior"] for r in _rows(tmp_path)} == {"pcfg": "mdl", "replay": ""}
+
+
+def _row(agent, demos, seed, recall, outcomes="", eval_seed=0, precision=1.0):
+    return {
+        "agent": agent,
+        "demos": demos,
+        "seed": seed,
+        "recall": recall,
+        "precision": precision,
+        "episodes": len(outcomes),
+        "episode_successes": outcomes,
+        "eval_seed": eval_seed,
+    }
+
+
+def test_paired_comparison_pairs_the_episodes_of_each_seed():
+    from agents.evaluation import paired_difference_interval
+    from agents.generalization_report import markdown_comparison, paired_comparison
+
+    first = [_row("pcfg", 4, 0, 0.4, "1101", 7), _row("pcfg", 4, 1, 0.3, "11", 9, 0.9)]
+    second = [_row("replay", 4, 0, 0.2, "1001", 7), _row("replay", 4, 1, 0.2, "10", 9)]
+    (row,) = paired_comparison(first, second)
+    assert row["recall_ratio"] == pytest.approx(0.35 / 0.2)
+    assert (row["recall_ratio_min"], row["recall_ratio_max"]) == pytest.approx((1.5, 2.0))
+    assert row["precision_first_min"] == 0.9 and row["episodes"] == 6
+    expected = paired_difference_interval(
+        [c == "1" for c in "110111"], [c == "1" for c in "100110"]
+    )
+    assert (row["success_difference"], row["difference_low"], row["difference_high"]) == expected
+    assert "| 4 | 0.350 | 0.200 | 1.75 [1.50, 2.00] (yes) | 0.950 (0.900) | 5/6 | 3/6 |" in (
+        markdown_comparison([row], "pcfg", "replay")
+    )
+    # languages from one run, physics from another with fewer seeds
+    (row,) = paired_comparison(first, second, first[:1], second[:1])
+    assert row["seeds"] == 2 and row["physics_seeds"] == 1 and row["episodes"] == 4
+    # different situations do not pair
+    with pytest.raises(AgentError, match="same situations"):
+        paired_comparison(first, [second[0], _row("replay", 4, 1, 0.2, "10", 8)])
