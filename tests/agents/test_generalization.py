@@ -298,3 +298,34 @@ def test_paired_comparison_pairs_the_episodes_of_each_seed():
     # different situations do not pair
     with pytest.raises(AgentError, match="same situations"):
         paired_comparison(first, [second[0], _row("replay", 4, 1, 0.2, "10", 8)])
+
+
+@pytest.mark.slow
+def test_v1_grid_in_physics_pairs_the_agents_over_the_same_situations(tmp_path):
+    from agents.generalization_report import paired_comparison
+    from envs.tictactoe.logic import turn
+
+    pool = [
+        turn("far", "cell4"),
+        turn("near", "cell6"),
+        turn("far", "cell6"),
+        turn("near", "cell5"),
+    ]
+    result = generalization(
+        "tictactoe-v1",
+        counts=(4,),
+        seeds=1,
+        out_dir=tmp_path,
+        agents=("pcfg", "replay"),
+        episodes=3,
+        demonstrations=pool,
+        workers=1,
+        prior="mdl",
+    )
+    assert not result.failures
+    rows = {r["agent"]: r for r in result.rows}
+    assert rows["pcfg"]["valid_sentences"] == 18 and rows["pcfg"]["prior"] == "mdl"
+    assert rows["replay"]["recall"] == pytest.approx(4 / 18)
+    assert rows["pcfg"]["precision"] == pytest.approx(1.0)
+    (row,) = paired_comparison([rows["pcfg"]], [rows["replay"]])
+    assert row["episodes"] == 3 and row["difference_low"] <= row["success_difference"]
