@@ -1,5 +1,5 @@
-"""``python -m experiments.generalization_pair`` (here for the symbolic test envs of this folder):
-plot, a bad DIR:AGENT in one line with status 2."""
+"""``python -m experiments.generalization_pair``: two agents of a run side by side, runs in one
+plot, a bad DIR:AGENT in one line with status 2 (here, beside the symbolic test envs)."""
 
 from dataclasses import replace
 
