@@ -133,6 +133,8 @@ def test_grid_on_the_symbolic_tictactoe(tmp_path):
     for row in result.rows:
         assert 0.0 <= row["precision"] <= 1.0 + 1e-9 and 0.0 <= row["recall"] <= 1.0
         assert row["success_low"] <= row["success"] <= row["success_high"]
+        outcomes = row["episode_successes"]  # per reset seed, for paired differences
+        assert len(outcomes) == 6 and outcomes.count("1") == row["successes"]
         if row["agent"] == "replay":  # its language is the distinct demonstrations, all valid
             assert row["precision"] == pytest.approx(1.0)
             assert row["recall"] == row["distinct_demonstrations"] / len(language)
@@ -218,3 +220,113 @@ def test_a_later_version_of_a_task_takes_its_papers_induction_settings():
     assert paper_settings("kitchen", 3) == paper_settings("toolbox", 3)
     with pytest.raises(AgentError, match="no induction settings for task 'nothing-v1'"):
         paper_settings("nothing-v1", 0)
+
+
+def test_a_prior_replaces_the_papers_and_an_unknown_one_is_refused():
+    from agents.induction import paper_settings
+
+    assert paper_settings("tictactoe-v1", 3).prior == "grammar-poisson"
+    mdl = paper_settings("tictactoe-v1", 3, prior="mdl")
+    assert mdl.prior == "mdl"
+    assert replace(mdl, prior="grammar-poisson") == paper_settings("tictactoe-v1", 3)
+    with pytest.raises(AgentError, match="unknown prior 'nope'"):
+        paper_settings("tictactoe", 0, prior="nope")
+    with pytest.raises(AgentError, match="unknown prior 'nope'"):
+        generalization("tictactoe", prior="nope", out_dir="unused", task_spec=SYMBOLIC_TICTACTOE)
+
+
+def test_the_prior_reaches_the_pcfg_induction_and_its_row(tmp_path, monkeypatch):
+    import agents.induction
+
+    priors = []
+    induce = agents.induction.induce
+
+    def recording_induce(demos, settings, **kwargs):
+        priors.append(settings.prior)
+        return induce(demos, settings, **kwargs)
+
+    monkeypatch.setattr(agents.induction, "induce", recording_induce)
+    result = generalization(
+        "tictactoe",
+        counts=(2,),
+        seeds=1,
+        out_dir=tmp_path,
+        agents=("pcfg", "replay"),
+        episodes=0,
+        workers=1,
+        task_spec=SYMBOLIC_TICTACTOE,
+        prior="mdl",
+        induction_iterations=20,
+    )
+    assert priors == ["mdl"]  # one induction, the pcfg's
+    assert {r["agent"]: r["prior"] for r in result.rows} == {"pcfg": "mdl", "replay": ""}
+    assert {r["agent"]: r["prior"] for r in _rows(tmp_path)} == {"pcfg": "mdl", "replay": ""}
+
+
+def _row(agent, demos, seed, recall, outcomes="", eval_seed=0, precision=1.0):
+    return {
+        "agent": agent,
+        "demos": demos,
+        "seed": seed,
+        "recall": recall,
+        "precision": precision,
+        "episodes": len(outcomes),
+        "episode_successes": outcomes,
+        "eval_seed": eval_seed,
+    }
+
+
+def test_paired_comparison_pairs_the_episodes_of_each_seed():
+    from agents.evaluation import paired_difference_interval
+    from agents.generalization_report import markdown_comparison, paired_comparison
+
+    first = [_row("pcfg", 4, 0, 0.4, "1101", 7), _row("pcfg", 4, 1, 0.3, "11", 9, 0.9)]
+    second = [_row("replay", 4, 0, 0.2, "1001", 7), _row("replay", 4, 1, 0.2, "10", 9)]
+    (row,) = paired_comparison(first, second)
+    assert row["recall_ratio"] == pytest.approx(0.35 / 0.2)
+    assert (row["recall_ratio_min"], row["recall_ratio_max"]) == pytest.approx((1.5, 2.0))
+    assert row["precision_first_min"] == 0.9 and row["episodes"] == 6
+    expected = paired_difference_interval(
+        [c == "1" for c in "110111"], [c == "1" for c in "100110"]
+    )
+    assert (row["success_difference"], row["difference_low"], row["difference_high"]) == expected
+    assert "| 4 | 0.350 | 0.200 | 1.75 [1.50, 2.00] (yes) | 0.950 (0.900) | 5/6 | 3/6 |" in (
+        markdown_comparison([row], "pcfg", "replay")
+    )
+    # languages from one run, physics from another with fewer seeds
+    (row,) = paired_comparison(first, second, first[:1], second[:1])
+    assert row["seeds"] == 2 and row["physics_seeds"] == 1 and row["episodes"] == 4
+    # different situations do not pair
+    with pytest.raises(AgentError, match="same situations"):
+        paired_comparison(first, [second[0], _row("replay", 4, 1, 0.2, "10", 8)])
+
+
+@pytest.mark.slow
+def test_v1_grid_in_physics_pairs_the_agents_over_the_same_situations(tmp_path):
+    from agents.generalization_report import paired_comparison
+    from envs.tictactoe.logic import turn
+
+    pool = [
+        turn("far", "cell4"),
+        turn("near", "cell6"),
+        turn("far", "cell6"),
+        turn("near", "cell5"),
+    ]
+    result = generalization(
+        "tictactoe-v1",
+        counts=(4,),
+        seeds=1,
+        out_dir=tmp_path,
+        agents=("pcfg", "replay"),
+        episodes=3,
+        demonstrations=pool,
+        workers=1,
+        prior="mdl",
+    )
+    assert not result.failures
+    rows = {r["agent"]: r for r in result.rows}
+    assert rows["pcfg"]["valid_sentences"] == 18 and rows["pcfg"]["prior"] == "mdl"
+    assert rows["replay"]["recall"] == pytest.approx(4 / 18)
+    assert rows["pcfg"]["precision"] == pytest.approx(1.0)
+    (row,) = paired_comparison([rows["pcfg"]], [rows["replay"]])
+    assert row["episodes"] == 3 and row["difference_low"] <= row["success_difference"]
