@@ -6,7 +6,7 @@ the kinds of the items the person has taken and asks :func:`toolbox_outcome` wha
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 from envs.logic import Outcome
 
@@ -78,11 +78,26 @@ def toolbox_outcome(
     Raises:
         ValueError: ``handed_after`` does not extend ``handed_before``.
     """
+    return assembly_outcome(handed_before, handed_after, item_lost, is_valid_prefix)
+
+
+def assembly_outcome(
+    handed_before: Sequence[str],
+    handed_after: Sequence[str],
+    item_lost: bool,
+    valid_prefix: Callable[[Sequence[str]], bool],
+) -> Outcome:
+    """The outcome of :func:`toolbox_outcome` under an assembly rule ``valid_prefix`` (v0's
+    three orders, or v1's ballot rule).
+
+    Raises:
+        ValueError: ``handed_after`` does not extend ``handed_before``.
+    """
     if tuple(handed_after[: len(handed_before)]) != tuple(handed_before):
         raise ValueError("toolbox_outcome: handed items cannot be taken back")
     handover = 0.0
     for n in range(len(handed_before) + 1, len(handed_after) + 1):
-        if not is_valid_prefix(handed_after[:n]):
+        if not valid_prefix(handed_after[:n]):
             return Outcome({"handover": handover}, terminated=True, reason="wrong_order")
         handover += 1.0 / ITEMS
     if len(handed_after) == ITEMS:

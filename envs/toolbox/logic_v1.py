@@ -17,7 +17,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from envs.logic import Outcome
-from envs.toolbox.logic import HANDOVER, ITEMS, KINDS
+from envs.toolbox.logic import HANDOVER, ITEMS, KINDS, assembly_outcome
 
 ITEMS_PER_KIND = ITEMS // len(KINDS)
 
@@ -83,15 +83,4 @@ def toolbox_v1_outcome(
     Raises:
         ValueError: ``handed_after`` does not extend ``handed_before``.
     """
-    if tuple(handed_after[: len(handed_before)]) != tuple(handed_before):
-        raise ValueError("toolbox_v1_outcome: handed items cannot be taken back")
-    handover = 0.0
-    for n in range(len(handed_before) + 1, len(handed_after) + 1):
-        if not is_valid_prefix(handed_after[:n]):
-            return Outcome({"handover": handover}, terminated=True, reason="wrong_order")
-        handover += 1.0 / ITEMS
-    if len(handed_after) == ITEMS:
-        return Outcome({"handover": handover}, terminated=True, success=True, reason="assembled")
-    if item_lost:
-        return Outcome({"handover": handover}, terminated=True, reason="item_off_table")
-    return Outcome({"handover": handover})
+    return assembly_outcome(handed_before, handed_after, item_lost, is_valid_prefix)
