@@ -15,6 +15,7 @@ A package outside this repository can be added at run time with :func:`register_
 from __future__ import annotations
 
 import importlib
+import re
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -88,6 +89,49 @@ class ComparisonDemonstrations:
     episodes: int
     physics_steps: int | None
     from_library: bool = False
+
+
+PHYSICS_STEPS_COMMENT = re.compile(r"#\s*physics_steps\s+(\d+)\s*$")
+"""A DEMOS line's trailing comment giving the ``mj_step`` calls its recording spent."""
+
+
+def format_recorded_demos(
+    sequences: Sequence[Sequence[str]], physics_steps: Sequence[int], comment: str
+) -> str:
+    """A DEMOS text (``grammar.demos``) of recorded demonstrations, each line ending in
+    ``# physics_steps N`` (what recording it cost), after a ``# comment`` line."""
+    if len(sequences) != len(physics_steps):
+        raise EnvError(f"{len(sequences)} sequences but {len(physics_steps)} physics-step counts")
+    lines = [f"# {comment}"] + [
+        f"{' '.join(seq)}  # physics_steps {int(steps)}"
+        for seq, steps in zip(sequences, physics_steps, strict=True)
+    ]
+    return "\n".join(lines) + "\n"
+
+
+def read_recorded_demos(path: str | Path) -> ComparisonDemonstrations:
+    """A shipped pool of recorded demonstrations (:func:`format_recorded_demos`) as
+    ``compare``'s demonstrations: one episode per line, the physics steps the sum of the lines'
+    ``# physics_steps N`` comments (None if a line has none); not from the library.
+
+    Raises:
+        EnvError: the file is missing, unreadable or holds no demonstration.
+    """
+    from grammar.demos import parse_numbered_demos
+    from grammar.errors import GrammarError
+    from grammar.files import read_text_file
+
+    try:
+        text = read_text_file(path, "demonstrations")
+        numbered = parse_numbered_demos(text, str(path))
+    except GrammarError as error:
+        raise EnvError(str(error)) from None
+    lines = text.splitlines()
+    steps = [PHYSICS_STEPS_COMMENT.search(lines[number - 1]) for number, _ in numbered]
+    known = all(match is not None for match in steps)
+    physics_steps = sum(int(m.group(1)) for m in steps if m is not None) if known else None
+    sequences = tuple(demo for _, demo in numbered)
+    return ComparisonDemonstrations(sequences, len(sequences), physics_steps, False)
 
 
 @dataclass(frozen=True, slots=True)

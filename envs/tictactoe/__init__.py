@@ -13,7 +13,13 @@ is what the registry (``envs.registry``) reads: plain data, no MuJoCo import.
 
 from pathlib import Path
 
-from envs.registry import ComparisonBudget, PaperSettings, TaskSpec
+from envs.registry import (
+    ComparisonBudget,
+    ComparisonDemonstrations,
+    PaperSettings,
+    TaskSpec,
+    read_recorded_demos,
+)
 from envs.tictactoe.logic import DEMONSTRATED_TURNS
 
 FOLDER = Path(__file__).parent
@@ -28,6 +34,17 @@ PAPER = PaperSettings(
     paper_accepted=324,
 )
 """Section V-A's settings: every eta_op 1; the paper's chain accepted 324 of 400."""
+
+#: The agents compared on tic-tac-toe v1 at the ci budget: the PCFG agent, the memorising
+#: baselines and MaskablePPO (a few training steps only: the v1 env runs ~7-15 steps/s per core).
+CI_AGENTS_V1 = ("pcfg", "replay", "ngram", "maskable-ppo")
+
+
+def comparison_demonstrations_v1() -> ComparisonDemonstrations:
+    """``compare``'s tic-tac-toe v1 demonstrations: the shipped pool ``data/compare_v1.demos``
+    (16 turns recorded in random v1 situations, with their physics steps; see its README)."""
+    return read_recorded_demos(FOLDER / "data" / "compare_v1.demos")
+
 
 TASKS = (
     TaskSpec(
@@ -56,7 +73,19 @@ TASKS = (
         recorder="envs.contexts:record_and_learn_contextual",
         induction_settings="tictactoe",
         n_demos=16,
-        # No comparison budgets yet: ``compare`` cycles fixed demonstrations (v0's way).
         library_file="library_v1.npz",
+        comparison_demonstrations="envs.tictactoe:comparison_demonstrations_v1",
+        comparison={
+            "ci": ComparisonBudget(
+                ppo_steps=256,
+                eval_every=128,
+                agents=CI_AGENTS_V1,
+                final_episodes=40,
+                checked_episodes=100,
+                curve_episodes=3,
+                pcfg_bar=0.85,
+            ),
+            "full": ComparisonBudget(ppo_steps=10_240, eval_every=1024, checked_episodes=100),
+        },
     ),
 )

@@ -15,7 +15,13 @@ best grammar ``toolbox_fig8.pcfg`` that ``PAPER`` names). ``MPGrammar/ToolboxAss
 
 from pathlib import Path
 
-from envs.registry import ComparisonBudget, PaperSettings, TaskSpec
+from envs.registry import (
+    ComparisonBudget,
+    ComparisonDemonstrations,
+    PaperSettings,
+    TaskSpec,
+    read_recorded_demos,
+)
 from envs.toolbox.logic import DEMONSTRATED_ASSEMBLIES
 from envs.toolbox.logic_v1 import ASSEMBLIES
 
@@ -29,6 +35,20 @@ PAPER = PaperSettings(
     paper_accepted=303,
 )
 """Section V-B's settings: chunk and insert proposed twice as often; 303 of 400 accepted."""
+
+FOLDER = Path(__file__).parent
+
+#: The agents compared on the toolbox v1 at the ci budget: the PCFG agent and the memorising
+#: baselines only (an episode is 40 primitives, ~3-6 s per core; no PPO training fits in CI).
+CI_AGENTS_V1 = ("pcfg", "replay", "ngram")
+
+
+def comparison_demonstrations_v1() -> ComparisonDemonstrations:
+    """``compare``'s toolbox v1 demonstrations: the shipped pool ``data/compare_v1.demos``
+    (16 assemblies recorded in random v1 situations, with their physics steps; see its
+    README)."""
+    return read_recorded_demos(FOLDER / "data" / "compare_v1.demos")
+
 
 TASKS = (
     TaskSpec(
@@ -59,5 +79,18 @@ TASKS = (
         induction_settings="toolbox",
         n_demos=16,
         library_file="library_v1.npz",
+        comparison_demonstrations="envs.toolbox:comparison_demonstrations_v1",
+        comparison={
+            "ci": ComparisonBudget(
+                ppo_steps=400,
+                eval_every=200,
+                agents=CI_AGENTS_V1,
+                final_episodes=20,
+                checked_episodes=40,
+                curve_episodes=2,
+                pcfg_bar=0.75,
+            ),
+            "full": ComparisonBudget(ppo_steps=20_480, eval_every=2048, checked_episodes=100),
+        },
     ),
 )

@@ -18,9 +18,15 @@ from agents.compare import (
 from agents.evaluation import wilson_interval
 from agents.registry import agent_names
 from agents.report import aggregate, markdown_table
+from envs.errors import EnvError
 from envs.kitchen import CI_AGENTS
 from envs.recording import Demonstration, physics_steps_since_reset, recording_summary
-from envs.registry import ComparisonBudget, get_task
+from envs.registry import (
+    ComparisonBudget,
+    format_recorded_demos,
+    get_task,
+    read_recorded_demos,
+)
 from primitives.library import PrimitiveLibrary
 
 # --- the library's recording ----------------------------------------------------------------
@@ -93,6 +99,32 @@ def test_demonstrations_not_in_the_recording_have_an_unknown_cost(tmp_path):
     assert compared.physics_steps is None
 
 
+V1_TASKS = ("tictactoe-v1", "toolbox-v1")
+
+
+@pytest.mark.parametrize("task", V1_TASKS)
+def test_the_v1_tasks_compare_on_their_shipped_pool(task):
+    # Recorded in random situations (``data/compare_v1.demos``), not the library's recording.
+    spec = get_task(task)
+    compared = spec.compared_demonstrations()
+    assert compared.episodes == len(compared.sequences) == 16 and not compared.from_library
+    assert compared.physics_steps is not None and compared.physics_steps > 16 * 1000
+    language = set(spec.language)
+    assert all(sequence in language for sequence in compared.sequences)
+    assert len(set(compared.sequences)) > 1  # random situations: not one sequence repeated
+
+
+def test_recorded_demos_read_back_with_their_physics(tmp_path):
+    path = tmp_path / "pool.demos"
+    path.write_text(format_recorded_demos([("a", "b"), ("c",)], [30, 12], "two demos"))
+    pool = read_recorded_demos(path)
+    assert (pool.sequences, pool.episodes, pool.physics_steps) == ((("a", "b"), ("c",)), 2, 42)
+    path.write_text("# no costs\na b  # physics_steps 30\nc\n")
+    assert read_recorded_demos(path).physics_steps is None  # one line's cost unknown
+    with pytest.raises(EnvError, match="2 sequences but 1"):
+        format_recorded_demos([("a",), ("b",)], [1], "")
+
+
 # --- the budgets and CI's check ------------------------------------------------------------
 
 
@@ -101,7 +133,27 @@ def test_the_kitchen_is_compared_with_its_ci_agents():
     cells = expected_cells("ci")
     assert {a for a, t in cells if t == "kitchen"} == set(CI_AGENTS)
     assert {a for a, t in cells if t == "toolbox"} == set(agent_names())
+    assert set(V1_TASKS) <= set(compared_tasks())
+    assert {a for a, t in cells if t == "tictactoe-v1"} == {
+        "pcfg",
+        "replay",
+        "ngram",
+        "maskable-ppo",
+    }
+    assert {a for a, t in cells if t == "toolbox-v1"} == {"pcfg", "replay", "ngram"}
+    assert {a for a, t in expected_cells("full") if t in V1_TASKS} == set(agent_names())
     assert set(CI_AGENTS) <= set(agent_names()) and CHECKED_AGENT in CI_AGENTS
+
+
+@pytest.mark.parametrize("task", compared_tasks())
+def test_a_few_pcfg_failures_do_not_fail_the_ci_check(task):
+    # The checked episodes leave room below the bar: 5% of them may fail (the PCFG measures
+    # 97-100% on the v0 and v1 tasks at the ci budget; see the README's compare section).
+    budget = BUDGETS["ci"].for_task(get_task(task))
+    n = int(budget.checked_episodes or 0)
+    assert n >= 40
+    if task != "kitchen":  # the kitchen's bar is lower (its PCFG measures ~80%)
+        assert wilson_interval(n - n // 20, n)[0] >= budget.pcfg_bar
 
 
 def test_budget_for_task_fills_every_field():
