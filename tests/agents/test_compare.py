@@ -92,6 +92,31 @@ def test_compare_ci_on_the_kitchen(tmp_path):
 
 
 @pytest.mark.slow
+def test_compare_ci_on_the_v1_tasks(tmp_path):
+    # The v1 tasks' ci agents on their shipped pools of demonstrations recorded in random
+    # situations; training and episodes cut (the full ci budget runs in CI).
+    from agents.compare import check_comparison, expected_cells
+
+    v1 = ("tictactoe-v1", "toolbox-v1")
+    budget = replace(TINY, ppo_steps=32, eval_every=32, checked_episodes=4)
+    result = compare(budget, seeds=1, out_dir=tmp_path, workers=2, tasks=v1)
+    assert {(r["agent"], r["task"]) for r in result.rows} == expected_cells("ci", v1)
+    assert not [p for p in check_comparison(result.rows, "ci", v1) if "missing" in p]
+    for row in result.rows:
+        compared = get_task(row["task"]).compared_demonstrations()
+        if AGENT_KINDS[row["agent"]].uses_demonstrations:
+            assert row["demonstrations"] == 16
+            assert row["demonstration_physics_steps"] == compared.physics_steps > 0
+        else:
+            assert row["demonstrations"] == 0 and row["env_steps"] >= 32
+        library = get_task(row["task"]).library_recording()
+        assert (row["library_demonstrations"], row["library_physics_steps"]) == library
+        if library[1] is not None:  # the pools are not the library's: the total adds them
+            own = row["demonstration_physics_steps"]
+            assert row["total_physics_steps"] == library[1] + own + row["physics_steps"]
+
+
+@pytest.mark.slow
 @pytest.mark.skipif(importlib.util.find_spec("ray") is None, reason="ray is not installed")
 def test_compare_on_a_local_ray(tmp_path):
     import ray

@@ -68,7 +68,7 @@ def test_a_recorded_demonstration_counts_its_physics():
     assert demo.physics_steps >= (len(demo.states) - 1) * CONTROL_STEPS > 0
 
 
-@pytest.mark.parametrize("task", ["tictactoe", "toolbox", "kitchen"])
+@pytest.mark.parametrize("task", ["tictactoe", "toolbox", "kitchen", "tictactoe-v1", "toolbox-v1"])
 def test_the_shipped_libraries_record_their_recording(task):
     spec = get_task(task)
     recording = PrimitiveLibrary.load(spec.library_path).recording
