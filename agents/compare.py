@@ -101,7 +101,8 @@ class Budget:
 CHECKED_AGENT = "pcfg"
 
 # ci: its jobs took 680 CPU seconds on 2026-12-19 (3 tasks, 20 rows; about 6 minutes on two idle
-# cores); the tasks set their own agents and episode counts (``TaskSpec.comparison``).
+# cores), and the v1 tasks' 113 more (2 tasks, 7 rows; 118 s wall-clock on two cores); the tasks
+# set their own agents and episode counts (``TaskSpec.comparison``).
 BUDGETS = {
     "ci": Budget("ci", curve_episodes=10, final_episodes=20, seeds=1),
     "full": Budget("full", curve_episodes=20, final_episodes=100, seeds=3),

@@ -98,12 +98,18 @@ def test_compare_ci_on_the_v1_tasks(tmp_path):
     from agents.compare import check_comparison, expected_cells
 
     v1 = ("tictactoe-v1", "toolbox-v1")
+    specs = [get_task(name) for name in v1]
+    specs = [
+        replace(spec, comparison={"ci": replace(spec.budget("ci"), final_episodes=3)})
+        for spec in specs
+    ]
     budget = replace(TINY, ppo_steps=32, eval_every=32, checked_episodes=4)
-    result = compare(budget, seeds=1, out_dir=tmp_path, workers=2, tasks=v1)
+    result = compare(budget, seeds=1, out_dir=tmp_path, workers=2, task_specs=specs)
     assert {(r["agent"], r["task"]) for r in result.rows} == expected_cells("ci", v1)
     assert not [p for p in check_comparison(result.rows, "ci", v1) if "missing" in p]
     for row in result.rows:
         compared = get_task(row["task"]).compared_demonstrations()
+        assert row["episodes"] == (4 if row["agent"] == "pcfg" else 3)
         if AGENT_KINDS[row["agent"]].uses_demonstrations:
             assert row["demonstrations"] == 16
             assert row["demonstration_physics_steps"] == compared.physics_steps > 0
@@ -111,9 +117,9 @@ def test_compare_ci_on_the_v1_tasks(tmp_path):
             assert row["demonstrations"] == 0 and row["env_steps"] >= 32
         library = get_task(row["task"]).library_recording()
         assert (row["library_demonstrations"], row["library_physics_steps"]) == library
-        if library[1] is not None:  # the pools are not the library's: the total adds them
-            own = row["demonstration_physics_steps"]
-            assert row["total_physics_steps"] == library[1] + own + row["physics_steps"]
+        assert library[0] in (200, 24) and library[1] > 0
+        own = row["demonstration_physics_steps"]  # not the library's: the total adds them
+        assert row["total_physics_steps"] == library[1] + own + row["physics_steps"]
 
 
 @pytest.mark.slow
