@@ -21,6 +21,7 @@ from envs.kitchen.logic import (
     feasible_mask,
     kitchen_outcome,
     random_order,
+    task_arguments,
     valid_sequences,
 )
 from envs.kitchen.observation import N_OBJECT_QPOS, observation_layout
@@ -163,14 +164,7 @@ class KitchenPrimitivesEnv(PrimitiveEnv):
         height: int = 240,
         camera: str = "closeup",
     ) -> None:
-        try:
-            fixed = check_tasks(tasks) if tasks is not None else None
-        except ValueError as error:
-            raise EnvError(f"KitchenPrimitivesEnv: {error}") from None
-        if fixed is None and not 1 <= n_tasks <= len(SUBTASKS):
-            raise EnvError(f"KitchenPrimitivesEnv: n_tasks must be in 1..{len(SUBTASKS)}")
-        self._fixed_tasks = fixed
-        self.n_tasks = len(fixed) if fixed is not None else n_tasks
+        self._fixed_tasks, self.n_tasks = task_arguments(tasks, n_tasks, "KitchenPrimitivesEnv")
         super().__init__(
             render_mode,
             max_primitives or PRIMITIVES_PER_SUBTASK_BUDGET * self.n_tasks,
@@ -180,7 +174,9 @@ class KitchenPrimitivesEnv(PrimitiveEnv):
             camera,
         )
         init_kwargs: dict[str, Any] = self._init_kwargs
-        init_kwargs.update(tasks=list(fixed) if fixed else None, n_tasks=n_tasks)
+        init_kwargs.update(
+            tasks=list(self._fixed_tasks) if self._fixed_tasks else None, n_tasks=n_tasks
+        )
         init_kwargs.update(max_primitives=max_primitives, library_path=library_path)
 
     # --- the language --------------------------------------------------------------------------

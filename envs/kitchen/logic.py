@@ -137,6 +137,27 @@ def check_tasks(tasks: Iterable[str]) -> tuple[str, ...]:
     return tuple(t for t in SUBTASKS if t in tasks)
 
 
+def task_arguments(
+    tasks: Iterable[str] | None, n_tasks: int, owner: str
+) -> tuple[tuple[str, ...] | None, int]:
+    """The ``tasks`` / ``n_tasks`` arguments of a kitchen env (physics or twin), checked: the
+    fixed subtasks (None: drawn at reset) and how many subtasks an episode asks for.
+
+    Raises:
+        EnvError: bad subtasks, or ``n_tasks`` outside 1..7 without fixed subtasks; the message
+            starts with ``owner`` (the env's class name).
+    """
+    from envs.errors import EnvError
+
+    try:
+        fixed = check_tasks(tasks) if tasks is not None else None
+    except ValueError as error:
+        raise EnvError(f"{owner}: {error}") from None
+    if fixed is None and not 1 <= n_tasks <= len(SUBTASKS):
+        raise EnvError(f"{owner}: n_tasks must be in 1..{len(SUBTASKS)}")
+    return fixed, len(fixed) if fixed is not None else n_tasks
+
+
 def task_sequence(order: Sequence[str]) -> tuple[str, ...]:
     """The primitive sequence that does the subtasks of ``order`` one after the other."""
     return tuple(name for subtask in order for name in subtask_primitives(subtask))

@@ -27,6 +27,7 @@ from envs.kitchen.logic import (
     feasible_mask,
     kitchen_outcome,
     random_order,
+    task_arguments,
     valid_sequences,
 )
 from envs.kitchen.observation import SYMBOLIC_FIELDS, observation_layout
@@ -82,16 +83,11 @@ class KitchenPrimitivesSymbolicEnv(SymbolicEnv):
         n_tasks: int = 4,
         max_primitives: int | None = None,
     ) -> None:
-        try:
-            fixed = check_tasks(tasks) if tasks is not None else None
-        except ValueError as error:
-            raise EnvError(f"KitchenPrimitivesSymbolicEnv: {error}") from None
-        if fixed is None and not 1 <= n_tasks <= len(SUBTASKS):
-            raise EnvError(f"KitchenPrimitivesSymbolicEnv: n_tasks must be in 1..{len(SUBTASKS)}")
-        self._fixed_tasks = fixed
-        self.n_tasks = len(fixed) if fixed is not None else n_tasks
+        self._fixed_tasks, self.n_tasks = task_arguments(
+            tasks, n_tasks, "KitchenPrimitivesSymbolicEnv"
+        )
         super().__init__(max_primitives or PRIMITIVES_PER_SUBTASK_BUDGET * self.n_tasks)
-        self.tasks: tuple[str, ...] = fixed or SUBTASKS[: self.n_tasks]
+        self.tasks: tuple[str, ...] = self._fixed_tasks or SUBTASKS[: self.n_tasks]
         self.place = HOME
         self.gripper_closed = False
         self.completed: list[str] = []
