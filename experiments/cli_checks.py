@@ -10,8 +10,10 @@ be an integer from 0 to 4294967295, got -1``). Seeds are limited to what every c
 from __future__ import annotations
 
 import argparse
+import json
 import math
 from collections.abc import Callable
+from typing import Any
 
 MAX_SEED = 2**32 - 1
 
@@ -59,3 +61,14 @@ def non_negative_float(text: str) -> float:
     if not math.isfinite(value) or value < 0:
         raise argparse.ArgumentTypeError(f"must be a finite number >= 0, got {text}")
     return value
+
+
+def ppo_setting(text: str) -> tuple[str, Any]:
+    """An argparse type: ``KEY=VALUE`` with a JSON value (``learning_rate=1e-3``), a PPO setting."""
+    key, equals, value = text.partition("=")
+    if not equals or not key:
+        raise argparse.ArgumentTypeError(f"{text!r} is not KEY=VALUE")
+    try:
+        return key, json.loads(value)
+    except json.JSONDecodeError:
+        raise argparse.ArgumentTypeError(f"{text!r}: VALUE must be a JSON number") from None

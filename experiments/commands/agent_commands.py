@@ -9,7 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from agents.registry import AGENT_KINDS, agent_names
-from experiments.cli_checks import positive_int, seed
+from experiments.cli_checks import positive_int, ppo_setting, seed
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[type-arg,unused-ignore]
@@ -27,6 +27,29 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
     )
     train.add_argument(
         "--eval-episodes", type=positive_int, default=20, help="episodes per evaluation"
+    )
+    train.add_argument(
+        "--n-envs",
+        type=positive_int,
+        default=1,
+        help="training envs (default 1; more collect each rollout on both cores)",
+    )
+    train.add_argument(
+        "--vec-env",
+        choices=("grouped", "subproc", "dummy"),
+        default="grouped",
+        help="SB3 VecEnv for --n-envs > 1 (default grouped: 2 worker processes)",
+    )
+    train.add_argument(
+        "--stop", action="store_true", help="stop at the first evaluation with success >= 0.9"
+    )
+    train.add_argument(
+        "--set",
+        type=ppo_setting,
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a PPO setting (n_steps is per env), e.g. --set learning_rate=1e-3",
     )
     train.add_argument("--no-progress", action="store_true", help="no progress bar")
     train.set_defaults(handler=train_command)
@@ -107,6 +130,10 @@ def train_command(args: argparse.Namespace) -> int:
         eval_episodes=args.eval_episodes,
         language=_language(args.env),
         progress_bar=not args.no_progress,
+        ppo_kwargs=dict(args.set) or None,
+        n_envs=args.n_envs,
+        vec_env=args.vec_env,
+        stop_on_success=args.stop,
     )
     final = result.final
     reached = "not reached" if result.steps_to_threshold is None else result.steps_to_threshold

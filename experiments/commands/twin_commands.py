@@ -10,11 +10,10 @@ twin (stopping at 90% success unless ``--no-stop``), writes ``DIR/learning_curve
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 from typing import Any
 
-from experiments.cli_checks import int_at_least, positive_int, seed
+from experiments.cli_checks import int_at_least, positive_int, ppo_setting, seed
 
 TWIN_AGENTS = ("ppo", "maskable-ppo")
 
@@ -23,16 +22,6 @@ def _task_names() -> tuple[str, ...]:
     from envs.registry import tasks
 
     return tuple(name for name, spec in tasks().items() if spec.twin_entry_point)
-
-
-def _setting(text: str) -> tuple[str, Any]:
-    key, equals, value = text.partition("=")
-    if not equals or not key:
-        raise argparse.ArgumentTypeError(f"{text!r} is not KEY=VALUE")
-    try:
-        return key, json.loads(value)
-    except json.JSONDecodeError:
-        raise argparse.ArgumentTypeError(f"{text!r}: VALUE must be a JSON number") from None
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[type-arg,unused-ignore]
@@ -62,7 +51,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
     train.add_argument("--no-stop", action="store_true", help="train on after reaching 90%%")
     train.add_argument(
         "--set",
-        type=_setting,
+        type=ppo_setting,
         action="append",
         default=[],
         metavar="KEY=VALUE",
