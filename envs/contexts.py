@@ -150,12 +150,19 @@ def record_and_learn_contextual(
     seed: int,
     out_dir: str | Path,
     progress: Callable[[int, int, tuple[str, ...]], None] | None = None,
+    object_jitter_m: float | None = None,
+    situations: str = "",
 ) -> DemosOutput:
     """``envs.recording.record_and_learn`` for a task whose own reset randomises the objects
     (a ``-v1`` task, ``TaskSpec.recorder``): the demonstrations are recorded in the scene's own
     randomisation with each primitive's context, and the library is contextual.
 
     Writes the files of ``record_and_learn``; the trajectories file holds the contexts.
+
+    Args:
+        object_jitter_m: the scene reset's ``object_jitter_m`` (None: the scene's default).
+        situations: how the situations were drawn, for the DEMOS file's comment (empty: "with
+            contexts").
 
     Raises:
         EnvError: bad task or count, or a demonstration keeps failing in physics.
@@ -164,9 +171,10 @@ def record_and_learn_contextual(
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     demos = record_demonstrations(
-        task, n_demos, seed, progress, object_jitter_m=None, context=scene_context
+        task, n_demos, seed, progress, object_jitter_m=object_jitter_m, context=scene_context
     )
-    comment = f"{n_demos} scripted {task} demonstrations in MuJoCo, with contexts (seed {seed})"
+    comment = f"{n_demos} scripted {task} demonstrations in MuJoCo, {situations or 'with contexts'}"
+    comment += f" (seed {seed})"
     return save_and_learn(task, demos, comment, out, context_names=context_names(task), seed=seed)
 
 

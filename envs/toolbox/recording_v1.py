@@ -12,8 +12,8 @@ from __future__ import annotations
 from collections.abc import Callable
 from pathlib import Path
 
-from envs.contexts import context_names, scene_context
-from envs.recording import DemosOutput, record_demonstrations, save_and_learn
+from envs.contexts import record_and_learn_contextual
+from envs.recording import DemosOutput
 from envs.toolbox.scene_v1 import V1_OBJECT_JITTER_M
 
 
@@ -26,19 +26,19 @@ def record_and_learn(
 ) -> DemosOutput:
     """Record ``n_demos`` v1 demonstrations (situations and assemblies drawn from ``seed``),
     write the DEMOS file, the trajectories with their contexts, the contextual library and its
-    follow relation into ``out_dir``.
+    follow relation into ``out_dir`` (``envs.contexts.record_and_learn_contextual`` with the
+    v1 items' jitter, :data:`envs.toolbox.scene_v1.V1_OBJECT_JITTER_M`).
 
     Raises:
         EnvError: bad count or seed, or a demonstration keeps failing in physics.
         OSError: ``out_dir`` cannot be written.
     """
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    demos = record_demonstrations(
-        task, n_demos, seed, progress, object_jitter_m=V1_OBJECT_JITTER_M, context=scene_context
+    return record_and_learn_contextual(
+        task,
+        n_demos,
+        seed,
+        out_dir,
+        progress,
+        object_jitter_m=V1_OBJECT_JITTER_M,
+        situations="random situations and valid assemblies",
     )
-    comment = (
-        f"{n_demos} scripted {task} demonstrations in MuJoCo, random situations and "
-        f"valid assemblies (seed {seed})"
-    )
-    return save_and_learn(task, demos, comment, out, context_names=context_names(task), seed=seed)
