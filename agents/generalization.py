@@ -62,23 +62,31 @@ def demonstration_agents() -> tuple[str, ...]:
 def demonstration_pool(
     task: TaskSpec, size: int, demonstrations: Sequence[Sequence[str]] | None = None
 ) -> tuple[tuple[str, ...], ...]:
-    """The demonstrations the draws come from: ``demonstrations`` (a DEMOS file's) if given,
-    else ``size`` scripted ones in recording order (``TaskSpec.demonstration_sequences``).
+    """The demonstrations the draws come from: ``demonstrations`` (a DEMOS file's) if given;
+    else, for a task that chooses its demonstrations per situation (the v1 tasks), the pool
+    ``compare`` uses (``TaskSpec.comparison_demonstrations``: 16 shipped recordings in random
+    situations); else ``size`` scripted ones in recording order
+    (``TaskSpec.demonstration_sequences``).
 
     Raises:
-        AgentError: no demonstrations given for a task that chooses them per situation, or
-            fewer than ``size``.
+        AgentError: no demonstrations given for a task that chooses them per situation and
+            ships no pool, or fewer than ``size``.
     """
     if demonstrations is None:
-        if task.demonstration_chooser or not task.demonstrations:
+        if not (task.demonstration_chooser or not task.demonstrations):
+            return tuple(task.demonstration_sequences(size))
+        if not task.comparison_demonstrations:
             raise AgentError(
                 f"task {task.name!r} chooses its demonstrations per situation: record them "
                 f"('mpgrammar demos {task.name} --n {size}') and pass the DEMOS file"
             )
-        return tuple(task.demonstration_sequences(size))
+        demonstrations = task.compared_demonstrations().sequences
+        source = f"task {task.name!r} ships {len(demonstrations)} (pass a DEMOS file for more)"
+    else:
+        source = f"the DEMOS file holds {len(demonstrations)}"
     pool = tuple(tuple(d) for d in demonstrations)
     if len(pool) < size:
-        raise AgentError(f"{size} demonstrations asked for, the DEMOS file holds {len(pool)}")
+        raise AgentError(f"{size} demonstrations asked for, {source}")
     return pool
 
 

@@ -60,7 +60,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
         "--demos-file",
         metavar="DEMOS",
         help="draw from this DEMOS file (e.g. 'mpgrammar demos' output) instead of the task's "
-        "scripted demonstrations",
+        "scripted demonstrations (the v1 tasks: instead of their 16 shipped recordings, "
+        "compare's pool)",
     )
     parser.add_argument("--workers", type=positive_int, help="local processes (default: CPUs)")
     parser.add_argument("--ray", metavar="ADDRESS", help="run the jobs on Ray ('auto' or address)")

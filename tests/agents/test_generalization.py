@@ -98,6 +98,15 @@ def test_pool_is_the_scripted_demonstrations_or_the_file_and_names_a_shortfall()
         demonstration_pool(chooser, 2)
 
 
+def test_pool_of_a_task_choosing_per_situation_is_its_shipped_compare_pool():
+    task = get_task("tictactoe-v1")
+    shipped = task.compared_demonstrations().sequences
+    assert len(shipped) == 16 and len(set(shipped)) > 1
+    assert demonstration_pool(task, 16) == shipped
+    with pytest.raises(AgentError, match="ships 16"):
+        demonstration_pool(task, 17)
+
+
 def test_the_demonstration_agents_are_those_built_without_env_training():
     assert demonstration_agents() == ("pcfg", "replay", "ngram", "bc", "beam")
 
