@@ -11,6 +11,11 @@ settings unchanged:
   schedules on the 2 cores, which balances their loads);
 * :class:`agents.vec_env.GroupedVecEnv` with 8 and 16 envs in 2 worker processes.
 
+``--settings tuned`` uses each task's tuned settings instead (``agents.ppo_settings``: 2048
+transitions per update in minibatches of 256, what ``train``, ``compare`` and ``twin-train``
+use now), so the updates take a smaller share of the wall clock; give ``--steps`` a multiple of
+2048 so that every run ends on an update.
+
 Throughput is env steps (primitives) per second of ``model.learn`` wall clock, rollouts and
 updates included, env construction excluded. Other processes share the machine's cores, so
 each configuration runs once per round, in an order rotated from round to round, and the table
@@ -20,7 +25,8 @@ differ between configurations (different rollouts), and so does the physics per 
 (160-570 physics steps), so physics steps per second are printed too. The load average is
 printed before and after.
 
-Run: ``python -m experiments.benchmarks.ppo [--steps N] [--rounds R]`` or ``mpgrammar bench ppo``.
+Run: ``python -m experiments.benchmarks.ppo [--steps N] [--rounds R] [--settings tuned]`` or
+``mpgrammar bench ppo``.
 """
 
 from __future__ import annotations
@@ -33,7 +39,9 @@ from dataclasses import dataclass
 
 import envs  # noqa: F401 - registers the MPGrammar IDs
 from agents.gating import configure_torch, make_gating_agent
+from agents.ppo_settings import task_ppo_kwargs
 from agents.training import per_env_ppo_kwargs, training_vec_env
+from envs.registry import task_for_env
 
 TASKS = ("MPGrammar/TicTacToeTurn-v0", "MPGrammar/ToolboxAssembly-v0")
 #: label, backend, envs, worker processes
@@ -65,8 +73,26 @@ class Measurement:
         return self.physics_steps / self.seconds
 
 
+SETTINGS = ("default", "tuned")
+
+
+def settings_for(env_id: str, n_envs: int, settings: str) -> dict[str, object]:
+    """PPO's settings for ``n_envs`` envs: the defaults (128 transitions per update) or the
+    task's tuned ones, the rollout shared among the envs either way."""
+    if settings == "default":
+        return per_env_ppo_kwargs(n_envs)
+    task = task_for_env(env_id)
+    return per_env_ppo_kwargs(n_envs, defaults=task_ppo_kwargs(task.name if task else None))
+
+
 def measure(
-    env_id: str, backend: str, n_envs: int, workers: int, steps: int, seed: int
+    env_id: str,
+    backend: str,
+    n_envs: int,
+    workers: int,
+    steps: int,
+    seed: int,
+    settings: str = "default",
 ) -> tuple[int, int, float]:
     """``(env_steps, physics_steps, seconds)`` of MaskablePPO learning ``steps`` env steps."""
     counter = training_vec_env(
@@ -74,7 +100,7 @@ def measure(
     )
     try:
         agent = make_gating_agent(
-            "maskable-ppo", counter, seed, ppo_kwargs=per_env_ppo_kwargs(n_envs)
+            "maskable-ppo", counter, seed, ppo_kwargs=settings_for(env_id, n_envs, settings)
         )
         started = time.perf_counter()
         agent.model.learn(steps)
@@ -89,6 +115,7 @@ def run(
     rounds: int = 3,
     tasks: tuple[str, ...] = TASKS,
     configs: tuple[tuple[str, str, int, int], ...] = CONFIGS,
+    settings: str = "default",
 ) -> list[Measurement]:
     configure_torch()
     rows = []
@@ -97,7 +124,7 @@ def run(
             shift = index % len(configs)
             for label, backend, n_envs, workers in configs[shift:] + configs[:shift]:
                 env_steps, physics_steps, seconds = measure(
-                    env_id, backend, n_envs, workers, steps, index
+                    env_id, backend, n_envs, workers, steps, index, settings
                 )
                 rows.append(Measurement(env_id, label, index, env_steps, physics_steps, seconds))
     return rows
@@ -142,17 +169,23 @@ def main(argv: list[str] | None = None) -> int:
         default=list(range(len(CONFIGS))),
         help="indices into CONFIGS, comma-separated (the first is the baseline; default all)",
     )
+    parser.add_argument(
+        "--settings",
+        choices=SETTINGS,
+        default="default",
+        help="PPO's defaults (128 transitions per update) or each task's tuned settings",
+    )
     args = parser.parse_args(sys.argv[1:] if argv is None else argv)
     configs = tuple(CONFIGS[i] for i in args.configs)
     before = os.getloadavg()
-    rows = run(args.steps, args.rounds, tuple(args.tasks), configs)
+    rows = run(args.steps, args.rounds, tuple(args.tasks), configs, args.settings)
     after = os.getloadavg()
     print(format_table(rows, configs))
     print(f"\nload average before: {before[0]:.2f} {before[1]:.2f} {before[2]:.2f}")
     print(f"load average after:  {after[0]:.2f} {after[1]:.2f} {after[2]:.2f}")
     print(
-        f"cores: {os.cpu_count()}; {args.steps} env steps per run, 128 transitions per update, "
-        f"best of {args.rounds} rounds"
+        f"cores: {os.cpu_count()}; {args.steps} env steps per run, PPO settings "
+        f"{args.settings}, best of {args.rounds} rounds"
     )
     return 0
 

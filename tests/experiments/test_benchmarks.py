@@ -157,3 +157,16 @@ def test_situations_benchmark_counts_episodes_and_the_step_ratio_of_a_chooser_ta
         assert "Wilson" in str(rate)
     _, per_primitive, ratio = env_bench.step_over_raw("MPGrammar/TicTacToeTurn-v1", 6)
     assert per_primitive > 0 and np.isfinite(ratio) and ratio > 0
+
+
+def test_ppo_bench_settings_share_one_rollout_among_the_envs():
+    from experiments.benchmarks.ppo import settings_for
+
+    env_id = "MPGrammar/ToolboxAssembly-v0"
+    for settings, transitions in (("default", 128), ("tuned", 2048)):
+        one, eight = settings_for(env_id, 1, settings), settings_for(env_id, 8, settings)
+        assert one["n_steps"] == transitions == 8 * eight["n_steps"]
+        assert {k: v for k, v in one.items() if k != "n_steps"} == {
+            k: v for k, v in eight.items() if k != "n_steps"
+        }
+    assert settings_for(env_id, 1, "tuned")["learning_rate"] == 1e-3  # the toolbox's tuned rate
