@@ -6,7 +6,7 @@ distribution of situations v1 resets to (no physics).
 For every row of a ``mpgrammar generalization`` run (``DIR/runs/*.json``) it loads the saved
 agent and computes its **model-guided success**: the probability, over v1's situations (each
 stocked subset of the sources with probability 1/3; 0-6 taken cells, uniformly, then which,
-uniformly: ``envs.tictactoe.scene.TicTacToeV1Scene``), that the masked policy completes a turn
+uniformly: ``envs.tictactoe.logic.draw_situation_v1``), that the masked policy completes a turn
 of its own language with perfect execution. At the first step the policy draws a pick from its
 model's first-primitive distribution restricted to the stocked sources; it then needs a
 demonstrated (generated) cell for that pick that is free. A situation in which the model offers
@@ -26,7 +26,7 @@ from pathlib import Path
 from typing import Any
 
 from envs.tictactoe.logic import CELLS, SOURCES
-from envs.tictactoe.scene import MAX_TAKEN_CELLS as MAX_TAKEN
+from envs.tictactoe.logic import MAX_TAKEN_CELLS as MAX_TAKEN
 
 
 def situations() -> Iterator[tuple[tuple[str, ...], frozenset[str], float]]:

@@ -6,10 +6,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from envs.base import PrimitiveEnv
-from envs.layout import ObservationLayout, flag_field, pose_field, robot_fields
+from envs.layout import ObservationLayout
 from envs.logic import HandState, feasible_mask
 from envs.tictactoe.logic import CELLS, PRIMITIVES_V1, SOURCES, StoneState, tictactoe_v1_outcome
-from envs.tictactoe.scene import ROBOT_STONES, TicTacToeV1Scene
+from envs.tictactoe.observation import ROBOT_STONES, observation_layout_v1
+from envs.tictactoe.scene import TicTacToeV1Scene
 
 #: Below this height a stone has left the table top (z = 0).
 OFF_TABLE_Z_M = -0.05
@@ -121,17 +122,7 @@ class TicTacToeTurnV1Env(PrimitiveEnv):
     scene: TicTacToeV1Scene
 
     def _observation_layout(self) -> ObservationLayout:
-        return ObservationLayout(
-            [
-                *robot_fields(),
-                pose_field("stone_poses", len(self.scene.objects)),
-                flag_field("held", len(ROBOT_STONES)),
-                flag_field("stocked_sources", len(SOURCES)),
-                flag_field("occupied_cells", len(CELLS)),
-                flag_field("previous_primitive", len(self.primitive_order)),
-                flag_field("progress", 1),
-            ]
-        )
+        return observation_layout_v1()
 
     def _init_task(self) -> None:
         model = self.model

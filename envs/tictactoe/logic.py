@@ -9,6 +9,8 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+import numpy as np
+
 from envs.logic import Outcome
 
 PRIMITIVES: tuple[str, ...] = (
@@ -103,6 +105,39 @@ PRIMITIVES_V1: tuple[str, ...] = (
     "open",
 )
 """The action order of ``MPGrammar/TicTacToeTurn-v1``."""
+
+
+MAX_TAKEN_CELLS = 6
+"""At most this many cells are taken at reset in v1."""
+
+
+@dataclass(frozen=True, slots=True)
+class SituationV1:
+    """What a ``TicTacToeTurn-v1`` reset decides: which sources hold a robot stone, which cells
+    are taken by earlier (blue) stones.
+
+    Attributes:
+        stocked: the sources holding a stone, in :data:`SOURCES` order (never empty).
+        taken: the taken cells, in :data:`CELLS` order (at most :data:`MAX_TAKEN_CELLS`).
+    """
+
+    stocked: tuple[str, ...]
+    taken: tuple[str, ...]
+
+
+def draw_situation_v1(rng: np.random.Generator) -> SituationV1:
+    """Draw a v1 situation: each non-empty subset of the sources with probability 1/3, then the
+    number of taken cells uniformly in 0..:data:`MAX_TAKEN_CELLS` and which, uniformly.
+
+    The physics scene (``envs.tictactoe.scene.TicTacToeV1Scene``) draws its situation with this
+    function before the stones' poses, and the twin with it alone, so the same ``reset`` seed
+    gives both the same situation.
+    """
+    subset = int(rng.integers(1, 2 ** len(SOURCES)))  # bit i: SOURCES[i] is stocked
+    stocked = tuple(s for i, s in enumerate(SOURCES) if subset >> i & 1)
+    n_taken = int(rng.integers(0, MAX_TAKEN_CELLS + 1))
+    taken = sorted(int(i) for i in rng.choice(len(CELLS), n_taken, replace=False))
+    return SituationV1(stocked, tuple(CELLS[i] for i in taken))
 
 
 def turn(source: str, cell: str) -> tuple[str, ...]:

@@ -11,6 +11,9 @@ from numpy.typing import NDArray
 
 from envs.scenes import Scene
 from envs.supply import Supply
+from envs.tictactoe.logic import CELLS as V1_CELLS
+from envs.tictactoe.logic import draw_situation_v1
+from envs.tictactoe.observation import BOARD_STONES, ROBOT_STONES
 
 STONES = ("stone_near", "stone_far")
 SUPPLY = ("near", "far")
@@ -80,17 +83,12 @@ class TicTacToeScene(Scene):
 
 # --- MPGrammar/TicTacToeTurn-v1 ----------------------------------------------------------------
 
-ROBOT_STONES = ("stone_near", "stone_far")
-BOARD_STONES = tuple(f"board_stone{i}" for i in range(6))
-V1_CELLS = tuple(f"cell{i}" for i in range(9))
 #: Half-width (each axis) of the uniform jitter of a stone about its source.
 SOURCE_JITTER_M = 0.05
 #: A stone lying on the table within this (each axis) of a source's nominal place is at it.
 SOURCE_HALF_WIDTH_M = 0.065
 #: Half-width (each axis) of the jitter of a board stone about its cell's centre.
 BOARD_STONE_JITTER_M = 0.01
-#: At most this many cells are taken at reset.
-MAX_TAKEN_CELLS = 6
 #: Where stones not in play wait: a row on the table out of the arm's way.
 SPARE_XY = tuple((0.30 + 0.08 * i, 0.6) for i in range(8))
 #: A stone within this height (m) of lying flat lies flat.
@@ -107,13 +105,15 @@ def _source(source: str) -> Supply:
 class TicTacToeV1Scene(TicTacToeScene):
     """The v1 scene: the full board, sources that may be empty, cells taken by earlier stones.
 
-    ``reset`` draws the situation from the scene's generator: which sources hold a stone (each
-    of the three non-empty subsets of ``near``/``far`` with probability 1/3), each such stone
-    uniformly within +-``object_jitter_m`` (default 5 cm) of its source on each axis with a
-    random yaw; how many cells are taken (0-6, uniformly) and which (uniformly), each by a blue
-    stone lying flat within +-1 cm of the cell's centre. Stones not in play wait at rest in a
-    spare row (y = 0.6 m). ``stocked_at_reset`` and ``taken_at_reset`` record the draw; every
-    check of the task reads the stones' poses, not these.
+    ``reset`` draws the situation from the scene's generator with
+    ``envs.tictactoe.logic.draw_situation_v1`` (which the twin uses too): which sources hold a
+    stone (each of the three non-empty subsets of ``near``/``far`` with probability 1/3), how
+    many cells are taken (0-6, uniformly) and which (uniformly). Then the poses: each stocked
+    stone uniformly within +-``object_jitter_m`` (default 5 cm) of its source on each axis with
+    a random yaw, each taken cell's blue stone lying flat within +-1 cm of the cell's centre.
+    Stones not in play wait at rest in a spare row (y = 0.6 m). ``stocked_at_reset`` and
+    ``taken_at_reset`` record the draw; every check of the task reads the stones' poses, not
+    these.
     """
 
     task = "tictactoe-v1"
@@ -144,11 +144,9 @@ class TicTacToeV1Scene(TicTacToeScene):
 
     def _reset_objects(self) -> None:
         rng = self.rng
-        subset = int(rng.integers(1, 4))  # bit 0: near, bit 1: far
-        self.stocked_at_reset = tuple(s for i, s in enumerate(SUPPLY) if subset >> i & 1)
-        n_taken = int(rng.integers(0, MAX_TAKEN_CELLS + 1))
-        taken = sorted(int(i) for i in rng.choice(len(V1_CELLS), n_taken, replace=False))
-        self.taken_at_reset = tuple(V1_CELLS[i] for i in taken)
+        situation = draw_situation_v1(rng)  # first, as the twin draws it
+        self.stocked_at_reset, self.taken_at_reset = situation.stocked, situation.taken
+        n_taken = len(self.taken_at_reset)
         spare = iter(SPARE_XY)
         for stone, source in zip(ROBOT_STONES, SUPPLY, strict=True):
             if source in self.stocked_at_reset:
