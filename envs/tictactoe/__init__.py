@@ -6,7 +6,8 @@ Panda and table of ``envs/assets``), ``scene.py`` (the MuJoCo scene), ``demonstr
 outcome), ``env.py`` (``MPGrammar/TicTacToeTurn-v0``), ``observation.py`` (the observation layout),
 ``twin.py`` (``MPGrammar/TicTacToeTurnSymbolic-v0``, the physics-free twin), ``tictactoe_v1.xml``
 and ``env_v1.py`` (``MPGrammar/TicTacToeTurn-v1``: the full board, randomised situations,
-contextual picks) and ``data/`` (the shipped libraries, and the paper's demonstrations
+contextual picks), ``twin_v1.py`` (``MPGrammar/TicTacToeTurnSymbolic-v1``, its twin) and
+``data/`` (the shipped libraries, and the paper's demonstrations
 ``tictactoe.demos`` and best grammar ``tictactoe_fig4b.pcfg`` that ``PAPER`` names). This module
 is what the registry (``envs.registry``) reads: plain data, no MuJoCo import.
 """
@@ -74,6 +75,7 @@ TASKS = (
         induction_settings="tictactoe",
         n_demos=16,
         library_file="library_v1.npz",
+        twin_entry_point="envs.tictactoe.twin_v1:TicTacToeTurnV1SymbolicEnv",
         comparison_demonstrations="envs.tictactoe:comparison_demonstrations_v1",
         comparison={
             "ci": ComparisonBudget(

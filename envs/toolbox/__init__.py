@@ -9,8 +9,8 @@ twin) and ``data/`` (the shipped library, and the paper's demonstrations ``toolb
 best grammar ``toolbox_fig8.pcfg`` that ``PAPER`` names). ``MPGrammar/ToolboxAssembly-v1``
 (randomised situations, the ballot rule, the scene fixes) adds ``toolbox_v1.xml``,
 ``scene_v1.py``, ``logic_v1.py``, ``env_v1.py``, ``recording_v1.py`` and
-``data/library_v1.npz``. This module is what the registry
-(``envs.registry``) reads: plain data, no MuJoCo.
+``data/library_v1.npz``; its twin, ``MPGrammar/ToolboxAssemblySymbolic-v1``, is in ``twin.py``.
+This module is what the registry (``envs.registry``) reads: plain data, no MuJoCo.
 """
 
 from pathlib import Path
@@ -79,6 +79,7 @@ TASKS = (
         induction_settings="toolbox",
         n_demos=16,
         library_file="library_v1.npz",
+        twin_entry_point="envs.toolbox.twin:ToolboxAssemblyV1SymbolicEnv",
         comparison_demonstrations="envs.toolbox:comparison_demonstrations_v1",
         comparison={
             "ci": ComparisonBudget(

@@ -1,10 +1,11 @@
-"""``MPGrammar/ToolboxAssemblySymbolic-v0``: the toolbox assembly without physics.
+"""``MPGrammar/ToolboxAssemblySymbolic-v0`` and ``-v1``: the toolbox assembly without physics.
 
 The state is what ``envs.toolbox.env`` reads from the simulation: where the arm is, whether the
 gripper is closed, which kind of item it holds (and whether that item still lies at its slot),
 how many items of each kind the dispenser has given out, and the kinds the person has taken.
 Masks come from ``envs.logic.feasible_mask`` and outcomes from
-``envs.toolbox.logic.toolbox_outcome``, the physics env's own functions.
+``envs.toolbox.logic.toolbox_outcome`` (v1: ``envs.toolbox.logic_v1.toolbox_v1_outcome``), the
+physics env's own functions.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ from envs.logic import HandState, Outcome, feasible_mask
 from envs.symbolic import SymbolicEnv
 from envs.toolbox.logic import ITEMS as TOOLBOX_ITEMS
 from envs.toolbox.logic import KINDS, PRIMITIVES, toolbox_outcome
+from envs.toolbox.logic_v1 import toolbox_v1_outcome
 from envs.toolbox.observation import ITEMS_PER_KIND, SYMBOLIC_FIELDS, observation_layout
 from primitives.hand import GRIPPER_CLOSED_M, GRIPPER_OPEN_M
 
@@ -133,9 +135,16 @@ class ToolboxAssemblySymbolicEnv(SymbolicEnv):
 
     def _evaluate(self) -> Outcome:
         handed = tuple(self.handed)
-        outcome = toolbox_outcome(self.handed_before, handed, item_lost=self.item_lost)
+        outcome = self._assembly_outcome(self.handed_before, handed, self.item_lost)
         self.handed_before = handed
         return outcome
+
+    def _assembly_outcome(
+        self, handed_before: tuple[str, ...], handed: tuple[str, ...], item_lost: bool
+    ) -> Outcome:
+        """The task's outcome of a step that took the handed kinds from ``handed_before`` to
+        ``handed`` (v0: the demonstrated orders)."""
+        return toolbox_outcome(handed_before, handed, item_lost=item_lost)
 
     def _step_info(self) -> dict[str, Any]:
         return {"handed": tuple(self.handed)}
@@ -156,3 +165,53 @@ class ToolboxAssemblySymbolicEnv(SymbolicEnv):
         sequence = lay["handed_sequence"].start
         for i, kind in enumerate(self.handed[:TOOLBOX_ITEMS]):
             obs[sequence + len(KINDS) * i + KINDS.index(kind)] = 1.0
+
+
+class ToolboxAssemblyV1SymbolicEnv(ToolboxAssemblySymbolicEnv):
+    """The twin of the randomised toolbox under the ballot rule: the physics env's actions,
+    masks, rewards and observation space, without MuJoCo.
+
+    ## Description
+    ``MPGrammar/ToolboxAssembly-v1`` (``envs.toolbox.env_v1.ToolboxAssemblyV1Env``) executed
+    symbolically as the v0 twin executes v0 (see
+    :class:`ToolboxAssemblySymbolicEnv`), with v1's rule: a screw may be handed only while the
+    person has more boards than screws (``envs.toolbox.logic_v1.is_valid_prefix``; the 14
+    ballot orders). What else v1 changes in physics leaves the symbolic state as it is: the
+    items' randomised poses and the board's yaw (the twin has no poses; the contextual picks
+    reach the item wherever it lies), "closed" read from the measured fingers (closed on a
+    board, a screw's head or nothing, the fingers stand below 7 cm, so a close is a close), a
+    handover counted when the released item rests in the zone (the twin's ``open_*`` over the
+    tray), and the collision floor (an item that falls rests on it: ``item_off_table``).
+
+    ## Action Space
+    ``Discrete(9)``, the physics env's primitives in its order (``primitive_names``).
+
+    ## Observation Space
+    The physics env's ``Box((104,), float64)`` (v0's layout). Filled: ``gripper_command``
+    (0.08 m open, 0 closed), ``held``, ``handed_counts``, ``handed_sequence``, ``supply``,
+    ``previous_primitive`` and ``progress``; the joint and pose entries are 0.
+
+    ## Rewards
+    The physics env's (``toolbox_v1_outcome``): +1/8 (term ``"handover"``) per item taken while
+    the handed kinds keep the rule.
+
+    ## Starting State
+    Arm at home, gripper open, one board and one screw presented, none handed. Nothing random
+    (the physics env's randomness is in the items' poses only).
+
+    ## Episode End
+    As in physics: terminated with success when all eight are handed keeping the rule, with
+    failure when a handed item breaks it (``"wrong_order"``) or an item is lost
+    (``"item_off_table"``); truncated after ``max_primitives`` (default 60).
+
+    ## Arguments
+    ``gym.make("MPGrammar/ToolboxAssemblySymbolic-v1", max_primitives=60)``. ``info`` of
+    ``step`` also holds ``handed`` (kinds in order), as in physics.
+    """
+
+    task = "toolbox-v1"
+
+    def _assembly_outcome(
+        self, handed_before: tuple[str, ...], handed: tuple[str, ...], item_lost: bool
+    ) -> Outcome:
+        return toolbox_v1_outcome(handed_before, handed, item_lost=item_lost)

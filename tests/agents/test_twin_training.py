@@ -101,9 +101,13 @@ def test_best_setting_prefers_fewest_decisions_then_final_success() -> None:
 
 
 def test_tuned_settings_cover_the_tasks_and_override_the_defaults() -> None:
-    # Tuned once per task in its twin: every task that has one (the v1 tasks have none yet and
-    # train with the defaults).
-    assert set(TUNED_PPO_KWARGS) == {name for name, spec in tasks().items() if spec.twin_env_id}
+    # Tuned once per task in its twin: every v0 task. The v1 twins are not tuned (their
+    # twin-train runs in docs/twin/ pass the v0 tasks' setting 1 with --set); v1 trains with the
+    # defaults.
+    untuned = {"tictactoe-v1", "toolbox-v1"}
+    with_twin = {name for name, spec in tasks().items() if spec.twin_env_id}
+    assert untuned <= with_twin
+    assert set(TUNED_PPO_KWARGS) == with_twin - untuned
     for task, tuned in TUNED_PPO_KWARGS.items():
         assert set(tuned) <= set(DEFAULT_PPO_KWARGS) and tuned in TUNING_GRID
         assert task_ppo_kwargs(task) == {**DEFAULT_PPO_KWARGS, **tuned}

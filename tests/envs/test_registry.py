@@ -48,16 +48,11 @@ SECTIONS = (
 )
 
 
-# The v1 tasks (randomised situations) have no physics-free twin yet; every v0 task has one.
-WITHOUT_TWIN = {"MPGrammar/TicTacToeTurn-v1", "MPGrammar/ToolboxAssembly-v1"}
-
-
 def test_every_task_and_its_twin_are_registered() -> None:
+    """Every task, v0 and v1, has a physics-free twin."""
     assert sorted(PRIMITIVES) == PHYSICS_IDS
-    with_twin = [env_id for env_id in PHYSICS_IDS if env_id not in WITHOUT_TWIN]
-    assert sorted(twin_env_id(env_id) for env_id in with_twin) == TWIN_IDS
-    assert sorted(task.twin_env_id for task in tasks().values() if task.twin_env_id) == TWIN_IDS
-    assert {task.env_id for task in tasks().values() if not task.twin_env_id} == WITHOUT_TWIN
+    assert sorted(twin_env_id(env_id) for env_id in PHYSICS_IDS) == TWIN_IDS
+    assert sorted(task.twin_env_id for task in tasks().values()) == TWIN_IDS
 
 
 @pytest.mark.parametrize("env_id", ENV_IDS)

@@ -17,10 +17,11 @@ from envs.kitchen.logic import sequence_order, task_sequence, valid_orders
 from envs.kitchen.logic import valid_sequences as kitchen_valid_sequences
 from envs.registry import get_task, task_for_env, tasks, twin_env_id
 from envs.symbolic import SymbolicEnv, SymbolicObservation
-from envs.tictactoe.logic import DEMONSTRATED_TURNS
+from envs.tictactoe.logic import CELLS, DEMONSTRATED_TURNS, draw_situation_v1, turn
 from envs.toolbox.logic import DEMONSTRATED_ASSEMBLIES
+from envs.toolbox.logic_v1 import ASSEMBLIES as ASSEMBLIES_V1
 
-# Every task with a twin (the v1 tasks have none yet; tests/envs/test_registry.py checks which).
+# Every task has a twin (tests/envs/test_registry.py checks it).
 TWINS = {task.name: task.twin_env_id for task in tasks().values() if task.twin_env_id}
 SECTIONS = ("## Description", "## Action Space", "## Observation Space", "## Rewards")
 
@@ -57,7 +58,9 @@ def get_twin(task: str) -> type[SymbolicEnv]:
 def test_twin_ids_are_derived_from_the_task_ids() -> None:
     assert TWINS == {
         "tictactoe": "MPGrammar/TicTacToeTurnSymbolic-v0",
+        "tictactoe-v1": "MPGrammar/TicTacToeTurnSymbolic-v1",
         "toolbox": "MPGrammar/ToolboxAssemblySymbolic-v0",
+        "toolbox-v1": "MPGrammar/ToolboxAssemblySymbolic-v1",
         "kitchen": "MPGrammar/KitchenPrimitivesSymbolic-v0",
     }
     assert twin_env_id("X/Y-v12") == "X/YSymbolic-v12"
@@ -99,15 +102,32 @@ def test_twins_import_no_physics(task: str) -> None:
     assert result.returncode == 0, result.stderr
 
 
+def _valid_episodes(task: str) -> list[tuple[tuple[str, ...], int, dict | None]]:
+    """(sequence, reset seed, reset options) of valid sequences: the demonstrations (the
+    kitchen: every valid sequence of every pair of subtasks; tic-tac-toe v1: every valid turn,
+    each in a situation that admits it, set through ``reset(options=...)``)."""
+    if task == "kitchen":
+        return [
+            (sequence, seed, {"tasks": list(sequence_order(sequence))})
+            for seed, sequence in enumerate(kitchen_valid_sequences(2))
+        ]
+    if task == "tictactoe-v1":
+        return [
+            (sequence, seed, {"stocked": (sequence[0].removeprefix("pick_"),), "taken": taken})
+            for seed, sequence in enumerate(get_task(task).language)
+            for taken in [tuple(c for c in CELLS if c != sequence[2].removeprefix("place_"))[:6]]
+        ]
+    return [(sequence, seed, None) for seed, sequence in enumerate(get_task(task).demonstrations)]
+
+
 @pytest.mark.parametrize("task", sorted(TWINS))
-def test_demonstrated_sequences_succeed_in_the_twin(task: str) -> None:
-    """The demonstrations (the kitchen: every valid sequence of every pair of subtasks)."""
+def test_valid_sequences_succeed_in_the_twin(task: str) -> None:
     kitchen = task == "kitchen"
     env = gym.make(TWINS[task], **({"n_tasks": 2} if kitchen else {}))
-    sequences = kitchen_valid_sequences(2) if kitchen else get_task(task).demonstrations
-    for seed, sequence in enumerate(sequences):
-        order = sequence_order(sequence)
-        env.reset(seed=seed, options={"tasks": list(order)} if kitchen and order else None)
+    episodes = _valid_episodes(task)
+    assert episodes
+    for sequence, seed, options in episodes:
+        env.reset(seed=seed, options=options)
         names = env.unwrapped.primitive_names
         total = 0.0
         for i, name in enumerate(sequence):
@@ -118,7 +138,7 @@ def test_demonstrated_sequences_succeed_in_the_twin(task: str) -> None:
             if terminated:  # the toolbox ends when the last item is taken, before its home
                 break
         assert info["is_success"] and i >= len(sequence) - 2, sequence
-        assert total == pytest.approx({"tictactoe": 1.0, "toolbox": 1.0, "kitchen": 2.0}[task])
+        assert total == pytest.approx(2.0 if kitchen else 1.0)
 
 
 def test_wrong_orders_fail_in_the_twin() -> None:
@@ -131,6 +151,16 @@ def test_wrong_orders_fail_in_the_twin() -> None:
         if terminated:
             break
     assert terminated and info["reason"] == "wrong_order" and not info["is_success"]
+    # v1's ballot rule: a screw first has no board to fasten, board-screw-screw breaks it too.
+    board = ("take_board", "close_board", "give_board", "open_board", "home")
+    for order in ([screw], [board, screw, screw]):
+        toolbox_v1 = gym.make(TWINS["toolbox-v1"])
+        toolbox_v1.reset(seed=0)
+        for name in (p for unit in order for p in unit):
+            _, reward, terminated, _, info = toolbox_v1.step(names.index(name))
+            if terminated:
+                break
+        assert terminated and info["reason"] == "wrong_order" and reward == 0.0
     # The hinge door first blocks the slide door: the kitchen twin ends without success.
     kitchen = gym.make(TWINS["kitchen"], tasks=["slide cabinet", "hinge cabinet"])
     kitchen.reset(seed=0)
@@ -181,6 +211,96 @@ def test_twin_agrees_with_physics_on_the_demonstrated_turns() -> None:
 
 def test_twin_agrees_with_physics_on_a_demonstrated_assembly() -> None:
     _agree("toolbox", [DEMONSTRATED_ASSEMBLIES[2]], [5])
+
+
+def _turns_v1(seeds: range) -> list[tuple[str, ...]]:
+    """A valid turn for each seed's v1 situation (``draw_situation_v1``, as both envs draw it),
+    varying the source and the cell with the seed."""
+    turns = []
+    for seed in seeds:
+        situation = draw_situation_v1(np.random.default_rng(seed))
+        free = [c for c in CELLS if c not in situation.taken]
+        turns.append(
+            turn(situation.stocked[seed % len(situation.stocked)], free[3 * seed % len(free)])
+        )
+    return turns
+
+
+def test_twin_v1_draws_the_physics_situations() -> None:
+    physics = gym.make(get_task("tictactoe-v1").env_id)
+    twin = gym.make(TWINS["tictactoe-v1"])
+    try:
+        for seed in range(20):
+            physics.reset(seed=seed)
+            scene = physics.unwrapped.scene
+            info = twin.reset(seed=seed)[1]
+            assert (info["stocked"], info["taken"]) == (
+                scene.stocked_at_reset,
+                scene.taken_at_reset,
+            )
+    finally:
+        physics.close()
+
+
+def test_tictactoe_twin_v1_agrees_with_physics() -> None:
+    """Eight seeds' valid turns, and sequences no demonstration holds that the twin models as
+    measured (a stone carried from cell to cell, released at home into a free cell 1, a source
+    picked again from its own pose, two stones moved): every step agrees."""
+    seeds = range(8)
+    others = [
+        (("pick_far", "close", "place_cell4", "place_cell8", "open", "home"), 0),
+        (("pick_far", "close", "place_cell1", "place_cell8", "open", "home"), 1),
+        (("pick_near", "close", "home", "open"), 2),
+        (("pick_far", "close", "open", "close", "open", "pick_far"), 0),
+        (
+            (
+                "pick_near",
+                "close",
+                "place_cell4",
+                "open",
+                "pick_far",
+                "close",
+                "place_cell5",
+                "open",
+            ),
+            3,
+        ),
+    ]
+    _agree(
+        "tictactoe-v1",
+        [*_turns_v1(seeds), *(sequence for sequence, _ in others)],
+        [*seeds, *(seed for _, seed in others)],
+    )
+
+
+def test_toolbox_twin_v1_agrees_with_physics() -> None:
+    """Three of the 14 ballot orders, in three randomised situations."""
+    _agree("toolbox-v1", [ASSEMBLIES_V1[0], ASSEMBLIES_V1[13], ASSEMBLIES_V1[6]], [0, 1, 2])
+
+
+def test_tictactoe_twin_v1_situation_masks_and_failures() -> None:
+    env = gym.make(TWINS["tictactoe-v1"])
+    names = env.unwrapped.primitive_names
+    _, info = env.reset(seed=0, options={"stocked": ["far"], "taken": ["cell1", "cell4"]})
+    assert (info["stocked"], info["taken"]) == (("far",), ("cell1", "cell4"))
+    mask = dict(zip(names, info["action_mask"], strict=True))
+    assert mask["pick_far"] and not mask["pick_near"] and not mask["open"]
+    for name in ("pick_far", "close"):
+        _, _, _, _, info = env.step(names.index(name))
+    mask = dict(zip(names, info["action_mask"], strict=True))
+    assert not mask["place_cell1"] and not mask["place_cell4"] and mask["place_cell0"]
+    # Released at home, the stone lands on the blue stone in cell 1: outside the board.
+    for name in ("home", "open"):
+        _, reward, terminated, _, info = env.step(names.index(name))
+    assert terminated and info["reason"] == "stone_outside_board" and reward == 0.0
+    # Put back where it was picked, the stone is still at its source: no turn, no failure.
+    env.reset(seed=0, options={"stocked": ["near"], "taken": []})
+    for name in ("pick_near", "close", "open", "home"):
+        _, reward, terminated, truncated, info = env.step(names.index(name))
+    assert not terminated and reward == 0.0 and info["action_mask"][names.index("pick_near")]
+    for bad in ({"stocked": []}, {"stocked": ["near", "near"]}, {"taken": CELLS[:7]}, {"x": 1}):
+        with pytest.raises(EnvError, match="not a v1 situation"):
+            env.reset(options={"stocked": ["near"], **bad})
 
 
 @pytest.mark.slow

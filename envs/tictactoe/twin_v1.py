@@ -1,0 +1,226 @@
+"""``MPGrammar/TicTacToeTurnSymbolic-v1``: the full-board turn without physics (``envs.symbolic``).
+
+The state is what ``envs.tictactoe.env_v1`` reads from the simulation: the situation drawn at
+reset (``envs.tictactoe.logic.draw_situation_v1``, the physics scene's own draw), where the arm
+is, whether the gripper is closed, which red stone it holds and where each red stone lies. Masks
+come from ``envs.logic.feasible_mask`` with the supply and targets the physics env computes, and
+outcomes from ``envs.tictactoe.logic.tictactoe_v1_outcome``.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from envs.errors import EnvError
+from envs.layout import ObservationLayout
+from envs.logic import HandState, Outcome, feasible_mask
+from envs.symbolic import SymbolicEnv
+from envs.tictactoe.logic import (
+    CELLS,
+    MAX_TAKEN_CELLS,
+    PRIMITIVES_V1,
+    SOURCES,
+    SituationV1,
+    StoneState,
+    draw_situation_v1,
+    tictactoe_v1_outcome,
+)
+from envs.tictactoe.observation import SYMBOLIC_FIELDS_V1, observation_layout_v1
+from primitives.hand import GRIPPER_CLOSED_M, GRIPPER_OPEN_M
+
+#: Where a red stone can be: at its source, carried by the gripper, in the spare row (its source
+#: was not stocked), flat in a board cell (the cell's name), on top of a stone in a cell
+#: (``STACKED + cell``), or elsewhere on the table.
+SUPPLY, CARRIED, SPARE, STACKED, OFF_BOARD = "supply", "carried", "spare", "stacked_", "off_board"
+HOME = "home"
+#: The board cell a stone released at home lands in (measured in physics, see the class).
+HOME_DROP_CELL = "cell1"
+
+
+class TicTacToeTurnV1SymbolicEnv(SymbolicEnv):
+    """The full-board tic-tac-toe turn's twin: the physics env's actions, masks, rewards and
+    observation space, without MuJoCo.
+
+    ## Description
+    ``MPGrammar/TicTacToeTurn-v1`` (``envs.tictactoe.env_v1.TicTacToeTurnV1Env``) with each
+    primitive executed symbolically, as the v0 twin executes v0: ``pick_S`` puts the arm at
+    source S, ``close`` grasps the stone lying at the source the arm is at, ``place_C`` carries
+    the held stone down onto cell C (a stone lowered there counts as lying in C while held, as
+    in physics), ``home`` goes home carrying what is held, ``open`` releases the held stone
+    where the arm is: in cell C, back at its source (the arm has not moved), or, released at
+    home, in the cell below the home pose (``cell1``), on top of the stone lying there if
+    cell 1 is taken. A ``pick_S`` with the arm already at source S pushes the stone off its
+    source (it then lies outside the board: ``stone_outside_board``). The blue stones and the
+    spare stones never move in the twin (the mask keeps a held stone off taken cells).
+
+    Measured in physics (the shipped library), which these rules follow: released at home
+    (``pick close home open``) over reset seeds 0-9, the stone came to rest flat in cell 1 at
+    once in 5 of the 7 resets where cell 1 was free (1, 2, 3, 4, 7: a valid turn), was still
+    sliding there in 1 (5) and in cell 4 in 1 (6); in the 3 where cell 1 was taken it ended in
+    cell 4 (0, 9; still sliding) or beside the blue stone in cell 1 (8), none ending the episode.
+    The twin's rule is exact in the first 5 and ends the other 5 differently (the twin's stacked
+    stone fails at once). ``pick close open close open pick`` of one source (seeds 0 and 1)
+    pushed the stone aside (``stone_outside_board``) in both; the next-source obs was 0 at
+    seed 0 and 1 at seed 1 (the twin: 0). ``pick close place_C place_D open home`` (seeds 0,
+    1) agrees with the twin at every step. Not modelled: a ``close`` over a released stone in
+    a cell (physics may grasp it again), a stone knocked by the arm.
+
+    ## Action Space
+    ``Discrete(14)``, the physics env's primitives in its order (``primitive_names``).
+
+    ## Observation Space
+    The physics env's ``Box((100,), float64)`` (``envs.tictactoe.observation``). Filled:
+    ``gripper_command`` (0.08 m open, 0 closed), ``held``, ``stocked_sources``,
+    ``occupied_cells``, ``previous_primitive`` and ``progress``; the joint and pose entries
+    are 0.
+
+    ## Rewards
+    The physics env's (``tictactoe_v1_outcome``): +1 (term ``"turn"``) for a valid turn: a red
+    stone from a source lies in a cell free at reset, the hand is open and at home.
+
+    ## Starting State
+    Arm at home, gripper open. The situation is drawn from the ``reset`` seed with the physics
+    scene's function (``draw_situation_v1``): the same seed gives the twin and the physics env
+    the same stocked sources and taken cells. ``reset(options={"stocked": ("near",), "taken":
+    ("cell0", "cell4")})`` sets a situation instead (non-empty ``stocked`` among ``near``/
+    ``far``, at most 6 ``taken`` cells).
+
+    ## Episode End
+    As in physics: terminated on a valid turn (success) or a red stone at rest outside the
+    cells or on another stone after leaving its source (``"stone_outside_board"``); truncated
+    after ``max_primitives`` (default 10).
+
+    ## Arguments
+    ``gym.make("MPGrammar/TicTacToeTurnSymbolic-v1", max_primitives=10)``. ``info`` of
+    ``reset`` also holds ``stocked`` and ``taken``.
+    """
+
+    task = "tictactoe-v1"
+    primitive_order = PRIMITIVES_V1
+    default_max_primitives = 10
+    symbolic_fields = SYMBOLIC_FIELDS_V1
+
+    def _observation_layout(self) -> ObservationLayout:
+        return observation_layout_v1()
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[NDArray[np.float64], dict[str, Any]]:
+        obs, info = super().reset(seed=seed, options=options)
+        info.update(stocked=self.situation.stocked, taken=self.situation.taken)
+        return obs, info
+
+    def _reset_task(self, options: dict[str, Any] | None) -> None:
+        self.situation = _situation(options) if options else draw_situation_v1(self.np_random)
+        self.arm = HOME
+        self.gripper_closed = False
+        self.held: int | None = None
+        self.stones = [SUPPLY if s in self.situation.stocked else SPARE for s in SOURCES]
+
+    def _apply(self, name: str) -> None:
+        if name.startswith("pick_"):
+            source = SOURCES.index(name.removeprefix("pick_"))
+            if self.arm == f"{SUPPLY}_{source}":  # picked again from its pose: pushed aside
+                self.stones[source] = OFF_BOARD
+            self.arm = f"{SUPPLY}_{source}"
+        elif name.startswith("place_") or name == HOME:
+            self.arm = name.removeprefix("place_")
+            if self.held is not None:
+                self.stones[self.held] = CARRIED
+        elif name == "close":
+            self.gripper_closed = True
+            for stone, where in enumerate(self.stones):
+                if self.arm == f"{SUPPLY}_{stone}" and where == SUPPLY:
+                    self.held = stone
+        elif name == "open":
+            self.gripper_closed = False
+            if self.held is not None:
+                self.stones[self.held] = self._landing(self.held)
+                self.held = None
+
+    def _landing(self, stone: int) -> str:
+        """Where the held stone comes to rest when the gripper opens."""
+        if self.stones[stone] == SUPPLY:
+            return SUPPLY
+        cell = HOME_DROP_CELL if self.arm == HOME else self.arm
+        if cell not in CELLS:
+            return OFF_BOARD
+        return f"{STACKED}{cell}" if self._taken(cell, stone) else cell
+
+    def _taken(self, cell: str, stone: int | None) -> bool:
+        """A stone other than red stone ``stone`` is on the board above ``cell`` (the physics
+        scene's ``cell_taken``)."""
+        if cell in self.situation.taken:
+            return True
+        return any(
+            other != stone and self._board_cell(other) == cell for other in range(len(SOURCES))
+        )
+
+    def _board_cell(self, stone: int) -> str | None:
+        """The cell above which red stone ``stone`` is on the board (flat, stacked or held
+        down onto it)."""
+        where = self.stones[stone]
+        if where == CARRIED and self.arm in CELLS:
+            return self.arm
+        if where.startswith(STACKED):
+            return where.removeprefix(STACKED)
+        return where if where in CELLS else None
+
+    def _cell(self, stone: int) -> str | None:
+        """The cell red stone ``stone`` lies flat in (a stone held down onto a cell counts)."""
+        cell = self._board_cell(stone)
+        return None if cell is None or self.stones[stone].startswith(STACKED) else cell
+
+    def _evaluate(self) -> Outcome:
+        robot = [
+            StoneState(cell=self._cell(i), held=self.held == i, at_supply=where == SUPPLY)
+            for i, where in enumerate(self.stones)
+            if SOURCES[i] in self.situation.stocked
+        ]
+        others = [StoneState(cell=cell, at_supply=True) for cell in self.situation.taken]
+        hand_open = not self.gripper_closed and self.held is None
+        free = tuple(c for c in CELLS if c not in self.situation.taken)
+        return tictactoe_v1_outcome(robot, others, free, hand_open, self.arm == HOME)
+
+    def _feasible(self) -> NDArray[np.bool_]:
+        hand = HandState(self.gripper_closed, self.held is not None)
+        supply = {f"pick_{s}": self.stones[i] == SUPPLY for i, s in enumerate(SOURCES)}
+        targets = {f"place_{c}": not self._taken(c, self.held) for c in CELLS}
+        return feasible_mask(self.primitive_names, hand, supply, targets)
+
+    def _fill_obs(self, obs: NDArray[np.float64]) -> None:
+        lay = self.layout
+        obs[lay["gripper_command"]] = GRIPPER_CLOSED_M if self.gripper_closed else GRIPPER_OPEN_M
+        if self.held is not None:
+            obs[lay["held"].start + self.held] = 1.0
+        occupied = lay["occupied_cells"].start
+        for taken in self.situation.taken:
+            obs[occupied + CELLS.index(taken)] = 1.0
+        for stone, where in enumerate(self.stones):
+            obs[lay["stocked_sources"].start + stone] = where == SUPPLY
+            cell = self._cell(stone)
+            if cell is not None:
+                obs[occupied + CELLS.index(cell)] = 1.0
+
+
+def _situation(options: dict[str, Any]) -> SituationV1:
+    """The situation ``reset(options=...)`` sets (``stocked`` and ``taken``), checked."""
+    unknown = set(options) - {"stocked", "taken"}
+    stocked = tuple(s for s in SOURCES if s in options.get("stocked", ()))
+    taken = tuple(c for c in CELLS if c in options.get("taken", ()))
+    if (
+        unknown
+        or not stocked
+        or len(stocked) != len(options.get("stocked", ()))
+        or len(taken) != len(options.get("taken", ()))
+        or len(taken) > MAX_TAKEN_CELLS
+    ):
+        raise EnvError(
+            f"TicTacToeTurnSymbolic-v1.reset: options {options!r} are not a v1 situation "
+            f"(keys 'stocked': non-empty, distinct among {SOURCES}; 'taken': at most "
+            f"{MAX_TAKEN_CELLS} distinct of {CELLS})"
+        )
+    return SituationV1(stocked, taken)
