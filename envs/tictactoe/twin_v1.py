@@ -56,17 +56,19 @@ class TicTacToeTurnV1SymbolicEnv(SymbolicEnv):
     source (it then lies outside the board: ``stone_outside_board``). The blue stones and the
     spare stones never move in the twin (the mask keeps a held stone off taken cells).
 
-    Measured in physics (the shipped library), which these rules follow: released at home
-    (``pick close home open``) over reset seeds 0-9, the stone came to rest flat in cell 1 at
-    once in 5 of the 7 resets where cell 1 was free (1, 2, 3, 4, 7: a valid turn), was still
-    sliding there in 1 (5) and in cell 4 in 1 (6); in the 3 where cell 1 was taken it ended in
-    cell 4 (0, 9; still sliding) or beside the blue stone in cell 1 (8), none ending the episode.
-    The twin's rule is exact in the first 5 and ends the other 5 differently (the twin's stacked
-    stone fails at once). ``pick close open close open pick`` of one source (seeds 0 and 1)
-    pushed the stone aside (``stone_outside_board``) in both; the next-source obs was 0 at
-    seed 0 and 1 at seed 1 (the twin: 0). ``pick close place_C place_D open home`` (seeds 0,
-    1) agrees with the twin at every step. Not modelled: a ``close`` over a released stone in
-    a cell (physics may grasp it again), a stone knocked by the arm.
+    Measured in physics (the shipped library) to set these rules. Released at home (``pick
+    close home open home``, reset seeds 0-59): where cell 1 was free at reset (38 resets) the
+    turn succeeded at the ``open`` in 21, the stone was still sliding or came to rest elsewhere
+    in 16 (no success after the next ``home`` either) and a blue stone was disturbed in 1;
+    where cell 1 was taken (22) the episode went on in 19 and ended at once in 3 (a valid turn,
+    ``stone_outside_board``, ``stone_disturbed``: 1 each). The twin's home drop is so more
+    lenient than physics where cell 1 is free (a 4-primitive turn outside the language, which
+    physics completes about half the time) and stricter where it is taken. ``pick close open
+    close open pick`` of one source (seeds 0 and 1) pushed the stone aside
+    (``stone_outside_board``) in both; its ``stocked_sources`` entry was then 0 at seed 0 and 1
+    at seed 1 (the twin: 0). ``pick close place_C place_D open home`` (seeds 0 and 1) agrees
+    with the twin at every step. Not modelled: a ``close`` over a released stone in a cell
+    (physics may grasp it again), a stone knocked by the arm.
 
     ## Action Space
     ``Discrete(14)``, the physics env's primitives in its order (``primitive_names``).
