@@ -1,6 +1,6 @@
 """PPO in a task's physics-free twin: decisions to 90% success, and the policy in physics.
 
-The twin (``envs.symbolic``; ``MPGrammar/<Task>Symbolic-v0``) has the task's own masks,
+The twin (``envs.symbolic``; ``MPGrammar/<Task>Symbolic-vN``) has the task's own masks,
 rewards and observation space, and a primitive costs microseconds there instead of a second of
 physics, so PPO can be given up to 10^6 decisions. Its decisions-to-90% bound PPO's sample
 cost in physics from below: every twin primitive does what its name says, while in physics a

@@ -1,6 +1,6 @@
 """Physics-free twins of the primitive-level tasks: the task's own logic, masks and rewards.
 
-A twin (``MPGrammar/<Task>Symbolic-v0``, registered beside each task that names one in its
+A twin (``MPGrammar/<Task>Symbolic-vN``, registered beside each task that names one in its
 ``TaskSpec.twin_entry_point``) steps a symbolic state instead of MuJoCo: each primitive changes
 a few facts (where the arm is, what is held, which cell a stone lies in, which items the person
 has taken), and the task's own functions of ``envs/<task>/logic.py`` turn those facts into the
