@@ -106,8 +106,7 @@ class ToolboxAssemblySymbolicEnv(SymbolicEnv):
     def _apply(self, name: str) -> None:
         if name.startswith("take_"):
             kind = name.removeprefix("take_")
-            on_path = self.arm == HOME or (kind == "board" and self.arm == TRAY)
-            self._move_arm(kind if on_path else OFF_PATH + kind)
+            self._move_arm(kind if self._take_reaches(kind) else OFF_PATH + kind)
         elif name.startswith("give_"):
             self._move_arm(TRAY)
             if self.held is not None and name != f"give_{self.held}":
@@ -126,6 +125,11 @@ class ToolboxAssemblySymbolicEnv(SymbolicEnv):
                 else:
                     self._lose_held_item()
             self.held, self.held_at_slot = None, False
+
+    def _take_reaches(self, kind: str) -> bool:
+        """``take_<kind>`` from where the arm is ends at the grasp pose (v0: from home, or for a
+        board from the tray, as measured)."""
+        return self.arm == HOME or (kind == "board" and self.arm == TRAY)
 
     def _lose_held_item(self) -> None:
         """The held item drops on the table away from its slot and the tray: the arm knocks it
@@ -176,12 +180,21 @@ class ToolboxAssemblyV1SymbolicEnv(ToolboxAssemblySymbolicEnv):
     symbolically as the v0 twin executes v0 (see
     :class:`ToolboxAssemblySymbolicEnv`), with v1's rule: a screw may be handed only while the
     person has more boards than screws (``envs.toolbox.logic_v1.is_valid_prefix``; the 14
-    ballot orders). What else v1 changes in physics leaves the symbolic state as it is: the
-    items' randomised poses and the board's yaw (the twin has no poses; the contextual picks
-    reach the item wherever it lies), "closed" read from the measured fingers (closed on a
-    board, a screw's head or nothing, the fingers stand below 7 cm, so a close is a close), a
-    handover counted when the released item rests in the zone (the twin's ``open_*`` over the
-    tray), and the collision floor (an item that falls rests on it: ``item_off_table``).
+    ballot orders), and v1's takes: ``take_K`` reaches the item from wherever the arm is except
+    K's own slot (in v0 only from home, or for a board from the tray). Measured in v1 physics
+    (reset seeds 0-9 each, the handed items compared with the twin's): a screw taken straight
+    from the tray was handed in 5 of 10 resets after a board and in 9 of 10 after a screw, a
+    screw taken from the board's slot in 6 of 10, a board taken from the screw's slot in 9 of
+    10 (and in 9 of 10 after a board), a board from the tray in 10 of 10; a screw taken again
+    from its own slot after a close and an open there was handed in none of 10 (as in the
+    twin). So where physics hands such an item in most resets the twin always does, and is
+    more lenient than physics in the others. What else v1 changes in physics leaves the
+    symbolic state as it is: the items' randomised poses and the board's yaw (the twin has no
+    poses; the contextual picks reach the item wherever it lies), "closed" read from the
+    measured fingers (closed on a board, a screw's head or nothing, the fingers stand below
+    7 cm, so a close is a close), a handover counted when the released item rests in the zone
+    (the twin's ``open_*`` over the tray), and the collision floor (an item that falls rests on
+    it: ``item_off_table``).
 
     ## Action Space
     ``Discrete(9)``, the physics env's primitives in its order (``primitive_names``).
@@ -210,6 +223,11 @@ class ToolboxAssemblyV1SymbolicEnv(ToolboxAssemblySymbolicEnv):
     """
 
     task = "toolbox-v1"
+
+    def _take_reaches(self, kind: str) -> bool:
+        """v1's contextual takes reach the item from anywhere but its own slot (measured: see
+        the class docstring)."""
+        return self.arm not in (kind, OFF_PATH + kind)
 
     def _assembly_outcome(
         self, handed_before: tuple[str, ...], handed: tuple[str, ...], item_lost: bool

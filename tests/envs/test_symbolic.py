@@ -274,8 +274,21 @@ def test_tictactoe_twin_v1_agrees_with_physics() -> None:
 
 
 def test_toolbox_twin_v1_agrees_with_physics() -> None:
-    """Three of the 14 ballot orders, in three randomised situations."""
-    _agree("toolbox-v1", [ASSEMBLIES_V1[0], ASSEMBLIES_V1[13], ASSEMBLIES_V1[6]], [0, 1, 2])
+    """Three of the 14 ballot orders in three randomised situations, and v1's takes from
+    elsewhere than home: a screw straight from the tray (twice), a board from the screw's slot,
+    a screw again from its own slot (which misses)."""
+    board = ("take_board", "close_board", "give_board", "open_board")
+    screw = ("take_screw", "close_screw", "give_screw", "open_screw")
+    others = [
+        ((*board, "home", *board, "home", *screw, *screw, "home"), 3),
+        (("take_screw", "close_screw", "open_screw", *board, "home"), 4),
+        ((*board, "home", "take_screw", "close_screw", "open_screw", *screw, "home"), 5),
+    ]
+    _agree(
+        "toolbox-v1",
+        [ASSEMBLIES_V1[0], ASSEMBLIES_V1[13], ASSEMBLIES_V1[6], *(seq for seq, _ in others)],
+        [0, 1, 2, *(seed for _, seed in others)],
+    )
 
 
 def test_tictactoe_twin_v1_situation_masks_and_failures() -> None:
