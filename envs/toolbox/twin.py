@@ -180,21 +180,24 @@ class ToolboxAssemblyV1SymbolicEnv(ToolboxAssemblySymbolicEnv):
     symbolically as the v0 twin executes v0 (see
     :class:`ToolboxAssemblySymbolicEnv`), with v1's rule: a screw may be handed only while the
     person has more boards than screws (``envs.toolbox.logic_v1.is_valid_prefix``; the 14
-    ballot orders), and v1's takes: ``take_K`` reaches the item from wherever the arm is except
-    K's own slot (in v0 only from home, or for a board from the tray). Measured in v1 physics
-    (reset seeds 0-9 each, the handed items compared with the twin's): a screw taken straight
-    from the tray was handed in 5 of 10 resets after a board and in 9 of 10 after a screw, a
-    screw taken from the board's slot in 6 of 10, a board taken from the screw's slot in 9 of
-    10 (and in 9 of 10 after a board), a board from the tray in 10 of 10; a screw taken again
-    from its own slot after a close and an open there was handed in none of 10 (as in the
-    twin). So where physics hands such an item in most resets the twin always does, and is
-    more lenient than physics in the others. What else v1 changes in physics leaves the
-    symbolic state as it is: the items' randomised poses and the board's yaw (the twin has no
-    poses; the contextual picks reach the item wherever it lies), "closed" read from the
-    measured fingers (closed on a board, a screw's head or nothing, the fingers stand below
-    7 cm, so a close is a close), a handover counted when the released item rests in the zone
-    (the twin's ``open_*`` over the tray), and the collision floor (an item that falls rests on
-    it: ``item_off_table``).
+    ballot orders), and v1's takes: ``take_board`` reaches the board from wherever the arm is
+    but the board's own slot, ``take_screw`` the screw from home only (v0: both from home, a
+    board also from the tray). Measured in v1 physics, the item handed over when taken from
+    elsewhere than home (reset seeds 100-129): a board from the tray in 28/30 after a board and
+    30/30 after a screw, from the screw's slot in 30/30; a screw from the tray in 21/30 after a
+    board and 17/30 after a screw, from the board's slot in 21/30; a screw taken again from its
+    own slot after a close and an open there in 0 of 10 (seeds 0-9). The twin grants a take
+    that physics completes in at least 90% of the resets and denies one it completes in
+    57-70%: a policy that takes a screw so in every episode succeeds in at most about 70% of
+    them in physics, so denying the take should not raise the twin's decisions to 90% above
+    physics'. (A twin that granted every take but the own-slot one trained policies that
+    chained screws from the tray and succeeded in 0-1 of 10 physics episodes.) What else v1
+    changes in physics leaves the symbolic state as it is: the items' randomised poses and the
+    board's yaw (the twin has no poses; the contextual picks reach the item wherever it lies),
+    "closed" read from the measured fingers (closed on a board, a screw's head or nothing, the
+    fingers stand below 7 cm, so a close is a close), a handover counted when the released
+    item rests in the zone (the twin's ``open_*`` over the tray), and the collision floor (an
+    item that falls rests on it: ``item_off_table``).
 
     ## Action Space
     ``Discrete(9)``, the physics env's primitives in its order (``primitive_names``).
@@ -225,9 +228,11 @@ class ToolboxAssemblyV1SymbolicEnv(ToolboxAssemblySymbolicEnv):
     task = "toolbox-v1"
 
     def _take_reaches(self, kind: str) -> bool:
-        """v1's contextual takes reach the item from anywhere but its own slot (measured: see
-        the class docstring)."""
-        return self.arm not in (kind, OFF_PATH + kind)
+        """v1's ``take_board`` reaches the board from anywhere but its own slot, ``take_screw``
+        the screw from home only (measured: see the class docstring)."""
+        if kind == "board":
+            return self.arm not in (kind, OFF_PATH + kind)
+        return self.arm == HOME
 
     def _assembly_outcome(
         self, handed_before: tuple[str, ...], handed: tuple[str, ...], item_lost: bool

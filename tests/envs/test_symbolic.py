@@ -275,13 +275,15 @@ def test_tictactoe_twin_v1_agrees_with_physics() -> None:
 
 def test_toolbox_twin_v1_agrees_with_physics() -> None:
     """Three of the 14 ballot orders in three randomised situations, and v1's takes from
-    elsewhere than home: a screw straight from the tray (twice), a board from the screw's slot,
-    a screw again from its own slot (which misses)."""
+    elsewhere than home: a board straight from the tray and from the screw's slot (physics
+    hands it in 28-30 of 30 resets), a screw straight from the tray (in a reset where physics
+    misses it, as the twin always does) and again from its own slot (missed in all 10)."""
     board = ("take_board", "close_board", "give_board", "open_board")
     screw = ("take_screw", "close_screw", "give_screw", "open_screw")
     others = [
-        ((*board, "home", *board, "home", *screw, *screw, "home"), 3),
+        ((*board, *board, "home"), 3),
         (("take_screw", "close_screw", "open_screw", *board, "home"), 4),
+        ((*board, *screw, "home"), 1),
         ((*board, "home", "take_screw", "close_screw", "open_screw", *screw, "home"), 5),
     ]
     _agree(
