@@ -36,8 +36,6 @@ from primitives.hand import GRIPPER_CLOSED_M, GRIPPER_OPEN_M
 #: (``STACKED + cell``), or elsewhere on the table.
 SUPPLY, CARRIED, SPARE, STACKED, OFF_BOARD = "supply", "carried", "spare", "stacked_", "off_board"
 HOME = "home"
-#: The board cell a stone released at home lands in (measured in physics, see the class).
-HOME_DROP_CELL = "cell1"
 
 
 class TicTacToeTurnV1SymbolicEnv(SymbolicEnv):
@@ -50,25 +48,30 @@ class TicTacToeTurnV1SymbolicEnv(SymbolicEnv):
     source S, ``close`` grasps the stone lying at the source the arm is at, ``place_C`` carries
     the held stone down onto cell C (a stone lowered there counts as lying in C while held, as
     in physics), ``home`` goes home carrying what is held, ``open`` releases the held stone
-    where the arm is: in cell C, back at its source (the arm has not moved), or, released at
-    home, in the cell below the home pose (``cell1``), on top of the stone lying there if
-    cell 1 is taken. A ``pick_S`` with the arm already at source S pushes the stone off its
-    source (it then lies outside the board: ``stone_outside_board``). The blue stones and the
-    spare stones never move in the twin (the mask keeps a held stone off taken cells).
+    where the arm is: in cell C, or back at its source (the arm has not moved); released at
+    home it falls outside the cells (``stone_outside_board``, see below). A ``pick_S`` with
+    the arm already at source S pushes the stone off its source (it then lies outside the
+    board: ``stone_outside_board``). The blue stones and the spare stones never move in the
+    twin (the mask keeps a held stone off taken cells).
 
     Measured in physics (the shipped library) to set these rules. Released at home (``pick
-    close home open home``, reset seeds 0-59): where cell 1 was free at reset (38 resets) the
-    turn succeeded at the ``open`` in 21, the stone was still sliding or came to rest elsewhere
-    in 16 (no success after the next ``home`` either) and a blue stone was disturbed in 1;
-    where cell 1 was taken (22) the episode went on in 19 and ended at once in 3 (a valid turn,
-    ``stone_outside_board``, ``stone_disturbed``: 1 each). The twin's home drop is so more
-    lenient than physics where cell 1 is free (a 4-primitive turn outside the language, which
-    physics completes about half the time) and stricter where it is taken. ``pick close open
-    close open pick`` of one source (seeds 0 and 1) pushed the stone aside
-    (``stone_outside_board``) in both; its ``stocked_sources`` entry was then 0 at seed 0 and 1
-    at seed 1 (the twin: 0). ``pick close place_C place_D open home`` (seeds 0 and 1) agrees
-    with the twin at every step. Not modelled: a ``close`` over a released stone in a cell
-    (physics may grasp it again), a stone knocked by the arm.
+    close home open home``, reset seeds 0-59) the stone drops onto the board below the home
+    pose, near cell 1: where cell 1 was free at reset (38 resets) the turn succeeded at the
+    ``open`` in 21, the stone was still sliding or came to rest elsewhere in 16 (no success
+    after the next ``home`` either) and a blue stone was disturbed in 1; where cell 1 was taken
+    (22) the episode went on in 19 and ended at once in 3 (a valid turn,
+    ``stone_outside_board``, ``stone_disturbed``: 1 each). A deterministic twin cannot be
+    right about a drop that succeeds in 22 of 60 resets; it denies it, as the toolbox v1 twin
+    denies the takes physics completes in less than 90% of resets: a policy that drops at home
+    succeeds in about a third of physics episodes, so denying the drop should not raise the
+    twin's decisions to 90% above physics'. (A twin in which the drop always landed in cell 1
+    taught PPO, with seed 1, the 4-primitive turn ``pick close home open``: 0.62 success in the
+    twin from 77,824 to 10^6 decisions, 3 of 10 in physics.) ``pick close open close open
+    pick`` of one source (seeds 0 and 1) pushed the stone aside (``stone_outside_board``) in
+    both; its ``stocked_sources`` entry was then 0 at seed 0 and 1 at seed 1 (the twin: 0).
+    ``pick close place_C place_D open home`` (seeds 0 and 1) agrees with the twin at every
+    step. Not modelled: a ``close`` over a released stone in a cell (physics may grasp it
+    again), a stone knocked by the arm.
 
     ## Action Space
     ``Discrete(14)``, the physics env's primitives in its order (``primitive_names``).
@@ -147,8 +150,8 @@ class TicTacToeTurnV1SymbolicEnv(SymbolicEnv):
         """Where the held stone comes to rest when the gripper opens."""
         if self.stones[stone] == SUPPLY:
             return SUPPLY
-        cell = HOME_DROP_CELL if self.arm == HOME else self.arm
-        if cell not in CELLS:
+        cell = self.arm
+        if cell not in CELLS:  # at home: dropped off the cells (the class docstring)
             return OFF_BOARD
         return f"{STACKED}{cell}" if self._taken(cell, stone) else cell
 

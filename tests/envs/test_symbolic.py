@@ -244,13 +244,12 @@ def test_twin_v1_draws_the_physics_situations() -> None:
 
 def test_tictactoe_twin_v1_agrees_with_physics() -> None:
     """Eight seeds' valid turns, and sequences no demonstration holds that the twin models as
-    measured (a stone carried from cell to cell, released at home into a free cell 1, a source
-    picked again from its own pose, two stones moved): every step agrees."""
+    measured (a stone carried from cell to cell, a source picked again from its own pose, two
+    stones moved): every step agrees."""
     seeds = range(8)
     others = [
         (("pick_far", "close", "place_cell4", "place_cell8", "open", "home"), 0),
         (("pick_far", "close", "place_cell1", "place_cell8", "open", "home"), 1),
-        (("pick_near", "close", "home", "open"), 2),
         (("pick_far", "close", "open", "close", "open", "pick_far"), 0),
         (
             (
@@ -304,8 +303,12 @@ def test_tictactoe_twin_v1_situation_masks_and_failures() -> None:
         _, _, _, _, info = env.step(names.index(name))
     mask = dict(zip(names, info["action_mask"], strict=True))
     assert not mask["place_cell1"] and not mask["place_cell4"] and mask["place_cell0"]
-    # Released at home, the stone lands on the blue stone in cell 1: outside the board.
+    # Released at home, the stone falls outside the cells (physics: a valid turn in 22 of 60).
     for name in ("home", "open"):
+        _, reward, terminated, _, info = env.step(names.index(name))
+    assert terminated and info["reason"] == "stone_outside_board" and reward == 0.0
+    env.reset(seed=0, options={"stocked": ["near"], "taken": []})
+    for name in ("pick_near", "close", "home", "open"):
         _, reward, terminated, _, info = env.step(names.index(name))
     assert terminated and info["reason"] == "stone_outside_board" and reward == 0.0
     # Put back where it was picked, the stone is still at its source: no turn, no failure.
