@@ -48,10 +48,17 @@ TUNED_PPO_KWARGS: Mapping[str, Mapping[str, Any]] = MappingProxyType(
         "tictactoe": TUNING_GRID[1],
         "toolbox": TUNING_GRID[1],
         "kitchen": TUNING_GRID[1],
+        # Not tuned: the v1 tasks take the setting every v0 task took. With it every v1 twin
+        # run reached 90% (seeds 0 / 1: tic-tac-toe v1 20,480 / 20,480 decisions for
+        # MaskablePPO, 81,920 / 126,976 for PPO; toolbox v1 32,768 / 45,056 and 53,248 /
+        # 155,648; docs/twin/*-v1-*), so no grid was run on them.
+        "tictactoe-v1": TUNING_GRID[1],
+        "toolbox-v1": TUNING_GRID[1],
     }
 )
 """Task name -> the setting of :data:`TUNING_GRID` that reached 90% success in the task's twin
-in the fewest decisions (seed 0), unless a second seed showed it collapsing."""
+in the fewest decisions (seed 0), unless a second seed showed it collapsing; the v1 tasks,
+not tuned, take the v0 tasks' setting."""
 
 
 MIN_UPDATES = 10

@@ -101,13 +101,12 @@ def test_best_setting_prefers_fewest_decisions_then_final_success() -> None:
 
 
 def test_tuned_settings_cover_the_tasks_and_override_the_defaults() -> None:
-    # Tuned once per task in its twin: every v0 task. The v1 twins are not tuned (their
-    # twin-train runs in docs/twin/ pass the v0 tasks' setting 1 with --set); v1 trains with the
-    # defaults.
-    untuned = {"tictactoe-v1", "toolbox-v1"}
+    # Tuned once per task in its twin: every v0 task; the v1 tasks (not tuned) take the v0
+    # tasks' common setting, with which every v1 twin run in docs/twin/ reached 90%.
     with_twin = {name for name, spec in tasks().items() if spec.twin_env_id}
-    assert untuned <= with_twin
-    assert set(TUNED_PPO_KWARGS) == with_twin - untuned
+    assert set(TUNED_PPO_KWARGS) == with_twin
+    assert TUNED_PPO_KWARGS["tictactoe-v1"] == TUNED_PPO_KWARGS["tictactoe"]
+    assert TUNED_PPO_KWARGS["toolbox-v1"] == TUNED_PPO_KWARGS["toolbox"]
     for task, tuned in TUNED_PPO_KWARGS.items():
         assert set(tuned) <= set(DEFAULT_PPO_KWARGS) and tuned in TUNING_GRID
         assert task_ppo_kwargs(task) == {**DEFAULT_PPO_KWARGS, **tuned}
