@@ -72,3 +72,15 @@ def ppo_setting(text: str) -> tuple[str, Any]:
         return key, json.loads(value)
     except json.JSONDecodeError:
         raise argparse.ArgumentTypeError(f"{text!r}: VALUE must be a JSON number") from None
+
+
+def add_ppo_settings(parser: argparse.ArgumentParser) -> None:
+    """Add the repeatable ``--set KEY=VALUE`` option (``ppo_setting``) to a training parser."""
+    parser.add_argument(
+        "--set",
+        type=ppo_setting,
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a PPO setting (n_steps is per env), e.g. --set learning_rate=1e-3",
+    )

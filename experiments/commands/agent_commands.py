@@ -9,7 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from agents.registry import AGENT_KINDS, agent_names
-from experiments.cli_checks import positive_int, ppo_setting, seed
+from experiments.cli_checks import add_ppo_settings, positive_int, seed
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[type-arg,unused-ignore]
@@ -43,14 +43,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
     train.add_argument(
         "--stop", action="store_true", help="stop at the first evaluation with success >= 0.9"
     )
-    train.add_argument(
-        "--set",
-        type=ppo_setting,
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="override a PPO setting (n_steps is per env), e.g. --set learning_rate=1e-3",
-    )
+    add_ppo_settings(train)
     train.add_argument("--no-progress", action="store_true", help="no progress bar")
     train.set_defaults(handler=train_command)
 

@@ -13,7 +13,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from experiments.cli_checks import int_at_least, positive_int, ppo_setting, seed
+from experiments.cli_checks import add_ppo_settings, int_at_least, positive_int, seed
 
 TWIN_AGENTS = ("ppo", "maskable-ppo")
 
@@ -49,14 +49,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
         "--n-envs", type=positive_int, default=8, help="twin copies per rollout (default 8)"
     )
     train.add_argument("--no-stop", action="store_true", help="train on after reaching 90%%")
-    train.add_argument(
-        "--set",
-        type=ppo_setting,
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="override a PPO setting (n_steps is per env), e.g. --set learning_rate=1e-3",
-    )
+    add_ppo_settings(train)
     train.add_argument("--no-progress", action="store_true", help="no progress bar")
     train.set_defaults(handler=twin_train_command)
 
