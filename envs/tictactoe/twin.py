@@ -14,16 +14,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from envs.layout import ObservationLayout
-from envs.logic import HandState, Outcome, feasible_mask
-from envs.symbolic import SymbolicEnv
+from envs.logic import Outcome
 from envs.tictactoe.logic import PRIMITIVES, TARGETS, StoneState, tictactoe_outcome
 from envs.tictactoe.observation import CELL_NAMES, STONES, SYMBOLIC_FIELDS, observation_layout
-from primitives.hand import GRIPPER_CLOSED_M, GRIPPER_OPEN_M
+from envs.tictactoe.twin_stones import CARRIED, HOME, OFF_BOARD, SUPPLY, StoneTwin
 
-#: Where a stone can be: at its supply, carried by the gripper, in a board cell (its name), on
-#: top of another stone, or on the table outside the board.
-SUPPLY, CARRIED, STACKED, OFF_BOARD = "supply", "carried", "stacked", "off_board"
-HOME = "home"
+#: Where a stone can be, besides at its supply, carried or off the board (``twin_stones``): in a
+#: board cell (its name) or on top of another stone.
+STACKED = "stacked"
 #: The board cell a stone released at home lands in (the home pose holds the hand above it;
 #: measured in physics at reset seeds 0 and 7, while at seed 4 the stone bounced off the board).
 HOME_DROP_CELL = "cell1"
@@ -31,7 +29,7 @@ HOME_DROP_CELL = "cell1"
 PICKED = {"pick_near": 0, "pick_far": 1}
 
 
-class TicTacToeTurnSymbolicEnv(SymbolicEnv):
+class TicTacToeTurnSymbolicEnv(StoneTwin):
     """The tic-tac-toe turn's twin: the physics env's actions, masks, rewards and observation
     space, without MuJoCo.
 
@@ -72,40 +70,19 @@ class TicTacToeTurnSymbolicEnv(SymbolicEnv):
     primitive_order = PRIMITIVES
     default_max_primitives = 10
     symbolic_fields = SYMBOLIC_FIELDS
+    picks = PICKED
 
     def _observation_layout(self) -> ObservationLayout:
         return observation_layout()
 
+    def _initial_stones(self) -> list[str]:
+        return [SUPPLY] * len(STONES)
+
     def _reset_task(self, options: dict[str, Any] | None) -> None:
-        self.arm = HOME
-        self.gripper_closed = False
-        self.held: int | None = None
-        self.stones = [SUPPLY] * len(STONES)
+        super()._reset_task(options)
         self.free_targets: tuple[str, ...] = TARGETS
 
-    def _apply(self, name: str) -> None:
-        if name in PICKED:
-            self.arm = f"{SUPPLY}_{PICKED[name]}"
-        elif name.startswith("place_") or name == HOME:
-            self.arm = name.removeprefix("place_")
-            if self.held is not None:
-                self.stones[self.held] = CARRIED
-        elif name == "close":
-            self.gripper_closed = True
-            for stone, where in enumerate(self.stones):
-                if self.arm == f"{SUPPLY}_{stone}" and where == SUPPLY:
-                    self.held = stone
-        elif name == "open":
-            self.gripper_closed = False
-            if self.held is not None:
-                self.stones[self.held] = self._landing(self.held)
-                self.held = None
-
     def _landing(self, stone: int) -> str:
-        """Where the held stone comes to rest when the gripper opens."""
-        where = self.stones[stone]
-        if where == SUPPLY:
-            return SUPPLY
         cell = HOME_DROP_CELL if self.arm == HOME else self.arm
         if cell in CELL_NAMES:
             return STACKED if cell in self.stones else cell
@@ -130,22 +107,13 @@ class TicTacToeTurnSymbolicEnv(SymbolicEnv):
         ]
 
     def _evaluate(self) -> Outcome:
-        hand_open = not self.gripper_closed and self.held is None
         return tictactoe_outcome(
-            self._stone_states(), self.free_targets, hand_open, self.arm == HOME
+            self._stone_states(), self.free_targets, self._hand_open(), self.arm == HOME
         )
 
-    def _feasible(self) -> NDArray[np.bool_]:
-        hand = HandState(self.gripper_closed, self.held is not None)
-        supply = {pick: self.stones[stone] == SUPPLY for pick, stone in PICKED.items()}
-        return feasible_mask(self.primitive_names, hand, supply)
-
     def _fill_obs(self, obs: NDArray[np.float64]) -> None:
-        lay = self.layout
-        obs[lay["gripper_command"]] = GRIPPER_CLOSED_M if self.gripper_closed else GRIPPER_OPEN_M
-        if self.held is not None:
-            obs[lay["held"].start + self.held] = 1.0
+        super()._fill_obs(obs)
         for stone in range(len(STONES)):
             cell = self._cell(stone)
             if cell is not None:
-                obs[lay["occupied_cells"].start + CELL_NAMES.index(cell)] = 1.0
+                obs[self.layout["occupied_cells"].start + CELL_NAMES.index(cell)] = 1.0

@@ -16,8 +16,7 @@ from numpy.typing import NDArray
 
 from envs.errors import EnvError
 from envs.layout import ObservationLayout
-from envs.logic import HandState, Outcome, feasible_mask
-from envs.symbolic import SymbolicEnv
+from envs.logic import Outcome
 from envs.tictactoe.logic import (
     CELLS,
     MAX_TAKEN_CELLS,
@@ -29,16 +28,15 @@ from envs.tictactoe.logic import (
     tictactoe_v1_outcome,
 )
 from envs.tictactoe.observation import SYMBOLIC_FIELDS_V1, observation_layout_v1
-from primitives.hand import GRIPPER_CLOSED_M, GRIPPER_OPEN_M
+from envs.tictactoe.twin_stones import CARRIED, HOME, OFF_BOARD, SUPPLY, StoneTwin
 
-#: Where a red stone can be: at its source, carried by the gripper, in the spare row (its source
-#: was not stocked), flat in a board cell (the cell's name), on top of a stone in a cell
-#: (``STACKED + cell``), or elsewhere on the table.
-SUPPLY, CARRIED, SPARE, STACKED, OFF_BOARD = "supply", "carried", "spare", "stacked_", "off_board"
-HOME = "home"
+#: Where a red stone can be, besides at its source, carried or elsewhere on the table
+#: (``twin_stones``): in the spare row (its source was not stocked), flat in a board cell (the
+#: cell's name), or on top of a stone in a cell (``STACKED + cell``).
+SPARE, STACKED = "spare", "stacked_"
 
 
-class TicTacToeTurnV1SymbolicEnv(SymbolicEnv):
+class TicTacToeTurnV1SymbolicEnv(StoneTwin):
     """The full-board tic-tac-toe turn's twin: the physics env's actions, masks, rewards and
     observation space, without MuJoCo.
 
@@ -107,6 +105,7 @@ class TicTacToeTurnV1SymbolicEnv(SymbolicEnv):
     primitive_order = PRIMITIVES_V1
     default_max_primitives = 10
     symbolic_fields = SYMBOLIC_FIELDS_V1
+    picks = {f"pick_{source}": stone for stone, source in enumerate(SOURCES)}  # noqa: RUF012
 
     def _observation_layout(self) -> ObservationLayout:
         return observation_layout_v1()
@@ -120,36 +119,17 @@ class TicTacToeTurnV1SymbolicEnv(SymbolicEnv):
 
     def _reset_task(self, options: dict[str, Any] | None) -> None:
         self.situation = _situation(options) if options else draw_situation_v1(self.np_random)
-        self.arm = HOME
-        self.gripper_closed = False
-        self.held: int | None = None
-        self.stones = [SUPPLY if s in self.situation.stocked else SPARE for s in SOURCES]
+        super()._reset_task(options)
 
-    def _apply(self, name: str) -> None:
-        if name.startswith("pick_"):
-            source = SOURCES.index(name.removeprefix("pick_"))
-            if self.arm == f"{SUPPLY}_{source}":  # picked again from its pose: pushed aside
-                self.stones[source] = OFF_BOARD
-            self.arm = f"{SUPPLY}_{source}"
-        elif name.startswith("place_") or name == HOME:
-            self.arm = name.removeprefix("place_")
-            if self.held is not None:
-                self.stones[self.held] = CARRIED
-        elif name == "close":
-            self.gripper_closed = True
-            for stone, where in enumerate(self.stones):
-                if self.arm == f"{SUPPLY}_{stone}" and where == SUPPLY:
-                    self.held = stone
-        elif name == "open":
-            self.gripper_closed = False
-            if self.held is not None:
-                self.stones[self.held] = self._landing(self.held)
-                self.held = None
+    def _initial_stones(self) -> list[str]:
+        return [SUPPLY if s in self.situation.stocked else SPARE for s in SOURCES]
+
+    def _pick(self, stone: int) -> None:
+        if self.arm == f"{SUPPLY}_{stone}":  # picked again from its pose: pushed aside
+            self.stones[stone] = OFF_BOARD
+        super()._pick(stone)
 
     def _landing(self, stone: int) -> str:
-        """Where the held stone comes to rest when the gripper opens."""
-        if self.stones[stone] == SUPPLY:
-            return SUPPLY
         cell = self.arm
         if cell not in CELLS:  # at home: dropped off the cells (the class docstring)
             return OFF_BOARD
@@ -186,21 +166,15 @@ class TicTacToeTurnV1SymbolicEnv(SymbolicEnv):
             if SOURCES[i] in self.situation.stocked
         ]
         others = [StoneState(cell=cell, at_supply=True) for cell in self.situation.taken]
-        hand_open = not self.gripper_closed and self.held is None
         free = tuple(c for c in CELLS if c not in self.situation.taken)
-        return tictactoe_v1_outcome(robot, others, free, hand_open, self.arm == HOME)
+        return tictactoe_v1_outcome(robot, others, free, self._hand_open(), self.arm == HOME)
 
-    def _feasible(self) -> NDArray[np.bool_]:
-        hand = HandState(self.gripper_closed, self.held is not None)
-        supply = {f"pick_{s}": self.stones[i] == SUPPLY for i, s in enumerate(SOURCES)}
-        targets = {f"place_{c}": not self._taken(c, self.held) for c in CELLS}
-        return feasible_mask(self.primitive_names, hand, supply, targets)
+    def _targets(self) -> dict[str, bool]:
+        return {f"place_{c}": not self._taken(c, self.held) for c in CELLS}
 
     def _fill_obs(self, obs: NDArray[np.float64]) -> None:
+        super()._fill_obs(obs)
         lay = self.layout
-        obs[lay["gripper_command"]] = GRIPPER_CLOSED_M if self.gripper_closed else GRIPPER_OPEN_M
-        if self.held is not None:
-            obs[lay["held"].start + self.held] = 1.0
         occupied = lay["occupied_cells"].start
         for taken in self.situation.taken:
             obs[occupied + CELLS.index(taken)] = 1.0
