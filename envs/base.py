@@ -25,6 +25,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from envs.contexts import primitive_context
+from envs.episode import PrimitiveEpisode
 from envs.errors import EnvError
 from envs.executor import execute_primitive
 from envs.layout import ObservationLayout
@@ -53,8 +54,9 @@ def load_task_library(path: str) -> PrimitiveLibrary:
     return PrimitiveLibrary.load(path)
 
 
-class PrimitiveEnv(gym.Env[NDArray[np.float64], np.int64]):
-    """Base class of the primitive-level tasks (see the task classes for the full docs).
+class PrimitiveEnv(PrimitiveEpisode):
+    """Base class of the primitive-level tasks (see the task classes for the full docs); the
+    episode bookkeeping is ``envs.episode.PrimitiveEpisode``'s, shared with the twins.
 
     Args:
         render_mode: ``None`` or ``"rgb_array"`` (MuJoCo's offscreen renderer).
@@ -67,11 +69,6 @@ class PrimitiveEnv(gym.Env[NDArray[np.float64], np.int64]):
     """
 
     metadata: dict[str, Any] = {"render_modes": ["rgb_array"], "render_fps": 4}  # noqa: RUF012
-    action_space: gym.spaces.Discrete
-    observation_space: gym.spaces.Box  # type: ignore[assignment]
-    task: ClassVar[str] = ""
-    primitive_order: ClassVar[tuple[str, ...]] = ()
-    default_max_primitives: ClassVar[int] = 0
     #: Python-side task bookkeeping that a pickled env carries (the physics state is separate).
     task_state_attributes: ClassVar[tuple[str, ...]] = ()
     #: Likewise for attributes of the scene (e.g. the toolbox's handed-over items).
@@ -110,17 +107,11 @@ class PrimitiveEnv(gym.Env[NDArray[np.float64], np.int64]):
             "camera": camera,
         }
         name = type(self).__name__
-        if max_primitives is not None and (
-            not isinstance(max_primitives, int | np.integer) or max_primitives < 1
-        ):
-            raise EnvError(
-                f"{name}: max_primitives must be a positive integer, got {max_primitives!r}"
-            )
+        self.max_primitives = self._max_primitives(max_primitives)
         for label, size in (("width", width), ("height", height)):
             if not isinstance(size, int | np.integer) or size < 1:
                 raise EnvError(f"{name}: {label} must be a positive integer (pixels), got {size!r}")
         self.render_mode = render_mode
-        self.max_primitives = max_primitives or self.default_max_primitives
         path = library_path or str(get_task(self.task).library_path)
         self.library = load_task_library(path)
         missing = [name for name in self.primitive_order if name not in self.library]
@@ -142,8 +133,7 @@ class PrimitiveEnv(gym.Env[NDArray[np.float64], np.int64]):
             )
         self._width, self._height, self._camera = width, height, camera
         self._renderer: mujoco.Renderer | None = None
-        self._n_primitives = 0
-        self._previous_action = -1
+        self._start_episode()
         self._warnings = np.zeros(len(self.data.warning), dtype=np.int64)
         self._init_task()
 
@@ -189,10 +179,6 @@ class PrimitiveEnv(gym.Env[NDArray[np.float64], np.int64]):
         """Why the episode terminated ("" while it goes on)."""
         return self._outcome.reason
 
-    def _step_info(self) -> dict[str, Any]:
-        """Task-specific entries of ``step``'s ``info``."""
-        return {}
-
     def _feasible(self) -> NDArray[np.bool_]:
         """(n_actions,) physically feasible primitives in the current state."""
         raise NotImplementedError
@@ -204,64 +190,41 @@ class PrimitiveEnv(gym.Env[NDArray[np.float64], np.int64]):
     ) -> tuple[NDArray[np.float64], dict[str, Any]]:
         super().reset(seed=seed)
         self.scene.reset(self.np_random)
-        self._n_primitives = 0
-        self._previous_action = -1
+        self._start_episode()
         self._warnings[:] = [w.number for w in self.data.warning]
         self._reset_task()
-        return self._observation(), {"is_success": False, "action_mask": self.action_masks()}
+        return self._observation(), self._reset_info()
 
     def step(
         self, action: int | np.integer
     ) -> tuple[NDArray[np.float64], float, bool, bool, dict[str, Any]]:
-        action = _action_index(action, int(self.action_space.n), type(self).__name__)
-        name = self.primitive_names[action]
-        feasible = bool(self.action_masks()[action])
+        action, name, feasible = self._choose(action)
         physics_steps, sim_error = 0, ""
         if feasible:
             physics_steps, sim_error = self._execute(action)
-        self._n_primitives += 1
-        self._previous_action = action
-        info: dict[str, Any] = {
-            "primitive": name,
-            "feasible": feasible,
-            "physics_steps": physics_steps,
-        }
+        self._count(action)
         if sim_error:
             # Unstable physics: the state is meaningless, so neither reward nor success.
-            info.update(
-                sim_error=sim_error,
-                reward_terms={},
-                is_success=False,
-                reason="sim_error",
-                action_mask=self.action_masks(),
-            )
+            info: dict[str, Any] = {
+                "primitive": name,
+                "feasible": feasible,
+                "physics_steps": physics_steps,
+                "sim_error": sim_error,
+                "reward_terms": {},
+                "is_success": False,
+                "reason": "sim_error",
+                "action_mask": self.action_masks(),
+            }
             return self._observation(), 0.0, False, True, info
         terms = dict(self._reward())
-        success = self._is_success()
-        terminated = self._is_terminated()
-        truncated = not terminated and self._n_primitives >= self.max_primitives
-        info.update(
-            reward_terms=terms,
-            is_success=success,
-            reason=self._reason(),
-            action_mask=self.action_masks(),
-            **self._step_info(),
-        )
-        return self._observation(), float(sum(terms.values())), terminated, truncated, info
+        outcome = Outcome(terms, self._is_terminated(), self._is_success(), self._reason())
+        reward, terminated, truncated, info = self._conclude(name, feasible, physics_steps, outcome)
+        return self._observation(), reward, terminated, truncated, info
 
     def _observation(self) -> NDArray[np.float64]:
         """The task's observation, made finite and clipped into the observation space."""
         obs = np.nan_to_num(self._get_obs(), nan=0.0, posinf=0.0, neginf=0.0)
         return np.clip(obs, self.layout.low, self.layout.high, out=obs)
-
-    def valid_sequences(self) -> tuple[tuple[str, ...], ...]:
-        """Every primitive sequence that succeeds from at least one situation this task can
-        reset to, by the task's rule (``TaskSpec.language``; the sequences are finite)."""
-        return get_task(self.task).language
-
-    def action_masks(self) -> NDArray[np.bool_]:
-        """(n_actions,) bool: the primitives that are physically feasible now (MaskablePPO)."""
-        return self._feasible()
 
     def render(self) -> NDArray[np.uint8] | None:
         """(height, width, 3) RGB image from the scene camera, or None without a render mode."""
@@ -387,13 +350,3 @@ class PrimitiveEnv(gym.Env[NDArray[np.float64], np.int64]):
             setattr(self.scene, name, value)
         # The scene draws its dispenser jitter from the env's generator, as after reset.
         self.scene.rng = self.np_random
-
-
-def _action_index(action: Any, n_actions: int, env_name: str) -> int:
-    """``action`` as an int in 0..n_actions-1 (Python or numpy integer, or a 1-element array)."""
-    value = np.asarray(action)
-    if value.size == 1 and np.issubdtype(value.dtype, np.integer):
-        index = int(value.reshape(()))
-        if 0 <= index < n_actions:
-            return index
-    raise EnvError(f"{env_name}.step: action {action!r} is not in 0..{n_actions - 1}")

@@ -32,17 +32,19 @@ import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 
+from envs.episode import PrimitiveEpisode
 from envs.errors import EnvError
 from envs.layout import ObservationLayout
 from envs.logic import Outcome
 
 
-class SymbolicEnv(gym.Env[NDArray[np.float64], np.int64]):
+class SymbolicEnv(PrimitiveEpisode):
     """Base class of the twins: the step/reset machinery of ``envs.base.PrimitiveEnv`` without
-    physics. A task's twin fills in the hooks ``_reset_task``, ``_feasible``, ``_apply`` (the
-    symbolic effect of one feasible primitive), ``_evaluate`` (the task's :class:`Outcome` of
-    the state after a step, as the physics env's ``_reward`` computes it), ``_fill_obs`` (the
-    symbolic fields) and ``_step_info``.
+    physics (both derive from ``envs.episode.PrimitiveEpisode``). A task's twin fills in the
+    hooks ``_reset_task``, ``_feasible``, ``_apply`` (the symbolic effect of one feasible
+    primitive), ``_evaluate`` (the task's :class:`Outcome` of the state after a step, as the
+    physics env's ``_reward`` computes it), ``_fill_obs`` (the symbolic fields) and
+    ``_step_info``.
 
     Step semantics are the physics env's: an infeasible primitive is a counted no-op with reward
     0 and ``info["feasible"] = False``; the episode is truncated after ``max_primitives``;
@@ -54,24 +56,13 @@ class SymbolicEnv(gym.Env[NDArray[np.float64], np.int64]):
     """
 
     metadata: dict[str, Any] = {"render_modes": []}  # noqa: RUF012
-    action_space: gym.spaces.Discrete
-    observation_space: gym.spaces.Box  # type: ignore[assignment]
-    task: ClassVar[str] = ""
-    primitive_order: ClassVar[tuple[str, ...]] = ()
-    default_max_primitives: ClassVar[int] = 0
     #: The observation fields the twin fills; the others stay 0 (see the module docstring).
     symbolic_fields: ClassVar[tuple[str, ...]] = ()
 
     def __init__(self, max_primitives: int | None = None) -> None:
         name = type(self).__name__
-        if max_primitives is not None and (
-            not isinstance(max_primitives, int | np.integer) or max_primitives < 1
-        ):
-            raise EnvError(
-                f"{name}: max_primitives must be a positive integer, got {max_primitives!r}"
-            )
+        self.max_primitives = self._max_primitives(max_primitives)
         self.render_mode = None
-        self.max_primitives = int(max_primitives or self.default_max_primitives)
         self.primitive_names: tuple[str, ...] = self.primitive_order
         self.layout = self._observation_layout()
         missing = [f for f in self.symbolic_fields if f not in self.layout.names()]
@@ -79,8 +70,7 @@ class SymbolicEnv(gym.Env[NDArray[np.float64], np.int64]):
             raise EnvError(f"{name}: symbolic fields {missing} are not in the layout")
         self.action_space = gym.spaces.Discrete(len(self.primitive_names))
         self.observation_space = self.layout.space()
-        self._n_primitives = 0
-        self._previous_action = -1
+        self._start_episode()
 
     # --- hooks of a task ---------------------------------------------------------------------
 
@@ -108,54 +98,26 @@ class SymbolicEnv(gym.Env[NDArray[np.float64], np.int64]):
         """Write the task's symbolic fields (``previous_primitive`` and ``progress`` are done)."""
         raise NotImplementedError
 
-    def _step_info(self) -> dict[str, Any]:
-        """Task-specific entries of ``step``'s ``info`` (the physics env's)."""
-        return {}
-
     # --- Gymnasium API -----------------------------------------------------------------------
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[NDArray[np.float64], dict[str, Any]]:
         super().reset(seed=seed)
-        self._n_primitives = 0
-        self._previous_action = -1
+        self._start_episode()
         self._reset_task(options)
-        return self._observation(), {"is_success": False, "action_mask": self.action_masks()}
+        return self._observation(), self._reset_info()
 
     def step(
         self, action: int | np.integer
     ) -> tuple[NDArray[np.float64], float, bool, bool, dict[str, Any]]:
-        action = _action_index(action, int(self.action_space.n), type(self).__name__)
-        name = self.primitive_names[action]
-        feasible = bool(self.action_masks()[action])
+        action, name, feasible = self._choose(action)
         if feasible:
             self._apply(name)
         outcome = self._evaluate()
-        self._n_primitives += 1
-        self._previous_action = action
-        truncated = not outcome.terminated and self._n_primitives >= self.max_primitives
-        info: dict[str, Any] = {
-            "primitive": name,
-            "feasible": feasible,
-            "physics_steps": 0,
-            "reward_terms": dict(outcome.reward_terms),
-            "is_success": outcome.success,
-            "reason": outcome.reason,
-            "action_mask": self.action_masks(),
-            **self._step_info(),
-        }
-        return self._observation(), outcome.reward, outcome.terminated, truncated, info
-
-    def action_masks(self) -> NDArray[np.bool_]:
-        """(n_actions,) bool: the primitives that are feasible now (MaskablePPO)."""
-        return self._feasible()
-
-    def valid_sequences(self) -> tuple[tuple[str, ...], ...]:
-        """The task's valid sequences, as the physics env gives them."""
-        from envs.registry import get_task
-
-        return get_task(self.task).language
+        self._count(action)
+        reward, terminated, truncated, info = self._conclude(name, feasible, 0, outcome)
+        return self._observation(), reward, terminated, truncated, info
 
     def _observation(self) -> NDArray[np.float64]:
         obs = np.zeros(self.layout.size)
@@ -194,13 +156,3 @@ class SymbolicObservation(
 
     def action_masks(self) -> NDArray[np.bool_]:
         return self.env.unwrapped.action_masks()  # type: ignore[attr-defined]
-
-
-def _action_index(action: Any, n_actions: int, env_name: str) -> int:
-    """``action`` as an int in 0..n_actions-1 (Python or numpy integer, or a 1-element array)."""
-    value = np.asarray(action)
-    if value.size == 1 and np.issubdtype(value.dtype, np.integer):
-        index = int(value.reshape(()))
-        if 0 <= index < n_actions:
-            return index
-    raise EnvError(f"{env_name}.step: action {action!r} is not in 0..{n_actions - 1}")
