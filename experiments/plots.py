@@ -12,6 +12,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
+from matplotlib.ticker import FuncFormatter  # noqa: E402
 
 from grammar.errors import GrammarError  # noqa: E402
 from grammar.tree import Tree, layout  # noqa: E402
@@ -195,22 +196,37 @@ def plot_learning_curves(
     panels: Mapping[str, Mapping[str, Sequence[Mapping[str, float]]]],
     path: str | Path,
     threshold: float = 0.9,
+    columns: int | None = None,
 ) -> Path:
     """One panel per title, one success-rate line per label (learning-curve rows), a dashed
-    line at ``threshold``; the x axes in decisions (env steps)."""
-    figure, axes = plt.subplots(1, len(panels), figsize=(4.5 * len(panels), 3.5), squeeze=False)
-    for panel, (title, series) in zip(axes[0], panels.items(), strict=True):
+    line at ``threshold``; the x axes in decisions (env steps). The panels fill rows of
+    ``columns`` (default: all in one row)."""
+    columns = columns or len(panels)
+    n_rows = -(-len(panels) // columns)
+    figure, axes = plt.subplots(
+        n_rows, columns, figsize=(4.5 * columns, 3.5 * n_rows), squeeze=False
+    )
+    for panel in axes.flat[len(panels) :]:
+        panel.set_visible(False)
+    for panel, (title, series) in zip(axes.flat, panels.items(), strict=False):
         for label, rows in series.items():
             steps = [float(row["env_steps"]) for row in rows]
             panel.plot(steps, [float(row["success_rate"]) for row in rows], marker=".", label=label)
         panel.axhline(threshold, linestyle="--", color="grey", linewidth=1)
         panel.set_title(title)
         panel.set_xlabel("decisions (env steps)")
+        panel.xaxis.set_major_formatter(FuncFormatter(_thousands))
         panel.set_ylim(-0.02, 1.02)
-        panel.legend(loc="lower right", fontsize="small")
-    axes[0][0].set_ylabel("success rate in the twin")
+        panel.legend(loc="best", fontsize="x-small", framealpha=0.8)
+    for row in axes:
+        row[0].set_ylabel("success rate in the twin")
     figure.tight_layout()
     with atomic_write(path, GrammarError, "plot", binary=True) as handle:
         figure.savefig(handle, format="png", dpi=100)
     plt.close(figure)
     return Path(path)
+
+
+def _thousands(value: float, _position: int) -> str:
+    """An axis tick in thousands (``40k``), so that six-digit ticks do not run together."""
+    return f"{value / 1000:g}k" if value else "0"
