@@ -63,7 +63,10 @@ TASKS = (
         twin_entry_point="envs.toolbox.twin:ToolboxAssemblySymbolicEnv",
         comparison={
             "ci": ComparisonBudget(ppo_steps=2048, eval_every=1024, checked_episodes=200),
-            "full": ComparisonBudget(ppo_steps=20_480, eval_every=2048),
+            # MaskablePPO trained in physics (these settings; 8 envs on 2 workers) reached 90%
+            # after 98,304 and 65,536 decisions (seeds 0, 1; README "MaskablePPO trained in
+            # physics"), within this budget; at 20,480, the budget before, it reached 0.00.
+            "full": ComparisonBudget(ppo_steps=131_072, eval_every=8192),
         },
     ),
     TaskSpec(
