@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import csv
 from pathlib import Path
 
 import pytest
@@ -45,26 +46,35 @@ def test_unknown_env_id(capsys):
     assert "Nope" in capsys.readouterr().err
 
 
+def _train_in_twin(out, *extra):
+    """``train`` of grammar-masked PPO in the tic-tac-toe twin (no physics): its mask alone is
+    the task's language, so every evaluation succeeds; 2 envs, a rollout of 32 per env (the
+task's settings fitted to 512 steps would give 64)."""
+    argv = ["train", "--agent", "grammar-ppo", "--env", "MPGrammar/TicTacToeTurnSymbolic-v0"]
+    argv += ["--grammar", GRAMMAR, "--steps", "512", "--n-envs", "2", "--vec-env", "dummy"]
+    argv += ["--set", "n_steps=32", "--set", "batch_size=32"]
+    argv += ["--eval-every", "128", "--eval-episodes", "4"]
+    argv += ["--out", str(out), "--no-progress", *extra]
+    assert main(argv) == 0
+    with (out / "learning_curve.csv").open() as handle:
+        rows = list(csv.DictReader(handle))
+    return [(int(r["env_steps"]), float(r["success_rate"])) for r in rows]
+
+
 def test_train_with_several_envs_settings_and_stop(capsys, tmp_path):
-    """``train --n-envs --set --stop`` in a twin (no physics): the rollout is the one set, and
-    training ends at the first evaluation with success >= 0.9 or at the budget."""
-    import csv
+    """``train --n-envs --set --stop``: the rollout is the one set, and with ``--stop`` training
+    ends at the first evaluation after the start with success >= 0.9, without it at the budget."""
     import json
 
-    out = tmp_path / "run"
-    argv = ["train", "--agent", "maskable-ppo", "--env", "MPGrammar/TicTacToeTurnSymbolic-v0"]
-    argv += ["--steps", "512", "--n-envs", "2", "--vec-env", "dummy", "--set", "n_steps=64"]
-    argv += ["--stop", "--eval-every", "128", "--eval-episodes", "4", "--out", str(out)]
-    argv += ["--no-progress"]
-    assert main(argv) == 0
-    assert "env steps to 90%" in capsys.readouterr().out
-    rows = list(csv.DictReader((out / "learning_curve.csv").open()))
-    steps = [int(r["env_steps"]) for r in rows]
-    assert steps[0] == 0 and steps == sorted(steps) and steps[-1] <= 512
-    reached = [s for s, r in zip(steps, rows, strict=True) if float(r["success_rate"]) >= 0.9]
-    assert not reached or steps[-1] == reached[0]  # --stop: nothing after the first 90%
-    model = json.loads((out / "agent" / "agent.json").read_text())
-    assert model["ppo"]["n_steps"] == 64
+    curve = _train_in_twin(tmp_path / "full")
+    assert [s for s, _ in curve] == [0, 128, 256, 384, 512]
+    assert all(rate == 1.0 for _, rate in curve)
+    assert ": 512 env steps" in capsys.readouterr().out
+    stopped = _train_in_twin(tmp_path / "stopped", "--stop")
+    assert stopped == [(0, 1.0), (128, 1.0)]  # the evaluation at 0 precedes any training
+    assert ": 128 env steps" in capsys.readouterr().out
+    model = json.loads((tmp_path / "stopped" / "agent" / "agent.json").read_text())
+    assert (model["ppo"]["n_steps"], model["ppo"]["batch_size"]) == (32, 32)
 
 
 def test_train_rejects_a_malformed_setting(capsys):
