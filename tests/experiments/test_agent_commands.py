@@ -48,8 +48,8 @@ def test_unknown_env_id(capsys):
 
 def _train_in_twin(out, *extra):
     """``train`` of grammar-masked PPO in the tic-tac-toe twin (no physics): its mask alone is
-    the task's language, so every evaluation succeeds; 2 envs, a rollout of 32 per env (the
-task's settings fitted to 512 steps would give 64)."""
+        the task's language, so every evaluation succeeds; 2 envs, a rollout of 32 per env (the
+    task's settings fitted to 512 steps would give 64)."""
     argv = ["train", "--agent", "grammar-ppo", "--env", "MPGrammar/TicTacToeTurnSymbolic-v0"]
     argv += ["--grammar", GRAMMAR, "--steps", "512", "--n-envs", "2", "--vec-env", "dummy"]
     argv += ["--set", "n_steps=32", "--set", "batch_size=32"]
