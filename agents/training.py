@@ -227,6 +227,20 @@ def per_env_ppo_kwargs(
     return settings
 
 
+def env_ppo_kwargs(
+    env_id: str,
+    n_envs: int,
+    steps: int | None = None,
+    ppo_kwargs: dict[str, Any] | None = None,
+) -> dict[str, Any]:
+    """PPO's settings for training on ``env_id`` with ``n_envs`` envs: the settings of the env's
+    task (``agents.ppo_settings.task_ppo_kwargs``, fitted to a budget of ``steps`` if given),
+    ``ppo_kwargs`` over them, the rollout shared among the envs (:func:`per_env_ppo_kwargs`)."""
+    task = task_for_env(env_id)
+    defaults = task_ppo_kwargs(task.name if task is not None else None, steps)
+    return per_env_ppo_kwargs(n_envs, ppo_kwargs, defaults)
+
+
 def train_gating(
     kind: str,
     env_id: str,
@@ -276,9 +290,7 @@ def train_gating(
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     counter = training_vec_env(kind, env_id, grammar, n_envs, vec_env, env_kwargs)
-    task = task_for_env(env_id)
-    defaults = task_ppo_kwargs(task.name if task is not None else None, steps)
-    settings = per_env_ppo_kwargs(n_envs, ppo_kwargs, defaults)
+    settings = env_ppo_kwargs(env_id, n_envs, steps, ppo_kwargs)
     log_dir = str(out / "tensorboard") if tensorboard else None
     agent = make_gating_agent(kind, counter, seed, grammar, log_dir, settings)
     started = time.perf_counter()

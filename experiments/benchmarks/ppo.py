@@ -39,9 +39,7 @@ from dataclasses import dataclass
 
 import envs  # noqa: F401 - registers the MPGrammar IDs
 from agents.gating import configure_torch, make_gating_agent
-from agents.ppo_settings import task_ppo_kwargs
-from agents.training import per_env_ppo_kwargs, training_vec_env
-from envs.registry import task_for_env
+from agents.training import env_ppo_kwargs, per_env_ppo_kwargs, training_vec_env
 
 TASKS = ("MPGrammar/TicTacToeTurn-v0", "MPGrammar/ToolboxAssembly-v0")
 #: label, backend, envs, worker processes
@@ -81,8 +79,7 @@ def settings_for(env_id: str, n_envs: int, settings: str) -> dict[str, object]:
     task's tuned ones, the rollout shared among the envs either way."""
     if settings == "default":
         return per_env_ppo_kwargs(n_envs)
-    task = task_for_env(env_id)
-    return per_env_ppo_kwargs(n_envs, defaults=task_ppo_kwargs(task.name if task else None))
+    return env_ppo_kwargs(env_id, n_envs)
 
 
 def measure(
