@@ -73,7 +73,7 @@ def demonstration_pool(
             ships no pool, or fewer than ``size``.
     """
     if demonstrations is None:
-        if not (task.demonstration_chooser or not task.demonstrations):
+        if task.demonstrations and not task.demonstration_chooser:
             return tuple(task.demonstration_sequences(size))
         if not task.comparison_demonstrations:
             raise AgentError(
