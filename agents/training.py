@@ -283,8 +283,9 @@ def train_gating(
             :data:`agents.gating.DEFAULT_PPO_KWARGS`; ``n_steps`` per env).
         n_envs: training envs (see the module docstring).
         vec_env: the ``VecEnv`` backend for ``n_envs > 1`` (``grouped``, ``subproc``, ``dummy``).
-        stop_on_success: end training at the first evaluation with success >= 0.9 (the
-            budget is then an upper bound; ``env_steps`` says what was spent).
+        stop_on_success: end training at the first evaluation after the one at 0 steps
+            with success >= 0.9 (the budget is then an upper bound; ``env_steps`` says what
+            was spent).
     """
     configure_torch()
     out = Path(out_dir)

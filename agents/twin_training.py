@@ -155,7 +155,8 @@ def train_in_twin(
         ppo_kwargs: overrides of the task's PPO settings (``agents.ppo_settings``; ``n_steps``
             is the rollout of one update over all ``n_envs`` envs).
         physics_episodes: episodes of the physics evaluation at the end (0: none).
-        stop_on_success: stop at the first evaluation with success >= 0.9.
+        stop_on_success: stop at the first evaluation after the one at 0 decisions with
+            success >= 0.9.
         progress_bar: show a progress bar over decisions.
         n_envs: twin copies in the training ``DummyVecEnv`` (``n_steps`` is per env).
 

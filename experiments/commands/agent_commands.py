@@ -41,7 +41,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
         help="SB3 VecEnv for --n-envs > 1 (default grouped: 2 worker processes)",
     )
     train.add_argument(
-        "--stop", action="store_true", help="stop at the first evaluation with success >= 0.9"
+        "--stop",
+        action="store_true",
+        help="stop at the first evaluation after step 0 with success >= 0.9",
     )
     add_ppo_settings(train)
     train.add_argument("--no-progress", action="store_true", help="no progress bar")
