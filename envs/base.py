@@ -274,15 +274,14 @@ class PrimitiveEnv(PrimitiveEpisode):
     # --- shared observation parts ------------------------------------------------------------
 
     def _robot_obs(self, out: NDArray[np.float64]) -> None:
-        """Fill the arm and gripper entries shared by every task."""
+        """Fill the arm and gripper entries shared by every task, and the episode's
+        (``previous_primitive``, ``progress``)."""
         scene, lay = self.scene, self.layout
         out[lay["arm_qpos"]] = self.data.qpos[scene.arm_qpos_adr]
         out[lay["arm_qvel"]] = self.data.qvel[scene.arm_dof_adr]
         out[lay["gripper_opening"]] = self.data.qpos[self.scene.finger_qpos_adr].sum()
         out[lay["gripper_command"]] = self.data.ctrl[7] + self.data.ctrl[8]
-        if self._previous_action >= 0:
-            out[lay["previous_primitive"].start + self._previous_action] = 1.0
-        out[lay["progress"]] = self._n_primitives / self.max_primitives
+        self._episode_obs(out)
 
     def _gripper_closed(self) -> bool:
         """The gripper is closed: with ``closed_from_fingers``, the measured finger opening is

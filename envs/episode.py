@@ -16,6 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from envs.errors import EnvError
+from envs.layout import ObservationLayout
 from envs.logic import Outcome
 from envs.registry import get_task
 
@@ -34,6 +35,7 @@ class PrimitiveEpisode(gym.Env[NDArray[np.float64], np.int64]):
     default_max_primitives: ClassVar[int] = 0
     primitive_names: tuple[str, ...]
     max_primitives: int
+    layout: ObservationLayout
     _n_primitives: int = 0
     _previous_action: int = -1
 
@@ -88,6 +90,13 @@ class PrimitiveEpisode(gym.Env[NDArray[np.float64], np.int64]):
         """
         index = _action_index(action, int(self.action_space.n), type(self).__name__)
         return index, self.primitive_names[index], bool(self.action_masks()[index])
+
+    def _episode_obs(self, obs: NDArray[np.float64]) -> None:
+        """Write the episode's fields into ``obs``: ``previous_primitive`` (one-hot, all 0
+        before the first step) and ``progress`` (primitives executed / ``max_primitives``)."""
+        if self._previous_action >= 0:
+            obs[self.layout["previous_primitive"].start + self._previous_action] = 1.0
+        obs[self.layout["progress"]] = self._n_primitives / self.max_primitives
 
     def _count(self, action: int) -> None:
         """Count the primitive ``action`` (executed, or an infeasible no-op)."""

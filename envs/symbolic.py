@@ -7,8 +7,10 @@ has taken), and the task's own functions of ``envs/<task>/logic.py`` turn those 
 feasibility mask and the outcome, exactly as the physics env turns the facts it reads from the
 simulation into them. Its action space is the physics env's and its observation space too: the
 same :class:`envs.layout.ObservationLayout`, with the task's symbolic fields
-(``symbolic_fields``: flags, counts, the previous primitive, progress) filled as the physics env
-fills them and the physical fields (joint angles, object poses) left at 0.
+(``symbolic_fields``: flags, counts, the previous primitive, progress) written by the same
+function that writes them in physics (the task's ``encode_symbolic`` in
+``envs/<task>/observation.py``, and ``PrimitiveEpisode._episode_obs``) and the physical fields
+(joint angles, object poses) left at 0.
 
 What a twin is for: it bounds an agent's sample cost from below. Every primitive of the twin
 does what its name says, so a policy needs at least as many decisions in physics, where a grasp
@@ -36,6 +38,7 @@ from envs.episode import PrimitiveEpisode
 from envs.errors import EnvError
 from envs.layout import ObservationLayout
 from envs.logic import Outcome
+from primitives.hand import GRIPPER_CLOSED_M, GRIPPER_OPEN_M
 
 
 class SymbolicEnv(PrimitiveEpisode):
@@ -43,7 +46,7 @@ class SymbolicEnv(PrimitiveEpisode):
     physics (both derive from ``envs.episode.PrimitiveEpisode``). A task's twin fills in the
     hooks ``_reset_task``, ``_feasible``, ``_apply`` (the symbolic effect of one feasible
     primitive), ``_evaluate`` (the task's :class:`Outcome` of the state after a step, as the
-    physics env's ``_reward`` computes it), ``_fill_obs`` (the symbolic fields) and
+    physics env's ``_reward`` computes it), ``_symbolic_obs`` (the symbolic fields) and
     ``_step_info``.
 
     Step semantics are the physics env's: an infeasible primitive is a counted no-op with reward
@@ -94,8 +97,10 @@ class SymbolicEnv(PrimitiveEpisode):
         where ``_reward`` runs on the unchanged state)."""
         raise NotImplementedError
 
-    def _fill_obs(self, obs: NDArray[np.float64]) -> None:
-        """Write the task's symbolic fields (``previous_primitive`` and ``progress`` are done)."""
+    def _symbolic_obs(self) -> NDArray[np.float64]:
+        """(layout.size,) the task's symbolic fields of the current state, encoded by the
+        task's function that the physics env uses too; the other entries 0
+        (``previous_primitive`` and ``progress`` are the base's)."""
         raise NotImplementedError
 
     # --- Gymnasium API -----------------------------------------------------------------------
@@ -120,12 +125,15 @@ class SymbolicEnv(PrimitiveEpisode):
         return self._observation(), reward, terminated, truncated, info
 
     def _observation(self) -> NDArray[np.float64]:
-        obs = np.zeros(self.layout.size)
-        if self._previous_action >= 0:
-            obs[self.layout["previous_primitive"].start + self._previous_action] = 1.0
-        obs[self.layout["progress"]] = self._n_primitives / self.max_primitives
-        self._fill_obs(obs)
+        obs = self._symbolic_obs()
+        self._episode_obs(obs)
         return obs
+
+
+def commanded_opening_m(closed: bool) -> float:
+    """The ``gripper_command`` entry of a twin: the finger separation (m) that the last hand
+    primitive commanded, closed or open."""
+    return GRIPPER_CLOSED_M if closed else GRIPPER_OPEN_M
 
 
 class SymbolicObservation(

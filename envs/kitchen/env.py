@@ -12,7 +12,6 @@ from envs.base import ObservationLayout, PrimitiveEnv
 from envs.errors import EnvError
 from envs.executor import conditioned_targets
 from envs.kitchen.logic import (
-    HOME,
     KITCHEN_PRIMITIVES,
     PRIMITIVES_PER_SUBTASK_BUDGET,
     SUBTASKS,
@@ -24,7 +23,7 @@ from envs.kitchen.logic import (
     task_arguments,
     valid_sequences,
 )
-from envs.kitchen.observation import N_OBJECT_QPOS, observation_layout
+from envs.kitchen.observation import N_OBJECT_QPOS, encode_symbolic, observation_layout
 from envs.kitchen.scene import N_ARM, KitchenScene
 from envs.logic import Outcome
 
@@ -261,16 +260,10 @@ class KitchenPrimitivesEnv(PrimitiveEnv):
         )
 
     def _get_obs(self) -> NDArray[np.float64]:
-        obs = np.zeros(self.layout.size)
+        scene = self.scene
+        obs = encode_symbolic(self.layout, scene.hand().place, self.tasks, scene.completed())
         self._robot_obs(obs)
-        lay = self.layout
-        obs[lay["object_qpos"]] = self.data.qpos[N_ARM + 2 : N_ARM + 2 + N_OBJECT_QPOS]
-        places = (HOME, *SUBTASKS)
-        obs[lay["hand_place"].start + places.index(self.scene.hand().place)] = 1.0
-        completed = self.scene.completed()
-        for i, subtask in enumerate(SUBTASKS):
-            obs[lay["tasks"].start + i] = subtask in self.tasks
-            obs[lay["completed"].start + i] = subtask in completed
+        obs[self.layout["object_qpos"]] = self.data.qpos[N_ARM + 2 : N_ARM + 2 + N_OBJECT_QPOS]
         return obs
 
     # --- the hand ----------------------------------------------------------------------------

@@ -1,12 +1,19 @@
-"""The observation layout of the kitchen task, shared by the physics env and its twin.
+"""The observation of the kitchen task, shared by the physics env and its twin.
 
 Pure numpy and Gymnasium (no MuJoCo, no gymnasium-robotics): ``envs.kitchen.env`` and
-``envs.kitchen.twin`` build their observation space from :func:`observation_layout`.
+``envs.kitchen.twin`` build their observation space from :func:`observation_layout` and write
+their symbolic fields with :func:`encode_symbolic`, each from the facts it reads (the kitchen's
+state, or the twin's symbolic state).
 """
 
 from __future__ import annotations
 
-from envs.kitchen.logic import KITCHEN_PRIMITIVES, SUBTASKS
+from collections.abc import Collection
+
+import numpy as np
+from numpy.typing import NDArray
+
+from envs.kitchen.logic import HOME, KITCHEN_PRIMITIVES, SUBTASKS
 from envs.layout import ObservationLayout, flag_field, robot_fields
 
 #: Bounds of the kitchen's object joints in the observation (hinges in rad, slides in m, the
@@ -37,3 +44,26 @@ def observation_layout() -> ObservationLayout:
             flag_field("progress", 1),
         ]
     )
+
+
+def encode_symbolic(
+    layout: ObservationLayout, place: str, tasks: Collection[str], completed: Collection[str]
+) -> NDArray[np.float64]:
+    """The kitchen's facts as its observation entries ``hand_place``, ``tasks`` and
+    ``completed`` (the class docstring of ``KitchenPrimitivesEnv``).
+
+    Args:
+        layout: :func:`observation_layout`.
+        place: where the hand is: ``HOME`` or a subtask of ``SUBTASKS`` (at its handle).
+        tasks: the subtasks asked for.
+        completed: the subtasks the kitchen counts as completed.
+
+    Returns:
+        (layout.size,) these entries filled, every other entry 0.
+    """
+    obs = np.zeros(layout.size)
+    obs[layout["hand_place"].start + (HOME, *SUBTASKS).index(place)] = 1.0
+    for i, subtask in enumerate(SUBTASKS):
+        obs[layout["tasks"].start + i] = subtask in tasks
+        obs[layout["completed"].start + i] = subtask in completed
+    return obs

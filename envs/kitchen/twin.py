@@ -30,7 +30,7 @@ from envs.kitchen.logic import (
     task_arguments,
     valid_sequences,
 )
-from envs.kitchen.observation import SYMBOLIC_FIELDS, observation_layout
+from envs.kitchen.observation import SYMBOLIC_FIELDS, encode_symbolic, observation_layout
 from envs.layout import ObservationLayout
 from envs.logic import Outcome
 from envs.symbolic import SymbolicEnv
@@ -163,9 +163,5 @@ class KitchenPrimitivesSymbolicEnv(SymbolicEnv):
             self.primitive_names, hand, remaining, blocked_subtasks(self.completed)
         )
 
-    def _fill_obs(self, obs: NDArray[np.float64]) -> None:
-        lay = self.layout
-        obs[lay["hand_place"].start + (HOME, *SUBTASKS).index(self.place)] = 1.0
-        for i, subtask in enumerate(SUBTASKS):
-            obs[lay["tasks"].start + i] = subtask in self.tasks
-            obs[lay["completed"].start + i] = subtask in self.completed
+    def _symbolic_obs(self) -> NDArray[np.float64]:
+        return encode_symbolic(self.layout, self.place, self.tasks, self.completed)

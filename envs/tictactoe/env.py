@@ -8,7 +8,7 @@ from numpy.typing import NDArray
 from envs.base import ObservationLayout, PrimitiveEnv
 from envs.logic import HandState, Outcome, feasible_mask
 from envs.tictactoe.logic import PRIMITIVES, StoneState, tictactoe_outcome
-from envs.tictactoe.observation import CELL_NAMES, STONES, observation_layout
+from envs.tictactoe.observation import CELL_NAMES, STONES, encode_symbolic, observation_layout
 
 PICKS = {"stone_near": "pick_near", "stone_far": "pick_far"}
 BOARD_HALF_M = 0.135
@@ -178,16 +178,9 @@ class TicTacToeTurnEnv(PrimitiveEnv):
         return feasible_mask(self.primitive_names, hand, supply)
 
     def _get_obs(self) -> NDArray[np.float64]:
-        obs = np.zeros(self.layout.size)
+        cells = [self._cell(i) for i in range(len(STONES))]
+        obs = encode_symbolic(self.layout, self.scene.held_object(), cells)
         self._robot_obs(obs)
-        lay = self.layout
         for name, adr in zip(STONES, self._stone_qpos, strict=True):
-            obs[lay[f"{name}_pose"]] = self.data.qpos[adr : adr + 7]
-        obs[lay["held"]] = self._held()
-        occupied = obs[lay["occupied_cells"]]
-        for i in range(len(STONES)):
-            cell = self._cell(i)
-            if cell is not None:
-                occupied[CELL_NAMES.index(cell)] = 1.0
-        obs[lay["occupied_cells"]] = occupied
+            obs[self.layout[f"{name}_pose"]] = self.data.qpos[adr : adr + 7]
         return obs

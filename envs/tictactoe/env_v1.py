@@ -9,7 +9,7 @@ from envs.base import PrimitiveEnv
 from envs.layout import ObservationLayout
 from envs.logic import HandState, feasible_mask
 from envs.tictactoe.logic import CELLS, PRIMITIVES_V1, SOURCES, StoneState, tictactoe_v1_outcome
-from envs.tictactoe.observation import ROBOT_STONES, observation_layout_v1
+from envs.tictactoe.observation import encode_symbolic_v1, observation_layout_v1
 from envs.tictactoe.scene import TicTacToeV1Scene
 
 #: Below this height a stone has left the table top (z = 0).
@@ -184,20 +184,13 @@ class TicTacToeTurnV1Env(PrimitiveEnv):
         return feasible_mask(self.primitive_names, hand, supply, targets)
 
     def _get_obs(self) -> NDArray[np.float64]:
-        obs = np.zeros(self.layout.size)
+        scene = self.scene
+        stocked = [s for s in SOURCES if scene.stone_at_source(s) is not None]
+        cells = [scene.stone_cell(stone) for stone in scene.objects]
+        obs = encode_symbolic_v1(self.layout, scene.held_object(), stocked, cells)
         self._robot_obs(obs)
-        lay, scene = self.layout, self.scene
-        poses = obs[lay["stone_poses"]].reshape(-1, 7)
+        poses = obs[self.layout["stone_poses"]].reshape(-1, 7)
         for i, adr in enumerate(self._qpos_adr):
             poses[i] = self.data.qpos[adr : adr + 7]
-        obs[lay["stone_poses"]] = poses.ravel()
-        held = scene.held_object()
-        obs[lay["held"]] = [held == stone for stone in ROBOT_STONES]
-        obs[lay["stocked_sources"]] = [scene.stone_at_source(s) is not None for s in SOURCES]
-        occupied = obs[lay["occupied_cells"]]
-        for stone in scene.objects:
-            cell = scene.stone_cell(stone)
-            if cell is not None:
-                occupied[CELLS.index(cell)] = 1.0
-        obs[lay["occupied_cells"]] = occupied
+        obs[self.layout["stone_poses"]] = poses.ravel()
         return obs

@@ -1,11 +1,18 @@
-"""The observation layouts of the tic-tac-toe turn, shared by the physics envs and their twins.
+"""The observations of the tic-tac-toe turn, shared by the physics envs and their twins.
 
 Pure numpy and Gymnasium (no MuJoCo): ``envs.tictactoe.env`` and the v0 twin build their
-observation space from :func:`observation_layout`, ``envs.tictactoe.env_v1`` and the v1 twin
-from :func:`observation_layout_v1`.
+observation space from :func:`observation_layout` and write their symbolic fields with
+:func:`encode_symbolic`; ``envs.tictactoe.env_v1`` and the v1 twin use
+:func:`observation_layout_v1` and :func:`encode_symbolic_v1`. Each side encodes the facts it
+reads: the simulation, or the twin's symbolic state.
 """
 
 from __future__ import annotations
+
+from collections.abc import Collection, Iterable
+
+import numpy as np
+from numpy.typing import NDArray
 
 from envs.layout import ObservationLayout, flag_field, pose_field, robot_fields
 from envs.tictactoe.logic import CELLS, PRIMITIVES, PRIMITIVES_V1, SOURCES
@@ -37,6 +44,40 @@ def observation_layout() -> ObservationLayout:
             flag_field("progress", 1),
         ]
     )
+
+
+def encode_symbolic(
+    layout: ObservationLayout, held: str | None, cells: Iterable[str | None]
+) -> NDArray[np.float64]:
+    """v0's facts as its observation entries ``held`` and ``occupied_cells`` (the class
+    docstring of ``TicTacToeTurnEnv``).
+
+    Args:
+        layout: :func:`observation_layout`.
+        held: the stone the gripper holds (a name of :data:`STONES`), or None.
+        cells: per stone, the board cell it lies flat in (a name of :data:`CELL_NAMES`) or None.
+
+    Returns:
+        (layout.size,) these entries filled, every other entry 0.
+    """
+    return _encode_stones(layout, STONES, held, CELL_NAMES, cells)
+
+
+def _encode_stones(
+    layout: ObservationLayout,
+    robot_stones: tuple[str, ...],
+    held: str | None,
+    cell_names: tuple[str, ...],
+    cells: Iterable[str | None],
+) -> NDArray[np.float64]:
+    """The ``held`` flags of ``robot_stones`` and the ``occupied_cells`` flags of
+    ``cell_names`` (both versions), every other entry 0."""
+    obs = np.zeros(layout.size)
+    obs[layout["held"]] = [held == stone for stone in robot_stones]
+    for cell in cells:
+        if cell is not None:
+            obs[layout["occupied_cells"].start + cell_names.index(cell)] = 1.0
+    return obs
 
 
 # --- MPGrammar/TicTacToeTurn-v1 ----------------------------------------------------------------
@@ -71,3 +112,27 @@ def observation_layout_v1() -> ObservationLayout:
             flag_field("progress", 1),
         ]
     )
+
+
+def encode_symbolic_v1(
+    layout: ObservationLayout,
+    held: str | None,
+    stocked: Collection[str],
+    cells: Iterable[str | None],
+) -> NDArray[np.float64]:
+    """v1's facts as its observation entries ``held``, ``stocked_sources`` and
+    ``occupied_cells`` (the class docstring of ``TicTacToeTurnV1Env``).
+
+    Args:
+        layout: :func:`observation_layout_v1`.
+        held: the stone the gripper holds (a name of :data:`STONES_V1`; only the robot's
+            stones are flagged), or None.
+        stocked: the sources (of ``SOURCES``) at which a stone lies.
+        cells: per stone on the board, the cell (of ``CELLS``) it lies flat in, or None.
+
+    Returns:
+        (layout.size,) these entries filled, every other entry 0.
+    """
+    obs = _encode_stones(layout, ROBOT_STONES, held, CELLS, cells)
+    obs[layout["stocked_sources"]] = [source in stocked for source in SOURCES]
+    return obs

@@ -16,7 +16,13 @@ from numpy.typing import NDArray
 from envs.layout import ObservationLayout
 from envs.logic import Outcome
 from envs.tictactoe.logic import PRIMITIVES, TARGETS, StoneState, tictactoe_outcome
-from envs.tictactoe.observation import CELL_NAMES, STONES, SYMBOLIC_FIELDS, observation_layout
+from envs.tictactoe.observation import (
+    CELL_NAMES,
+    STONES,
+    SYMBOLIC_FIELDS,
+    encode_symbolic,
+    observation_layout,
+)
 from envs.tictactoe.twin_stones import CARRIED, HOME, OFF_BOARD, SUPPLY, StoneTwin
 
 #: Where a stone can be, besides at its supply, carried or off the board (``twin_stones``): in a
@@ -111,9 +117,6 @@ class TicTacToeTurnSymbolicEnv(StoneTwin):
             self._stone_states(), self.free_targets, self._hand_open(), self.arm == HOME
         )
 
-    def _fill_obs(self, obs: NDArray[np.float64]) -> None:
-        super()._fill_obs(obs)
-        for stone in range(len(STONES)):
-            cell = self._cell(stone)
-            if cell is not None:
-                obs[self.layout["occupied_cells"].start + CELL_NAMES.index(cell)] = 1.0
+    def _encode(self) -> NDArray[np.float64]:
+        held = None if self.held is None else STONES[self.held]
+        return encode_symbolic(self.layout, held, [self._cell(s) for s in range(len(STONES))])

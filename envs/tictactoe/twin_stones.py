@@ -5,7 +5,7 @@ what it holds; a gripper that grasps the stone lying at the supply the arm is at
 releases the held stone (``open``) back at its supply, when the arm has not moved, or where the
 version's :meth:`StoneTwin._landing` puts it. Each twin states only what differs: which stone a
 ``pick_*`` goes to and what a second pick does, where a released stone lands, which cells count
-as taken, and the observation fields beyond the hand's.
+as taken, and the facts its version's observation encodes.
 """
 
 from __future__ import annotations
@@ -16,8 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from envs.logic import HandState, feasible_mask
-from envs.symbolic import SymbolicEnv
-from primitives.hand import GRIPPER_CLOSED_M, GRIPPER_OPEN_M
+from envs.symbolic import SymbolicEnv, commanded_opening_m
 
 #: Where a stone can be in both versions: at its supply, carried by the gripper, or on the
 #: table outside the board (each version adds its board places).
@@ -31,7 +30,8 @@ class StoneTwin(SymbolicEnv):
     The symbolic state: ``arm`` (``HOME``, ``f"{SUPPLY}_{stone}"`` or the cell of the last
     ``place_*``), ``gripper_closed``, ``held`` (the held stone's index or None) and ``stones``
     (where each stone lies). Hooks: ``_initial_stones``, ``_landing`` and optionally
-    ``_pick``, ``_targets``; ``_fill_obs`` fills the hand's fields (a subclass adds its own).
+    ``_pick``, ``_targets``; ``_encode`` gives the version's encoding of the state (the base
+    adds the commanded gripper opening).
     """
 
     #: The stone (index into ``stones``) each ``pick_*`` primitive goes to.
@@ -87,8 +87,12 @@ class StoneTwin(SymbolicEnv):
         supply = {pick: self.stones[stone] == SUPPLY for pick, stone in self.picks.items()}
         return feasible_mask(self.primitive_names, hand, supply, self._targets())
 
-    def _fill_obs(self, obs: NDArray[np.float64]) -> None:
-        lay = self.layout
-        obs[lay["gripper_command"]] = GRIPPER_CLOSED_M if self.gripper_closed else GRIPPER_OPEN_M
-        if self.held is not None:
-            obs[lay["held"].start + self.held] = 1.0
+    def _encode(self) -> NDArray[np.float64]:
+        """The stones' entries of the observation: the version's ``encode_symbolic`` of
+        ``envs.tictactoe.observation`` applied to this state."""
+        raise NotImplementedError
+
+    def _symbolic_obs(self) -> NDArray[np.float64]:
+        obs = self._encode()
+        obs[self.layout["gripper_command"]] = commanded_opening_m(self.gripper_closed)
+        return obs

@@ -27,7 +27,12 @@ from envs.tictactoe.logic import (
     draw_situation_v1,
     tictactoe_v1_outcome,
 )
-from envs.tictactoe.observation import SYMBOLIC_FIELDS_V1, observation_layout_v1
+from envs.tictactoe.observation import (
+    ROBOT_STONES,
+    SYMBOLIC_FIELDS_V1,
+    encode_symbolic_v1,
+    observation_layout_v1,
+)
 from envs.tictactoe.twin_stones import CARRIED, HOME, OFF_BOARD, SUPPLY, StoneTwin
 
 #: Where a red stone can be, besides at its source, carried or elsewhere on the table
@@ -172,17 +177,11 @@ class TicTacToeTurnV1SymbolicEnv(StoneTwin):
     def _targets(self) -> dict[str, bool]:
         return {f"place_{c}": not self._taken(c, self.held) for c in CELLS}
 
-    def _fill_obs(self, obs: NDArray[np.float64]) -> None:
-        super()._fill_obs(obs)
-        lay = self.layout
-        occupied = lay["occupied_cells"].start
-        for taken in self.situation.taken:
-            obs[occupied + CELLS.index(taken)] = 1.0
-        for stone, where in enumerate(self.stones):
-            obs[lay["stocked_sources"].start + stone] = where == SUPPLY
-            cell = self._cell(stone)
-            if cell is not None:
-                obs[occupied + CELLS.index(cell)] = 1.0
+    def _encode(self) -> NDArray[np.float64]:
+        held = None if self.held is None else ROBOT_STONES[self.held]
+        stocked = [SOURCES[i] for i, where in enumerate(self.stones) if where == SUPPLY]
+        cells = [*self.situation.taken, *(self._cell(i) for i in range(len(self.stones)))]
+        return encode_symbolic_v1(self.layout, held, stocked, cells)
 
 
 def _situation(options: dict[str, Any]) -> SituationV1:

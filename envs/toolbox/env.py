@@ -7,10 +7,9 @@ from numpy.typing import NDArray
 
 from envs.base import ObservationLayout, PrimitiveEnv
 from envs.logic import HandState, Outcome, feasible_mask
-from envs.toolbox.logic import ITEMS as TOOLBOX_ITEMS
 from envs.toolbox.logic import KINDS as TOOLBOX_KINDS
 from envs.toolbox.logic import PRIMITIVES, toolbox_outcome
-from envs.toolbox.observation import ITEMS, ITEMS_PER_KIND, observation_layout
+from envs.toolbox.observation import ITEMS, encode_symbolic, observation_layout
 
 TAKES = {"board": "take_board", "screw": "take_screw"}
 #: Below this height an item has left the table top (z = 0).
@@ -164,17 +163,7 @@ class ToolboxAssemblyEnv(PrimitiveEnv):
         return feasible_mask(self.primitive_names, hand, supply)
 
     def _get_obs(self) -> NDArray[np.float64]:
-        obs = np.zeros(self.layout.size)
+        obs = encode_symbolic(self.layout, self._held_kind(), self.scene.handed, self._supply())
         self._robot_obs(obs)
-        lay = self.layout
-        obs[lay["item_poses"]] = self.data.qpos[self._pose_index]
-        held = self._held_kind()
-        supply = self._supply()
-        for k, kind in enumerate(TOOLBOX_KINDS):
-            obs[lay["held"].start + k] = held == kind
-            obs[lay["handed_counts"].start + k] = self.scene.handed.count(kind) / ITEMS_PER_KIND
-            obs[lay["supply"].start + k] = supply[kind]
-        sequence = lay["handed_sequence"].start
-        for i, kind in enumerate(self.scene.handed[:TOOLBOX_ITEMS]):
-            obs[sequence + len(TOOLBOX_KINDS) * i + TOOLBOX_KINDS.index(kind)] = 1.0
+        obs[self.layout["item_poses"]] = self.data.qpos[self._pose_index]
         return obs

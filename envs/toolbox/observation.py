@@ -1,10 +1,17 @@
-"""The observation layout of the toolbox assembly, shared by the physics env and its twin.
+"""The observation of the toolbox assembly, shared by the physics env and its twin.
 
-Pure numpy and Gymnasium (no MuJoCo): ``envs.toolbox.env`` and ``envs.toolbox.twin`` build
-their observation space from :func:`observation_layout`.
+Pure numpy and Gymnasium (no MuJoCo): ``envs.toolbox.env`` and ``envs.toolbox.twin`` (v0, and
+v1 by inheritance: v1 keeps v0's observation) build their observation space from
+:func:`observation_layout` and write their symbolic fields with :func:`encode_symbolic`, each
+from the facts it reads (the simulation, or the twin's symbolic state).
 """
 
 from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+from numpy.typing import NDArray
 
 from envs.layout import ObservationLayout, flag_field, pose_field, robot_fields
 from envs.toolbox.logic import ITEMS as TOOLBOX_ITEMS
@@ -41,3 +48,32 @@ def observation_layout() -> ObservationLayout:
             flag_field("progress", 1),
         ]
     )
+
+
+def encode_symbolic(
+    layout: ObservationLayout,
+    held: str | None,
+    handed: Sequence[str],
+    supply: Mapping[str, bool],
+) -> NDArray[np.float64]:
+    """The toolbox's facts as its observation entries ``held``, ``handed_counts``,
+    ``handed_sequence`` and ``supply`` (the class docstring of ``ToolboxAssemblyEnv``).
+
+    Args:
+        layout: :func:`observation_layout`.
+        held: the kind of the item the gripper holds, or None.
+        handed: the kinds the person has taken, in order.
+        supply: per kind, whether an item waits at its dispenser slot.
+
+    Returns:
+        (layout.size,) these entries filled, every other entry 0.
+    """
+    obs = np.zeros(layout.size)
+    for k, kind in enumerate(TOOLBOX_KINDS):
+        obs[layout["held"].start + k] = held == kind
+        obs[layout["handed_counts"].start + k] = handed.count(kind) / ITEMS_PER_KIND
+        obs[layout["supply"].start + k] = supply[kind]
+    sequence = layout["handed_sequence"].start
+    for i, kind in enumerate(handed[:TOOLBOX_ITEMS]):
+        obs[sequence + len(TOOLBOX_KINDS) * i + TOOLBOX_KINDS.index(kind)] = 1.0
+    return obs

@@ -17,12 +17,15 @@ from numpy.typing import NDArray
 
 from envs.layout import ObservationLayout
 from envs.logic import HandState, Outcome, feasible_mask
-from envs.symbolic import SymbolicEnv
-from envs.toolbox.logic import ITEMS as TOOLBOX_ITEMS
+from envs.symbolic import SymbolicEnv, commanded_opening_m
 from envs.toolbox.logic import KINDS, PRIMITIVES, toolbox_outcome
 from envs.toolbox.logic_v1 import toolbox_v1_outcome
-from envs.toolbox.observation import ITEMS_PER_KIND, SYMBOLIC_FIELDS, observation_layout
-from primitives.hand import GRIPPER_CLOSED_M, GRIPPER_OPEN_M
+from envs.toolbox.observation import (
+    ITEMS_PER_KIND,
+    SYMBOLIC_FIELDS,
+    encode_symbolic,
+    observation_layout,
+)
 
 HOME, TRAY = "home", "tray"
 #: Where ``take_K`` leaves the arm when it did not start at home (nor, for a board, at the
@@ -158,17 +161,10 @@ class ToolboxAssemblySymbolicEnv(SymbolicEnv):
         supply = {f"take_{kind}": stocked for kind, stocked in self._supply().items()}
         return feasible_mask(self.primitive_names, hand, supply)
 
-    def _fill_obs(self, obs: NDArray[np.float64]) -> None:
-        lay = self.layout
-        obs[lay["gripper_command"]] = GRIPPER_CLOSED_M if self.gripper_closed else GRIPPER_OPEN_M
-        supply = self._supply()
-        for k, kind in enumerate(KINDS):
-            obs[lay["held"].start + k] = self.held == kind
-            obs[lay["handed_counts"].start + k] = self.handed.count(kind) / ITEMS_PER_KIND
-            obs[lay["supply"].start + k] = supply[kind]
-        sequence = lay["handed_sequence"].start
-        for i, kind in enumerate(self.handed[:TOOLBOX_ITEMS]):
-            obs[sequence + len(KINDS) * i + KINDS.index(kind)] = 1.0
+    def _symbolic_obs(self) -> NDArray[np.float64]:
+        obs = encode_symbolic(self.layout, self.held, self.handed, self._supply())
+        obs[self.layout["gripper_command"]] = commanded_opening_m(self.gripper_closed)
+        return obs
 
 
 class ToolboxAssemblyV1SymbolicEnv(ToolboxAssemblySymbolicEnv):
