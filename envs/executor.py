@@ -116,22 +116,6 @@ class ExecutionResult:
     physics_steps: int
 
 
-def plan_primitive_exact(
-    scene: Scene, primitive: Primitive, context: ArrayLike | None = None
-) -> NDArray[np.float64]:
-    """(n_updates, 9) control rows of ``primitive`` from the scene's current robot state.
-
-    The ProMP (conditioned on ``context`` first, for a contextual primitive) is conditioned on
-    the current state at phase 0 and on the primitive's demonstrated end state distribution
-    (likewise conditioned on ``context``) at phase 1, and its mean is sampled at the control rate
-    over the ProMP's duration; the first sample (the current state) is dropped.
-    Arm primitives hold the gripper command; hand primitives hold the arm at its current target.
-    This is the reference computation; :func:`plan_primitive` gives the same rows faster.
-    """
-    state = scene.robot_state()
-    return _rows_from_start(scene, primitive, state[primitive.dofs], state, context)
-
-
 def _targets_from_start(
     scene: Scene,
     primitive: Primitive,
@@ -213,7 +197,7 @@ def _affine_plan(scene: Scene, primitive: Primitive, in_context: bool) -> _Affin
     plan = _PLANS.get(key)
     if plan is not None and plan.primitive is primitive:
         return plan
-    origin = primitive.start_mean[primitive.dofs].copy()
+    origin = primitive.start.mean[primitive.dofs].copy()
     context_origin = (
         primitive.context.mean.copy()
         if in_context and primitive.context is not None
@@ -251,7 +235,11 @@ def plan_primitive(
 ) -> NDArray[np.float64]:
     """(n_updates, 9) control rows of ``primitive`` from the scene's current robot state.
 
-    Equal (to rounding) to :func:`plan_primitive_exact`, but evaluated as a precomputed affine
+    Equal (to rounding) to conditioning the ProMP (on ``context`` first, for a contextual
+    primitive) on the current state at phase 0 and on the primitive's demonstrated end state
+    distribution at phase 1 (:func:`conditioned_targets`) and turning its mean into control rows
+    (:func:`arm_controls`, :func:`gripper_controls`; arm primitives hold the gripper command,
+    hand primitives the arm at its current target), but evaluated as a precomputed affine
     function of the start state (and of the context), so planning costs microseconds instead of
     a conditioning.
 

@@ -168,23 +168,6 @@ class ContextualProMP:
         object.__setattr__(self, "context_cov", cov)
         object.__setattr__(self, "cross_cov", cross)
 
-    @property
-    def n_context(self) -> int:
-        """The context's dimension."""
-        return int(self.context_mean.size)
-
-    @property
-    def joint_mean(self) -> NDArray[np.float64]:
-        """(n_weights + n_context,) mean of ``[w; c]``."""
-        return np.concatenate([self.promp.weight_mean, self.context_mean])
-
-    @property
-    def joint_cov(self) -> NDArray[np.float64]:
-        """(n_weights + n_context, n_weights + n_context) covariance of ``[w; c]``."""
-        return np.block(
-            [[self.promp.weight_cov, self.cross_cov], [self.cross_cov.T, self.context_cov]]
-        )
-
     @classmethod
     def fit(
         cls,

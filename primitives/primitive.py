@@ -249,23 +249,3 @@ class Primitive:
     def dofs(self) -> slice:
         """The 8-D robot state DoFs the ProMP moves: ``slice(0, 7)`` or ``slice(7, 8)``."""
         return state_slice(self.kind)
-
-    @property
-    def start_mean(self) -> NDArray[np.float64]:
-        """(8,) mean robot state at the start."""
-        return self.start.mean
-
-    @property
-    def start_cov(self) -> NDArray[np.float64]:
-        """(8, 8) covariance of the start state."""
-        return self.start.cov
-
-    @property
-    def end_mean(self) -> NDArray[np.float64]:
-        """(8,) mean robot state at the end."""
-        return self.end.mean
-
-    @property
-    def end_cov(self) -> NDArray[np.float64]:
-        """(8, 8) covariance of the end state."""
-        return self.end.cov

@@ -229,19 +229,6 @@ class ProMP:
             raise PrimitiveError(f"trajectory needs n_steps >= 2, got {n_steps}")
         return self.mean_position(np.linspace(0.0, 1.0, n_steps))
 
-    def velocity_trajectory(self, n_steps: int) -> NDArray[np.float64]:
-        """Mean velocities at ``n_steps`` phases evenly spaced over [0, 1].
-
-        Args:
-            n_steps: number of samples, >= 2.
-
-        Returns:
-            (n_steps, n_dofs) mean velocities per second.
-        """
-        if n_steps < 2:
-            raise PrimitiveError(f"velocity_trajectory needs n_steps >= 2, got {n_steps}")
-        return self.mean_velocity(np.linspace(0.0, 1.0, n_steps))
-
     def sample(
         self, rng: np.random.Generator, phases: ArrayLike, n_samples: int | None = None
     ) -> NDArray[np.float64]:
@@ -327,24 +314,6 @@ class ProMP:
             The conditioned ProMP.
         """
         return self.condition(0.0, qpos, cov)
-
-    def with_duration(self, duration_s: float) -> ProMP:
-        """The same ProMP executed over another duration.
-
-        Args:
-            duration_s: the new duration, > 0.
-
-        Returns:
-            A ProMP with the same weights and ``duration_s``.
-        """
-        return ProMP(
-            self.weight_mean,
-            self.weight_cov,
-            self.n_dofs,
-            self.n_basis,
-            self.basis_width,
-            float(duration_s),
-        )
 
     def to_record(self) -> tuple[dict[str, Any], dict[str, NDArray[np.float64]]]:
         """JSON-able metadata and arrays that :meth:`from_record` restores exactly."""

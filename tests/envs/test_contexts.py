@@ -17,7 +17,7 @@ from envs.contexts import (
     success_against_offset,
 )
 from envs.errors import EnvError
-from envs.executor import PrimitiveExecutor, plan_primitive, plan_primitive_exact
+from envs.executor import PrimitiveExecutor, plan_primitive
 from envs.recording import load_trajectories, save_trajectories
 from envs.registry import get_task, make_scene
 from primitives.errors import PrimitiveError
@@ -72,7 +72,7 @@ def dataclass_without_contexts(demo):
     return dataclasses.replace(demo, contexts=None)
 
 
-def test_affine_plan_in_a_context_equals_direct_conditioning(library):
+def test_affine_plan_in_a_context_equals_direct_conditioning(library, plan_primitive_exact):
     # Off the demonstrations: joints moved by 0.05 rad, gripper half open, stones 5 cm and
     # -4 cm from the demonstrated mean context.
     scene = make_scene("tictactoe")
@@ -92,7 +92,7 @@ def test_affine_plan_in_a_context_equals_direct_conditioning(library):
     assert np.abs(moved - plan_primitive(scene, pick, pick.context.mean)).max() > 0.02
 
 
-def test_context_arguments_are_checked(library):
+def test_context_arguments_are_checked(library, plan_primitive_exact):
     scene = make_scene("tictactoe")
     scene.reset(np.random.default_rng(0))
     for plan in (plan_primitive, plan_primitive_exact):
@@ -196,7 +196,7 @@ def test_contextual_picks_succeed_where_the_v0_library_misses():
     assert results["v0"][0] <= 3
 
 
-def test_the_end_aimed_at_is_conditioned_on_the_context(library):
+def test_the_end_aimed_at_is_conditioned_on_the_context(library, plan_primitive_exact):
     # A pick whose weights ignore the context (zero weight-context covariance) but whose end
     # state depends on it: the planned end can only follow the context through the end state
     # conditioned on it. Tolerance 10 % of the 5 cm x 4 cm offset's effect (the end is observed

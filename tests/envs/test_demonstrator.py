@@ -60,7 +60,7 @@ def test_executor_starts_at_the_current_state_and_counts_physics_steps(tictactoe
     steps = PrimitiveExecutor(scene, tictactoe_library).execute("pick_near")
     assert steps == len(controls) * CONTROL_STEPS
     assert scene.data.time == pytest.approx(steps * scene.model.opt.timestep)
-    end = tictactoe_library["pick_near"].end_mean
+    end = tictactoe_library["pick_near"].end.mean
     np.testing.assert_allclose(scene.robot_state()[:7], end[:7], atol=0.03)
 
 
@@ -70,10 +70,8 @@ def tictactoe_library():
 
 
 def test_affine_plan_equals_direct_conditioning_from_an_off_demonstration_state(
-    tictactoe_library,
+    tictactoe_library, plan_primitive_exact
 ):
-    from envs.executor import plan_primitive_exact
-
     scene = make_scene("tictactoe")
     scene.reset(np.random.default_rng(0))
     scene.data.qpos[scene.arm_qpos_adr] += np.random.default_rng(1).normal(0, 0.05, 7)
@@ -97,7 +95,7 @@ def test_repeated_home_from_home_does_not_drift_away():
     executor = PrimitiveExecutor(scene, library)
     for _ in range(3):
         final_target = executor.plan("home")[-1, :7]
-        assert np.abs(final_target - library["home"].end_mean[:7]).max() < 0.07
+        assert np.abs(final_target - library["home"].end.mean[:7]).max() < 0.07
         executor.execute("home")
     assert sum(w.number for w in scene.data.warning) == 0
     assert np.linalg.norm(scene.hand_position() - start) < 0.1

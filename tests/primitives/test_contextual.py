@@ -36,6 +36,18 @@ def explicit_psi(promp: ProMP, phase: float) -> np.ndarray:
     return psi
 
 
+def joint_mean(model: ContextualProMP) -> np.ndarray:
+    """(n_weights + n_context,) mean of the joint Gaussian of ``[w; c]``."""
+    return np.concatenate([model.promp.weight_mean, model.context_mean])
+
+
+def joint_cov(model: ContextualProMP) -> np.ndarray:
+    """(n_weights + n_context, n_weights + n_context) covariance of ``[w; c]``."""
+    return np.block(
+        [[model.promp.weight_cov, model.cross_cov], [model.cross_cov.T, model.context_cov]]
+    )
+
+
 def explicit_conditioning(
     mean: np.ndarray, cov: np.ndarray, matrix: np.ndarray, observed: np.ndarray, noise: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -50,7 +62,7 @@ def test_condition_on_context_satisfies_the_chain_rule_of_scipy_densities() -> N
     model = random_contextual(rng)
     context = model.context_mean + np.array([0.7, -0.4])
     conditioned = model.condition_on_context(context)
-    joint = multivariate_normal(model.joint_mean, model.joint_cov)
+    joint = multivariate_normal(joint_mean(model), joint_cov(model))
     marginal = multivariate_normal(model.context_mean, model.context_cov)
     given = multivariate_normal(conditioned.weight_mean, conditioned.weight_cov)
     for w in rng.multivariate_normal(conditioned.weight_mean, conditioned.weight_cov, size=5):
@@ -67,10 +79,10 @@ def test_noisy_context_matches_the_information_form() -> None:
     factor = rng.standard_normal((3, 3))
     noise = 0.05 * factor @ factor.T + 0.01 * np.eye(3)
     observed = model.context_mean + np.array([0.2, 0.5, -0.3])
-    joint_cov = model.joint_cov.copy()
+    observed_cov = joint_cov(model)
     n_w = model.promp.weight_mean.size
-    joint_cov[n_w:, n_w:] += noise
-    precision = np.linalg.inv(joint_cov)
+    observed_cov[n_w:, n_w:] += noise
+    precision = np.linalg.inv(observed_cov)
     expected_cov = np.linalg.inv(precision[:n_w, :n_w])
     expected_mean = model.promp.weight_mean - expected_cov @ precision[:n_w, n_w:] @ (
         observed - model.context_mean
@@ -91,8 +103,8 @@ def test_context_and_start_conditioning_commute_and_match_joint_conditioning() -
     matrix[:3, :n_w] = explicit_psi(model.promp, 0.0)
     matrix[3:, n_w:] = np.eye(2)
     mean, cov = explicit_conditioning(
-        model.joint_mean,
-        model.joint_cov,
+        joint_mean(model),
+        joint_cov(model),
         matrix,
         np.concatenate([start, context]),
         np.zeros((5, 5)),
@@ -113,11 +125,11 @@ def test_via_point_conditioning_updates_the_whole_joint() -> None:
     noise = 0.01 * factor @ factor.T + 1e-3 * np.eye(3)
     n_w = model.promp.weight_mean.size
     matrix = np.hstack([explicit_psi(model.promp, phase), np.zeros((3, 2))])
-    mean, cov = explicit_conditioning(model.joint_mean, model.joint_cov, matrix, position, noise)
+    mean, cov = explicit_conditioning(joint_mean(model), joint_cov(model), matrix, position, noise)
     conditioned = model.condition(phase, position, noise)
-    np.testing.assert_allclose(conditioned.joint_mean, mean, atol=1e-9)
-    np.testing.assert_allclose(conditioned.joint_cov, cov, atol=1e-9)
-    np.testing.assert_allclose(conditioned.joint_cov, conditioned.joint_cov.T, atol=0)
+    np.testing.assert_allclose(joint_mean(conditioned), mean, atol=1e-9)
+    np.testing.assert_allclose(joint_cov(conditioned), cov, atol=1e-9)
+    np.testing.assert_allclose(joint_cov(conditioned), joint_cov(conditioned).T, atol=0)
     assert conditioned.promp.weight_mean.shape == (n_w,)
 
 

@@ -62,7 +62,7 @@ def test_kinds_and_dofs(library: PrimitiveLibrary) -> None:
     assert library["close"].kind == "hand" and library["close"].promp.n_dofs == 1
     assert library["pick"].kind == "arm" and library["pick"].promp.n_dofs == 7
     assert library["open"].dofs == slice(7, 8)
-    np.testing.assert_allclose(library["home"].end_mean[:7], HOME, atol=0.01)
+    np.testing.assert_allclose(library["home"].end.mean[:7], HOME, atol=0.01)
 
 
 def test_can_follow_holds_for_consecutive_segments(library: PrimitiveLibrary) -> None:
@@ -261,7 +261,7 @@ def test_bad_segments_and_names_are_reported(library: PrimitiveLibrary) -> None:
 
 def test_values_are_immutable(library: PrimitiveLibrary) -> None:
     primitive = library["pick"]
-    for array in (primitive.start_mean, primitive.end_cov, primitive.promp.weight_mean):
+    for array in (primitive.start.mean, primitive.end.cov, primitive.promp.weight_mean):
         with pytest.raises(ValueError, match="read-only"):
             array[0] = 1.0
     source = np.zeros((5, 7))

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from pathlib import Path
 
@@ -131,7 +132,7 @@ def test_velocity_is_phase_derivative_over_duration() -> None:
     z, step = np.linspace(0.05, 0.95, 19), 1e-6
     numeric = (promp.mean_position(z + step) - promp.mean_position(z - step)) / (2 * step)
     np.testing.assert_allclose(promp.mean_velocity(z), numeric / promp.duration_s, atol=1e-5)
-    slower = promp.with_duration(2 * promp.duration_s)
+    slower = dataclasses.replace(promp, duration_s=2 * promp.duration_s)
     np.testing.assert_allclose(slower.mean_velocity(z), promp.mean_velocity(z) / 2, atol=1e-12)
 
 
