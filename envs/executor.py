@@ -140,8 +140,8 @@ def conditioned_targets(
     state distribution (its mean, with its covariance as the observation noise): from a start
     the demonstrations never saw, conditioning on the start alone moves the end too (through
     learned start-goal correlations), and repeated primitives drift away. The end is observed
-    with its demonstrated covariance rather than exactly: an exact end lost 1 of 20 replays in
-    two of the three toolbox orders (measured with the shipped library, seeds 0-19).
+    with its demonstrated covariance rather than exactly: an exact end lost toolbox replays
+    (the README's "Primitives" gives the replays measured).
     In a context, both the ProMP and the end distribution are the context-conditioned ones.
     """
     dofs = primitive.dofs

@@ -188,8 +188,8 @@ def record_demonstrations(
 #: regulariser of 1e-4 (0.01 rad std per weight) instead of the package's 1e-8. With a few dozen
 #: demonstrations of 140 weights, the sample covariance is rank deficient and full of spurious
 #: start-goal correlations; conditioning on the start state then moves the goal by centimetres
-#: (measured: 0/15 toolbox replays succeed at 1e-8, 60/60 at 1e-4). The regulariser keeps the
-#: correction of a start offset local to the beginning of the motion.
+#: and the replays fail (the README's "Primitives" gives the replays measured). The
+#: regulariser keeps the correction of a start offset local to the beginning of the motion.
 FIT_OPTIONS: dict[str, Any] = {"cov_reg": 1e-4}
 
 

@@ -1,16 +1,16 @@
 """A vector env whose worker processes each step a group of envs: work balanced across cores.
 
-Gymnasium's ``AsyncVectorEnv`` runs one env per process and waits at every ``step`` for the
-slowest one. A primitive lasts 160-570 physics steps, so with one env per worker the worker with
-the shorter primitive idles for a large part of every step (measured: 1.1-1.3x for 2 workers
-on 2 cores with a feasible-random policy). :class:`GroupedVectorEnv` puts ``num_envs /
-num_workers`` envs in each of ``num_workers`` processes; a worker steps its group one env after
-the other, so what each worker does per vector step is a sum of several primitive durations,
-whose spread relative to its mean shrinks like ``1 / sqrt(group size)``, and the workers finish
-close together. That still leaves a barrier at every step; :meth:`GroupedVectorEnv.send` and
-:meth:`GroupedVectorEnv.recv` remove it (EnvPool's asynchronous scheme): ``recv(batch_size)``
-returns the first envs to finish, whose next actions the caller sends while the workers go on
-with the others. ``mpgrammar bench envs`` measures both against one process.
+Gymnasium's ``AsyncVectorEnv`` runs one env per process and waits at every ``step`` for the slowest
+one. A primitive lasts 160-570 physics steps, so with one env per worker the worker with the shorter
+primitive idles for a large part of every step (the README's "Benchmarks" gives the measured
+speed-ups). :class:`GroupedVectorEnv` puts ``num_envs / num_workers`` envs in each of
+``num_workers`` processes; a worker steps its group one env after the other, so what each worker
+does per vector step is a sum of several primitive durations, whose spread relative to its mean
+shrinks like ``1 / sqrt(group size)``, and the workers finish close together. That still leaves a
+barrier at every step; :meth:`GroupedVectorEnv.send` and :meth:`GroupedVectorEnv.recv` remove it
+(EnvPool's asynchronous scheme): ``recv(batch_size)`` returns the first envs to finish, whose next
+actions the caller sends while the workers go on with the others. ``mpgrammar bench envs`` measures
+both against one process.
 
 The semantics are those of ``gymnasium.vector.SyncVectorEnv`` with the same envs (the tests
 compare the two step by step): batched observations, rewards, terminations, truncations; infos

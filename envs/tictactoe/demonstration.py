@@ -46,7 +46,8 @@ def scripted_motions(
 #: above the released stone). Demonstrations differ in timing, so a ProMP's mean blends the
 #: corners of its demonstrations and cuts them; with the pause the blend stays near the corner,
 #: and the learned place descends vertically onto a cell beside taken ones instead of sweeping
-#: the held stone across them (measured: without it, 1 of 30 replays pushed a stone aside).
+#: the held stone across them (without the pause, replays of the learned place pushed a stone
+#: aside: the README's tic-tac-toe v1 section).
 CORNER_PAUSE_S = 0.3
 
 

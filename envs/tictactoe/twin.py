@@ -28,8 +28,9 @@ from envs.tictactoe.twin_stones import CARRIED, HOME, OFF_BOARD, SUPPLY, StoneTw
 #: Where a stone can be, besides at its supply, carried or off the board (``twin_stones``): in a
 #: board cell (its name) or on top of another stone.
 STACKED = "stacked"
-#: The board cell a stone released at home lands in (the home pose holds the hand above it;
-#: measured in physics at reset seeds 0 and 7, while at seed 4 the stone bounced off the board).
+#: The board cell a stone released at home lands in (the home pose holds the hand above it; in
+#: physics the stone landed there in most resets measured, see the README's "PPO in the
+#: physics-free twins").
 HOME_DROP_CELL = "cell1"
 #: The stone each ``pick_*`` goes to.
 PICKED = {"pick_near": 0, "pick_far": 1}

@@ -57,23 +57,20 @@ class TicTacToeTurnV1SymbolicEnv(StoneTwin):
     board: ``stone_outside_board``). The blue stones and the spare stones never move in the
     twin (the mask keeps a held stone off taken cells).
 
-    Measured in physics (the shipped library) to set these rules. Released at home (``pick
-    close home open home``, reset seeds 0-59) the stone drops onto the board below the home
-    pose, near cell 1: where cell 1 was free at reset (38 resets) the turn succeeded at the
-    ``open`` in 21, the stone was still sliding or came to rest elsewhere in 16 (no success
-    after the next ``home`` either) and a blue stone was disturbed in 1; where cell 1 was taken
-    (22) the episode went on in 19 and ended at once in 3 (a valid turn,
-    ``stone_outside_board``, ``stone_disturbed``: 1 each). A deterministic twin cannot be
-    right about a drop that succeeds in 22 of 60 resets; it denies it, as the toolbox v1 twin
-    denies the takes physics completes in less than 90% of resets: a policy that drops at home
-    succeeds in about a third of physics episodes, so denying the drop should not raise the
-    twin's decisions to 90% above physics'. (A twin in which the drop always landed in cell 1
-    taught PPO, with seed 1, the 4-primitive turn ``pick close home open``: 0.62 success in the
-    twin from 77,824 to 10^6 decisions, 3 of 10 in physics.) ``pick close open close open
-    pick`` of one source (seeds 0 and 1) pushed the stone aside (``stone_outside_board``) in
-    both; its ``stocked_sources`` entry was then 0 at seed 0 and 1 at seed 1 (the twin: 0).
-    ``pick close place_C place_D open home`` (seeds 0 and 1) agrees with the twin at every
-    step. Not modelled: a ``close`` over a released stone in a cell (physics may grasp it
+    These rules were set from physics measured with the shipped library (the README's "PPO in
+    the physics-free twins" gives the counts). Released at home (``pick close home open
+    home``) the stone drops onto the board below the home pose, near cell 1, and makes a valid
+    turn in about a third of the resets only: elsewhere it is still sliding, comes to rest
+    outside the cells, or disturbs a blue stone. A deterministic twin cannot be right about
+    such a drop; it denies it, as the toolbox v1 twin denies the takes physics completes in
+    less than 90% of resets: a policy that drops at home succeeds in about a third of physics
+    episodes, so denying the drop should not raise the twin's decisions to 90% above physics'.
+    (A twin in which the drop always landed in cell 1 taught PPO the 4-primitive turn ``pick
+    close home open``, which then failed in most physics episodes.) ``pick close open close
+    open pick`` of one source pushes the stone aside (``stone_outside_board``); physics'
+    ``stocked_sources`` entry is then 0 or 1 depending on where the stone ends (the twin: 0).
+    ``pick close place_C place_D open home`` agrees with the twin at every step. Not
+    modelled: a ``close`` over a released stone in a cell (physics may grasp it
     again), a stone knocked by the arm.
 
     ## Action Space

@@ -178,16 +178,14 @@ class ToolboxAssemblyV1SymbolicEnv(ToolboxAssemblySymbolicEnv):
     person has more boards than screws (``envs.toolbox.logic_v1.is_valid_prefix``; the 14
     ballot orders), and v1's takes: ``take_board`` reaches the board from wherever the arm is
     but the board's own slot, ``take_screw`` the screw from home only (v0: both from home, a
-    board also from the tray). Measured in v1 physics, the item handed over when taken from
-    elsewhere than home (reset seeds 100-129): a board from the tray in 28/30 after a board and
-    30/30 after a screw, from the screw's slot in 30/30; a screw from the tray in 21/30 after a
-    board and 17/30 after a screw, from the board's slot in 21/30; a screw taken again from its
-    own slot after a close and an open there in 0 of 10 (seeds 0-9). The twin grants a take
-    that physics completes in at least 90% of the resets and denies one it completes in
-    57-70%: a policy that takes a screw so in every episode succeeds in at most about 70% of
-    them in physics, so denying the take should not raise the twin's decisions to 90% above
-    physics'. (A twin that granted every take but the own-slot one trained policies that
-    chained screws from the tray and succeeded in 0-1 of 10 physics episodes.) What else v1
+    board also from the tray). These takes were measured in v1 physics (how often the item
+    taken from elsewhere than home is handed over; the README's "PPO in the physics-free twins"
+    gives the counts): the twin grants a take that physics completes in at least 90% of the
+    resets and denies the others, which physics completes in at most about 70%: a policy that
+    takes a screw so in every episode succeeds in at most that many of them in physics, so
+    denying the take should not raise the twin's decisions to 90% above physics'. (A twin that
+    granted every take but the own-slot one trained policies that chained screws from the tray
+    and nearly always failed in physics.) What else v1
     changes in physics leaves the symbolic state as it is: the items' randomised poses and the
     board's yaw (the twin has no poses; the contextual picks reach the item wherever it lies),
     "closed" read from the measured fingers (closed on a board, a screw's head or nothing, the
@@ -225,7 +223,7 @@ class ToolboxAssemblyV1SymbolicEnv(ToolboxAssemblySymbolicEnv):
 
     def _take_reaches(self, kind: str) -> bool:
         """v1's ``take_board`` reaches the board from anywhere but its own slot, ``take_screw``
-        the screw from home only (measured: see the class docstring)."""
+        the screw from home only (as measured: see the class docstring)."""
         if kind == "board":
             return self.arm not in (kind, OFF_PATH + kind)
         return self.arm == HOME
