@@ -2,7 +2,8 @@
 
 Pure numpy and Gymnasium, no MuJoCo: a task's physics env (``envs.base.PrimitiveEnv``) and its
 physics-free twin (``envs.symbolic.SymbolicEnv``) build the same layout from the same fields,
-so both have one observation space.
+so both have one observation space, and write its symbolic fields with the same function (the
+task's ``encode_symbolic`` beside its layout in ``envs/<task>/observation.py``).
 """
 
 from __future__ import annotations
