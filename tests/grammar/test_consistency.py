@@ -101,9 +101,12 @@ def test_termination_is_the_least_fixed_point(random_grammars, data):
         value = math.fsum(p.prob * math.prod(q.get(s, 1.0) for s in p.rhs) for p in prods)
         assert value == pytest.approx(q[lhs], abs=1e-6)  # a fixed point (1e-6: see TOLERANCE)
         # The least one: above every Kleene iterate, and no further above the last than the
-        # error a 1/k convergence still has (twice the last 2,000 steps' gain), plus TOLERANCE.
+        # error a 1/k convergence still has, plus TOLERANCE. For e_k ~ c/k the error left at
+        # step 4,000 equals the last 2,000 steps' gain; near-critical grammars reach that
+        # regime late (Hypothesis found one still 2.5 gains short at 4,000), so allow 10 gains.
+        # A geometric convergence gains ~0, so there the bound is TOLERANCE.
         gain = full[lhs] - half[lhs]
-        assert full[lhs] - 1e-12 <= q[lhs] <= full[lhs] + 2 * gain + 1e-6
+        assert full[lhs] - 1e-12 <= q[lhs] <= full[lhs] + 10 * gain + 1e-6
         assert 0.0 <= q[lhs] <= 1.0
 
 
