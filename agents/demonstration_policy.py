@@ -12,22 +12,26 @@ model, so the masks, the fallback (uniform over the mask when no counted continu
 feasible, then a new sentence) and the language are those of every sequence policy. It keeps
 its demonstrations and saves them: a directory with ``demonstrations.demos`` (the DEMOS text
 format) and ``agent.json`` (kind, primitive names, masks, options); loading rebuilds the counts.
+
+:func:`build_saved` is the registry's ``build`` of every agent fitted from the demonstrations
+alone in milliseconds (these and ``alergia``): the agent of the request's demonstrations with
+its kind's ``options``, saved.
 """
 
 from __future__ import annotations
 
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any, ClassVar, Self
+from typing import Any, ClassVar, Protocol, Self
 
 import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 
 from agents.errors import AgentError
-from agents.registry import BuildRequest, BuiltAgent
-from agents.saved import member_path, read_metadata, write_atomically, write_metadata
+from agents.registry import BuildRequest, BuiltAgent, get_agent_kind
+from agents.saved import entry, member_path, read_metadata, write_atomically, write_metadata
 from agents.sequence_policy import SentenceModel, SequencePolicy
 from grammar.demos import format_demos, read_demos
 from grammar.errors import GrammarError
@@ -113,6 +117,38 @@ class PrefixCountModel(SentenceModel):
         return nexts / total, end / total
 
 
+class SavedAgent(Protocol):
+    """What :func:`build_saved` needs of the agent it builds."""
+
+    def save(self, path: str | Path) -> None: ...
+
+
+def build_saved(request: BuildRequest, make: Callable[..., SavedAgent]) -> BuiltAgent:
+    """A registry ``build``: ``make(demonstrations, primitive_names, rng=..., kind=...,
+    **options)``, saved in ``request.out_dir/agent``.
+
+    ``options`` are those of the request's kind in ``agents.registry`` (the n-gram kinds'
+    order), ``rng`` is seeded by ``request.seed``, and ``kind`` is the request's, so that the
+    saved agent names the kind that built it. It takes no env step; its cost is the
+    demonstrations and the seconds of fitting.
+
+    Raises:
+        AgentError: ``request.kind`` is not a kind, or what ``make`` raises.
+    """
+    options = dict(get_agent_kind(request.kind).options)
+    started = time.perf_counter()
+    rng = np.random.default_rng(request.seed)
+    agent = make(
+        request.demonstrations, request.primitive_names, rng=rng, kind=request.kind, **options
+    )
+    agent.save(request.out_dir / "agent")
+    return BuiltAgent(
+        agent,
+        demonstrations=len(request.demonstrations),
+        wall_clock_s=time.perf_counter() - started,
+    )
+
+
 class DemonstrationPolicy(SequencePolicy):
     """A sequence policy over the counts of its demonstrations; subclasses set the context.
 
@@ -121,9 +157,11 @@ class DemonstrationPolicy(SequencePolicy):
         primitive_names: the env's primitives in action-index order.
         use_masks: restrict choices to the ``action_masks`` passed to ``predict``.
         rng: the source of randomness for sampling; a fresh unseeded one if None.
+        kind: the agent kind it is saved as (``agents.registry``); the class's
+            ``default_kind`` if None.
     """
 
-    kind: ClassVar[str] = ""
+    default_kind: ClassVar[str] = ""
     format_name: ClassVar[str] = ""
     format_version: ClassVar[int] = 1
     #: constructor keywords besides demonstrations, names, masks and rng; saved in agent.json
@@ -136,7 +174,9 @@ class DemonstrationPolicy(SequencePolicy):
         primitive_names: Sequence[str],
         use_masks: bool = True,
         rng: np.random.Generator | None = None,
+        kind: str | None = None,
     ) -> None:
+        self.kind = self.default_kind if kind is None else kind
         self.demonstrations = tuple(tuple(demo) for demo in demonstrations)
         model = PrefixCountModel(self.demonstrations, primitive_names, self.context_length())
         super().__init__(model, use_masks, rng)
@@ -163,17 +203,8 @@ class DemonstrationPolicy(SequencePolicy):
     @classmethod
     def build_for(cls, request: BuildRequest) -> BuiltAgent:
         """The kind's ``build`` for ``agents.registry``: the agent of ``request.demonstrations``
-        over ``request.primitive_names``, saved in ``request.out_dir/agent``. It takes no env
-        step; its cost is the demonstrations (and milliseconds of counting)."""
-        started = time.perf_counter()
-        rng = np.random.default_rng(request.seed)
-        agent = cls(request.demonstrations, request.primitive_names, rng=rng)
-        agent.save(request.out_dir / "agent")
-        return BuiltAgent(
-            agent,
-            demonstrations=len(request.demonstrations),
-            wall_clock_s=time.perf_counter() - started,
-        )
+        over ``request.primitive_names`` with its kind's options (:func:`build_saved`)."""
+        return build_saved(request, cls)
 
     def save(self, path: str | Path) -> None:
         """Write ``path/demonstrations.demos`` and ``path/agent.json`` (directory created)."""
@@ -200,7 +231,8 @@ class DemonstrationPolicy(SequencePolicy):
                 missing, too large or malformed.
         """
         directory = Path(path)
-        meta = read_metadata(directory, f"{cls.kind} agent", cls.format_name, cls.format_version)
+        what = f"{cls.default_kind} agent"
+        meta = read_metadata(directory, what, cls.format_name, cls.format_version)
         missing = [
             key
             for key in ("demonstrations", "primitive_names", "use_masks", *cls.option_names)
@@ -214,4 +246,6 @@ class DemonstrationPolicy(SequencePolicy):
         except GrammarError as error:
             raise AgentError(str(error)) from None
         options = {name: meta[name] for name in cls.option_names}
-        return cls(demonstrations, meta["primitive_names"], bool(meta["use_masks"]), rng, **options)
+        kind = entry(meta, "agent", str, directory)
+        names = meta["primitive_names"]
+        return cls(demonstrations, names, bool(meta["use_masks"]), rng, kind=kind, **options)

@@ -7,6 +7,13 @@ demonstrated has probability 0; :class:`agents.demonstration_policy.PrefixCountM
 context length ``n - 1``). ``n = 2`` by default: the next primitive depends on the previous one
 (or on the start). ``n = 1`` is the unigram model (no context at all).
 
+Two agent kinds of ``agents.registry`` are this agent: ``ngram`` (order 2) and ``ngram3``
+(order 3, the previous two primitives); both use this module's :func:`build`, which takes the
+order from the kind's ``options``, and :func:`load`, which reads it from the saved agent. The
+saved format is one for every order (``mpgrammar.ngram_agent`` v1: the demonstrations and
+``agent.json`` with the order and the kind), so agents saved before ``ngram3`` existed load
+unchanged.
+
 Masks and the fallback are those of every :class:`agents.sequence_policy.SequencePolicy`: the
 chain's distribution is restricted to the feasible primitives and renormalised; when none of its
 continuations is feasible (or the context was never demonstrated) the agent chooses uniformly
@@ -44,7 +51,7 @@ class NGramAgent(DemonstrationPolicy):
         AgentError: ``order`` < 1, or see :func:`agents.demonstration_policy.demonstration_indices`.
     """
 
-    kind = "ngram"
+    default_kind = "ngram"
     format_name = "mpgrammar.ngram_agent"
     option_names = ("order",)
 
@@ -54,12 +61,13 @@ class NGramAgent(DemonstrationPolicy):
         primitive_names: Sequence[str],
         use_masks: bool = True,
         rng: np.random.Generator | None = None,
+        kind: str | None = None,
         order: int = DEFAULT_ORDER,
     ) -> None:
-        if not isinstance(order, int) or order < 1:
+        if not isinstance(order, int) or isinstance(order, bool) or order < 1:
             raise AgentError(f"n-gram order must be an integer >= 1, got {order!r}")
         self.order = order
-        super().__init__(demonstrations, primitive_names, use_masks, rng)
+        super().__init__(demonstrations, primitive_names, use_masks, rng, kind)
 
     def context_length(self) -> int | None:
         return self.order - 1
@@ -69,9 +77,10 @@ build_ngram = NGramAgent.build
 """``build_ngram(demonstrations, env, seed, **options)``: see :meth:`DemonstrationPolicy.build`."""
 
 build = NGramAgent.build_for
-"""The ``ngram`` kind's ``build(request) -> BuiltAgent`` (``agents.registry``)."""
+"""The ``ngram`` and ``ngram3`` kinds' ``build(request) -> BuiltAgent`` (``agents.registry``):
+the chain of the order in the request's kind's ``options``."""
 
 
 def load(path: Path, rng: np.random.Generator | None = None) -> NGramAgent:
-    """The ``ngram`` kind's loader (``agents.registry``)."""
+    """The ``ngram`` and ``ngram3`` kinds' loader (``agents.registry``): the saved order."""
     return NGramAgent.load(path, rng)

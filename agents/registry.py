@@ -11,6 +11,12 @@ An agent kind says what it learns from and names two functions by ``module:funct
 
 Adding an agent kind: its module with those two functions, and one :class:`AgentKind` line in
 :data:`AGENT_KINDS`.
+
+Kinds that are one agent with different settings share its module and name their setting in
+``options``, which that module's ``build`` passes to the agent
+(:func:`agents.demonstration_policy.build_saved`). Their names: the family's name is its default
+(``ngram``, the bigram, as it always was), and another setting is appended to it (``ngram3``, the
+order-3 chain), so that every table lists both.
 """
 
 from __future__ import annotations
@@ -101,6 +107,9 @@ class AgentKind:
         trainable: it learns in the env (``mpgrammar train`` trains it; it has a learning curve).
         uses_demonstrations: it learns from the demonstrations.
         uses_grammar: it needs the grammar induced from the demonstrations.
+        options: ``(keyword, value)`` pairs its ``build`` passes to the agent's constructor (the
+            n-gram kinds' ``order``); read by the kinds built with
+            :func:`agents.demonstration_policy.build_saved`, empty for the others.
     """
 
     name: str
@@ -110,6 +119,7 @@ class AgentKind:
     trainable: bool = False
     uses_demonstrations: bool = False
     uses_grammar: bool = False
+    options: tuple[tuple[str, Any], ...] = ()
 
 
 AGENT_KINDS: dict[str, AgentKind] = {
@@ -155,10 +165,19 @@ AGENT_KINDS: dict[str, AgentKind] = {
         ),
         AgentKind(
             "ngram",
-            "a masked Markov chain over primitives (bigram by default) from the demonstrations",
+            "a masked Markov chain over primitives of order 2 (bigram) from the demonstrations",
             build="agents.ngram:build",
             load="agents.ngram:load",
             uses_demonstrations=True,
+            options=(("order", 2),),
+        ),
+        AgentKind(
+            "ngram3",
+            "a masked Markov chain over primitives of order 3 (trigram) from the demonstrations",
+            build="agents.ngram:build",
+            load="agents.ngram:load",
+            uses_demonstrations=True,
+            options=(("order", 3),),
         ),
         AgentKind(
             "bc",

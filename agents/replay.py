@@ -33,7 +33,7 @@ class ReplayAgent(DemonstrationPolicy):
     Args and errors: those of :class:`agents.demonstration_policy.DemonstrationPolicy`.
     """
 
-    kind = "replay"
+    default_kind = "replay"
     format_name = "mpgrammar.replay_agent"
 
     def context_length(self) -> int | None:

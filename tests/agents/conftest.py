@@ -263,3 +263,28 @@ def languages() -> dict[str, set[tuple[str, ...]]]:
         "MPGrammarTest/SymbolicTicTacToe-v0": tictactoe_language(),
         "MPGrammarTest/SymbolicToolbox-v0": toolbox_language(),
     }
+
+
+def run_masked_episode(agent: Any, env: gym.Env, seed: int) -> tuple[Any, dict[str, Any]]:
+    """One closed-loop episode of a sequence policy from ``env.reset(seed=seed)``, sampling
+    under the env's masks; returns the policy's last state (one env) and the last ``info``.
+
+    Raises:
+        AssertionError: the policy chose a masked primitive.
+    """
+    obs, _ = env.reset(seed=seed)
+    state, start, done, info = None, True, False, {}
+    while not done:
+        mask = env.unwrapped.action_masks()  # type: ignore[attr-defined]
+        action, state = agent.predict(obs, state, np.array([start]), False, mask)
+        assert mask[int(action)], "a masked primitive was chosen"
+        start = False
+        obs, _, terminated, truncated, info = env.step(int(action))
+        done = terminated or truncated
+    return state[0], info
+
+
+@pytest.fixture
+def masked_episode():
+    """``masked_episode(agent, env, seed) -> (state, info)``: :func:`run_masked_episode`."""
+    return run_masked_episode

@@ -19,6 +19,7 @@ NAMES = ("pick_near", "pick_far", "place_left", "place_right", "home", "close", 
     [
         ("replay", replay, TTT),
         ("ngram", ngram, TTT),
+        ("ngram3", ngram, TTT),
         ("bc", bc, TTT),
         ("beam", beam, "MPGrammar/TicTacToeTurn-v0"),  # the beam reads the task's settings
     ],

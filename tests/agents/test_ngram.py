@@ -2,12 +2,16 @@
 
 from __future__ import annotations
 
+import json
+from dataclasses import replace
+
 import gymnasium as gym
 import numpy as np
 import pytest
 
 from agents.errors import AgentError
 from agents.ngram import NGramAgent, build_ngram
+from agents.registry import load_saved_agent
 from agents.sequence_policy import SequenceState
 
 TOOLBOX = "MPGrammarTest/SymbolicToolbox-v0"
@@ -117,3 +121,82 @@ def test_save_load_round_trip(tmp_path):
 def test_bad_order_is_rejected(order):
     with pytest.raises(AgentError, match="order"):
         NGramAgent(DEMOS, NAMES, order=order)
+
+
+# --- the two kinds of the registry: ngram (order 2) and ngram3 (order 3) ---------------------
+
+
+def _built(kind, tmp_path, demos):
+    from agents import ngram
+    from agents.registry import BuildRequest
+
+    request = BuildRequest(kind, "tictactoe", "MPGrammarTest/SymbolicTicTacToe-v0", 0, tmp_path)
+    return ngram.build(replace(request, primitive_names=NAMES, demonstrations=tuple(demos)))
+
+
+def test_the_ngram3_kind_is_the_trigram_counted_by_hand(tmp_path):
+    # FAR_LEFT twice: after (pick_far, close) place_left 2 of 2, after (pick_near, close) 1 of 2;
+    # the bigram's P(place_left | close) would be 3/4 after either.
+    built = _built("ngram3", tmp_path, DEMOS + [FAR_LEFT])
+    agent = built.agent
+    assert (agent.order, agent.kind, built.demonstrations) == (3, "ngram3", 4)
+    first, _ = agent.model.distribution(())
+    assert first[NAMES.index("pick_near")] == pytest.approx(2 / 4)
+    near, _ = agent.model.distribution(_indices(("pick_near", "close")))
+    far, _ = agent.model.distribution(_indices(("pick_far", "close")))
+    assert near[NAMES.index("place_left")] == pytest.approx(1 / 2)
+    assert near[NAMES.index("place_right")] == pytest.approx(1 / 2)
+    assert far[NAMES.index("place_left")] == pytest.approx(1.0)
+    probs, end = agent.model.distribution(_indices(FAR_LEFT))
+    assert end == pytest.approx(1.0) and probs.sum() == 0.0
+    meta = json.loads((tmp_path / "agent" / "agent.json").read_text())
+    assert (meta["agent"], meta["order"], meta["version"]) == ("ngram3", 3, 1)
+    loaded = load_saved_agent(tmp_path / "agent")
+    assert (loaded.kind, loaded.order) == ("ngram3", 3)
+    assert loaded.language(10) == pytest.approx(
+        {NEAR_LEFT: 1 / 4, NEAR_RIGHT: 1 / 4, FAR_LEFT: 1 / 2}
+    )
+
+
+def test_the_ngram_kind_is_the_bigram_in_its_old_format(tmp_path):
+    built = _built("ngram", tmp_path, DEMOS)
+    assert (built.agent.order, built.agent.kind) == (2, "ngram")
+    assert built.agent.language(10) == pytest.approx(NGramAgent(DEMOS, NAMES).language(10))
+    meta = json.loads((tmp_path / "agent" / "agent.json").read_text())
+    assert meta == {
+        "format": "mpgrammar.ngram_agent",
+        "version": 1,
+        "agent": "ngram",
+        "demonstrations": "demonstrations.demos",
+        "primitive_names": list(NAMES),
+        "use_masks": True,
+        "order": 2,
+    }
+
+
+def test_an_agent_saved_before_ngram3_loads_unchanged(tmp_path):
+    # agent.json exactly as the n-gram agent wrote it before the ngram3 kind (same v1 format).
+    directory = tmp_path / "old"
+    directory.mkdir()
+    (directory / "demonstrations.demos").write_text("\n".join(" ".join(d) for d in DEMOS) + "\n")
+    meta = {
+        "format": "mpgrammar.ngram_agent",
+        "version": 1,
+        "agent": "ngram",
+        "demonstrations": "demonstrations.demos",
+        "primitive_names": list(NAMES),
+        "use_masks": False,
+        "order": 3,
+    }
+    (directory / "agent.json").write_text(json.dumps(meta, indent=2) + "\n")
+    loaded = load_saved_agent(directory)
+    assert (loaded.kind, loaded.order, loaded.uses_masks) == ("ngram", 3, False)
+    assert loaded.language(10) == pytest.approx(NGramAgent(DEMOS, NAMES, order=3).language(10))
+
+
+def test_both_orders_are_kinds_of_the_one_table():
+    from agents.registry import AGENT_KINDS
+
+    bigram, trigram = AGENT_KINDS["ngram"], AGENT_KINDS["ngram3"]
+    assert (dict(bigram.options), dict(trigram.options)) == ({"order": 2}, {"order": 3})
+    assert bigram.build == trigram.build and bigram.load == trigram.load

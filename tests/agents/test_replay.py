@@ -109,23 +109,15 @@ def test_language_is_the_demonstrations_with_their_frequencies():
 
 
 @pytest.mark.parametrize("env_id", [TTT, TOOLBOX])
-def test_replays_demonstrations_in_the_env(env_id, languages):
+def test_replays_demonstrations_in_the_env(env_id, languages, masked_episode):
     env = gym.make(env_id)
     demos = sorted(languages[env_id])
     agent = build_replay(demos, env, seed=0)
     names = env.unwrapped.primitive_names
     for seed in range(6):
-        obs, _ = env.reset(seed=seed)
-        state, start, done, info = None, True, False, {}
-        while not done:
-            action, state = agent.predict(
-                obs, state, np.array([start]), False, env.unwrapped.action_masks()
-            )
-            start = False
-            obs, _, terminated, truncated, info = env.step(int(action))
-            done = terminated or truncated
+        state, info = masked_episode(agent, env, seed)
         assert info["is_success"]
-        executed = tuple(names[a] for a in state[0].history)
+        executed = tuple(names[a] for a in state.history)
         assert any(demo[: len(executed)] == executed for demo in demos)
 
 
