@@ -180,6 +180,13 @@ AGENT_KINDS: dict[str, AgentKind] = {
             options=(("order", 3),),
         ),
         AgentKind(
+            "alergia",
+            "ALERGIA's state-merging probabilistic automaton (AALpy) of the demonstrations, masked",
+            build="agents.alergia:build",
+            load="agents.alergia:load",
+            uses_demonstrations=True,
+        ),
+        AgentKind(
             "bc",
             "behaviour cloning: an MLP from observation to primitive on the demonstrations, masked",
             build="agents.bc:build",

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from agents import bc, beam, ngram, replay
+from agents import alergia, bc, beam, ngram, replay
 from agents.registry import BuildRequest
 from agents.saved import saved_kind
 from envs.errors import EnvError
@@ -20,6 +20,7 @@ NAMES = ("pick_near", "pick_far", "place_left", "place_right", "home", "close", 
         ("replay", replay, TTT),
         ("ngram", ngram, TTT),
         ("ngram3", ngram, TTT),
+        ("alergia", alergia, TTT),
         ("bc", bc, TTT),
         ("beam", beam, "MPGrammar/TicTacToeTurn-v0"),  # the beam reads the task's settings
     ],

@@ -108,7 +108,7 @@ def test_pool_of_a_task_choosing_per_situation_is_its_shipped_compare_pool():
 
 
 def test_the_demonstration_agents_are_those_built_without_env_training():
-    assert demonstration_agents() == ("pcfg", "replay", "ngram", "ngram3", "bc", "beam")
+    assert demonstration_agents() == ("pcfg", "replay", "ngram", "ngram3", "alergia", "bc", "beam")
 
 
 def test_non_demonstration_agents_are_refused(tmp_path):
@@ -185,6 +185,7 @@ def test_zero_episodes_measures_languages_only_and_omits_bc(tmp_path):
         task_spec=SYMBOLIC_TICTACTOE,
     )
     assert sorted(r["agent"] for r in result.rows) == [
+        "alergia",
         "beam",
         "ngram",
         "ngram3",
@@ -201,7 +202,7 @@ def test_grid_in_physics_on_two_workers(tmp_path):
     result = generalization(
         "tictactoe", counts=(1, 2), seeds=1, out_dir=tmp_path, episodes=2, workers=2
     )
-    assert len(result.rows) == 6 * 2 and not result.failures
+    assert len(result.rows) == 7 * 2 and not result.failures
     replay = [r for r in result.rows if r["agent"] == "replay"]
     assert all(r["successes"] >= 1 for r in replay)
 

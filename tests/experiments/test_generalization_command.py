@@ -33,7 +33,7 @@ def test_bad_arguments_are_one_line_and_status_2(tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert err == [
         "mpgrammar generalization: error: agent 'ppo' is not built from demonstrations alone "
-        "(choose from pcfg, replay, ngram, ngram3, bc, beam)"
+        "(choose from pcfg, replay, ngram, ngram3, alergia, bc, beam)"
     ]
     demos = tmp_path / "one.demos"
     demos.write_text("pick_near close place_left open home\n")
