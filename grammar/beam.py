@@ -19,7 +19,9 @@ from typing import Any
 from grammar.files import open_trace
 from grammar.initial import initial_grammar
 from grammar.mcmc import write_best
-from grammar.operators import chunk, chunk_domain, merge, merge_domain, sequence_occurrences
+from grammar.operators.chunk import chunk, chunk_domain
+from grammar.operators.merge import merge, merge_domain
+from grammar.operators.sequences import sequence_occurrences
 from grammar.settings import InductionResult, InductionSettings, make_posterior
 from grammar.structure import Structure, structure_problem
 

@@ -72,7 +72,7 @@ class ChainResult:
         best_iteration: the iteration at which it was first seen (0: the initial grammar).
         accepted: the number of accepted proposals.
         irreversible: valid proposals without a reverse move (log q_reverse = -inf): always
-            rejected; 0 when every move has a reverse (see :mod:`grammar.domains`).
+            rejected; 0 when every move has a reverse (see :mod:`grammar.operators`).
         iterations: the number of iterations run.
         final: the structure of the chain's last state.
         visits: how many iterations ended in each state (keyed by canonical key) if recorded.

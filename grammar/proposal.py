@@ -1,66 +1,37 @@
 """The proposal distribution of the Metropolis-Hastings search (paper eqs. 10-14), exactly.
 
-One proposal: pick an operator with the mixture of eq. (10), ``p(op|G) = eta_op [|Omega_op| > 0]
-/ sum``, then one random element of its domain uniformly, then (split only) the variants:
+One proposal: pick an operator of the table (:mod:`grammar.operators`) with the mixture of
+eq. (10), ``p(op|G) = eta_op [|Omega_op| > 0] / sum``, then let the operator draw a move from
+its domain (the paper's four: an element uniformly, eqs. 12-14; split then also its variants,
+see :mod:`grammar.operators.split`). A move that gives an invalid grammar is a rejection (the
+chain stays), and so is a move the operator could not complete (a split whose condition is
+impossible).
 
-- **merge**: an unordered pair of the merge domain uniformly (eq. 12).
-- **chunk**: a sequence of the chunk domain uniformly (eq. 13).
-- **insert**: a nonterminal of the insert domain uniformly (eq. 14).
-- **split**: a nonterminal of the split domain (:mod:`grammar.domains`) uniformly; then,
-  independently for each production it involves (with ``V`` variants, see
-  :mod:`grammar.operators`): with probability ``1 - duplicate`` one variant uniformly
-  (probability ``(1 - duplicate) / V`` each), else two distinct variants uniformly
-  (``duplicate / C(V, 2)`` each); a production with ``V = 1`` is kept as is. This replaces the
-  hypergeometric terms of eq. (11), which describe no concrete sampler: with one variant per
-  production it is the paper's split (productions and occurrences assigned to ``A_j``/``A_k``
-  independently and uniformly), and two variants undo a merge under which two productions
-  collapsed (``START -> D1 | D2`` merged to ``START -> M``), which the paper's split cannot undo.
-  The draw is conditioned, by rejection, on both ``A_j`` and ``A_k`` getting a production and
-  an occurrence; the reported probability divides by that condition's probability (computed by
-  inclusion-exclusion). A split where the condition is impossible is a rejection (the chain
-  stays); so is any other choice that gives an invalid grammar.
-
-The probability reported for a proposed grammar ``G'`` is the *total* probability with which this
-sampler produces any grammar equal to ``G'`` up to renaming (``Structure.key``), summed over all
-choices: for merge the pairs whose merge gives ``G'``; for split every ordered pair
-``(A_j, A_k)`` of ``G'`` whose merge gives back ``G`` (each order is its own choice); for chunk
-the sequences whose chunk gives ``G'``; for insert the nonterminals whose insertion gives ``G'``.
-Moves to invalid grammars are rejections, so their probability never enters a Hastings ratio.
-The reverse probability is that of the complementary operator (merge <-> split,
-chunk <-> insert) from ``G'`` back to ``G``; it is 0 (the move is always rejected) when that
-operator cannot produce ``G``, e.g. an insert under which two productions collapsed.
+The probability reported for a proposed grammar ``G'`` is ``p(op|G)`` times the operator's
+*total* probability of producing any grammar equal to ``G'`` up to renaming
+(``Structure.key``), summed over all of its choices. Moves to invalid grammars are rejections,
+so their probability never enters a Hastings ratio. The reverse probability is that of the
+operator's reverse (merge <-> split, chunk <-> insert) from ``G'`` back to ``G``; it is 0 (the
+move is always rejected) when that operator cannot produce ``G``, e.g. an insert under which two
+productions collapsed.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from types import MappingProxyType
 from typing import Any
 
 import numpy as np
 
-from grammar.domains import DomainRules, Domains
 from grammar.errors import GrammarError
-from grammar.operators import (
-    CanFollow,
-    chunk,
-    insert,
-    involved_productions,
-    merge,
-    split,
-    variant_count,
-)
-from grammar.split_choice import (
-    rule_skeletons,
-    skeleton_sets,
-    split_condition_probability,
-    split_is_usable,
-)
-from grammar.structure import Rhs, Structure, isomorphism, structure_problem
+from grammar.operators import PAPER_OPERATORS, Operator, OperatorSettings
+from grammar.operators.base import Domains
+from grammar.operators.continuity import CanFollow
+from grammar.structure import Structure, structure_problem
 
-OPERATORS = ("merge", "split", "chunk", "insert")
-REVERSE = {"merge": "split", "split": "merge", "chunk": "insert", "insert": "chunk"}
 DEFAULT_DUPLICATE_PROBABILITY = 0.25
 _CACHE_LIMIT = 20_000
 
@@ -70,7 +41,7 @@ class Proposal:
     """One proposed move.
 
     Attributes:
-        operator: the operator applied.
+        operator: the name of the operator applied.
         structure: the proposed structure (possibly invalid).
         problem: why it is invalid, or None.
         log_forward: log q(G', op | G), the total probability of proposing it (-inf if invalid).
@@ -86,18 +57,25 @@ class Proposal:
     description: str
 
 
-def parse_operator_weights(text: str) -> dict[str, float]:
+def parse_operator_weights(
+    text: str, operators: Sequence[Operator] = PAPER_OPERATORS
+) -> dict[str, float]:
     """``"merge=1,split=1,chunk=2,insert=2"`` as a dict (missing operators get weight 1).
+
+    Args:
+        text: comma-separated ``name=weight`` items.
+        operators: the table whose operators may be named.
 
     Raises:
         GrammarError: an unknown operator or a weight that is not a non-negative number.
     """
-    weights = dict.fromkeys(OPERATORS, 1.0)
+    names = tuple(operator.name for operator in operators)
+    weights = dict.fromkeys(names, 1.0)
     for item in filter(None, (part.strip() for part in text.split(","))):
         name, _, value = item.partition("=")
         name = name.strip()
         if name not in weights:
-            raise GrammarError(f"--op-weights: unknown operator {name!r} (one of {OPERATORS})")
+            raise GrammarError(f"--op-weights: unknown operator {name!r} (one of {names})")
         try:
             weight = float(value)
         except ValueError:
@@ -118,17 +96,20 @@ class ProposalDistribution:
         can_follow: the continuity relation restricting merge (None: every merge allowed).
         duplicate_probability: the probability that a split keeps two variants of a production.
         min_occurrences: the ``reversible`` domains chunk only sequences that occur at least
-            this often (or whole productions of rules with several; see :mod:`grammar.domains`).
-        domains: ``"reversible"`` (default) or ``"paper"`` (see :mod:`grammar.domains`).
+            this often (or whole productions of rules with several; see
+            :mod:`grammar.operators.chunk`).
+        domains: ``"reversible"`` (default) or ``"paper"`` (see :mod:`grammar.operators`).
         distinct: the validity rule "no two nonterminals derive alike" (not in the paper).
+        operators: the operator table (default: the paper's four), in mixture order.
 
     The domains and operator probabilities of a structure are cached by this proposal, keyed by
     the structure with its names (every other input is fixed for the proposal's life); the
-    probabilities of moves by the canonical keys of source and target.
+    probabilities of moves by the operator and the canonical keys of source and target.
 
     Raises:
         GrammarError: an unknown operator, a negative or infinite weight, all weights 0, a
-            duplicate probability outside [0, 1), unknown domains or min_occurrences < 1.
+            duplicate probability outside [0, 1), unknown domains, min_occurrences < 1, or a
+            table with a repeated name or an operator whose reverse is not in it.
     """
 
     def __init__(
@@ -139,22 +120,31 @@ class ProposalDistribution:
         min_occurrences: int = 1,
         domains: str = "reversible",
         distinct: bool = True,
+        operators: Sequence[Operator] = PAPER_OPERATORS,
     ) -> None:
-        weights = dict.fromkeys(OPERATORS, 1.0)
+        self._operators = tuple(operators)
+        self._by_name = {operator.name: operator for operator in self._operators}
+        names = tuple(self._by_name)
+        if len(names) != len(self._operators):
+            raise GrammarError(f"operator table names an operator twice: {names}")
+        for operator in self._operators:
+            if operator.reverse not in self._by_name:
+                raise GrammarError(
+                    f"operator {operator.name}: its reverse {operator.reverse!r} is not in the "
+                    f"table {names}"
+                )
+        weights = dict.fromkeys(names, 1.0)
         for name, weight in (operator_weights or {}).items():
             if name not in weights:
-                raise GrammarError(f"unknown operator {name!r} (one of {OPERATORS})")
+                raise GrammarError(f"unknown operator {name!r} (one of {names})")
             weights[name] = float(weight)
             if not 0.0 <= weights[name] < math.inf:
                 raise GrammarError(f"operator weight of {name} must be >= 0, got {weight}")
         if not any(weights.values()):
             raise GrammarError("every operator weight is 0: nothing could ever be proposed")
-        if not 0.0 <= duplicate_probability < 1.0:
-            raise GrammarError("duplicate_probability must be in [0, 1)")
         self._operator_weights = weights
-        self._duplicate_probability = duplicate_probability
-        self._rules = DomainRules(
-            domains, can_follow, min_occurrences, duplicate_probability > 0.0, distinct
+        self._settings = OperatorSettings(
+            domains, can_follow, min_occurrences, duplicate_probability, distinct
         )
         self._probabilities: dict[tuple[str, Any, Any], float] = {}
         self._domains: dict[Any, Domains] = {}
@@ -162,41 +152,59 @@ class ProposalDistribution:
 
     # The settings are read-only: the caches depend on them.
     @property
+    def operators(self) -> tuple[Operator, ...]:
+        """The operator table, in mixture order."""
+        return self._operators
+
+    def operator(self, name: str) -> Operator:
+        """The operator of the table called ``name``.
+
+        Raises:
+            GrammarError: no operator of the table has that name.
+        """
+        found = self._by_name.get(name)
+        if found is None:
+            raise GrammarError(f"unknown operator {name!r} (one of {tuple(self._by_name)})")
+        return found
+
+    @property
     def operator_weights(self) -> dict[str, float]:
         """eta_op of every operator (a copy)."""
         return dict(self._operator_weights)
 
     @property
-    def rules(self) -> DomainRules:
-        """How this proposal's domains are computed."""
-        return self._rules
+    def settings(self) -> OperatorSettings:
+        """What this proposal's operators read besides the structure."""
+        return self._settings
 
     @property
     def can_follow(self) -> CanFollow | None:
-        return self._rules.can_follow
+        return self._settings.can_follow
 
     @property
     def min_occurrences(self) -> int:
-        return self._rules.min_occurrences
+        return self._settings.min_occurrences
 
     @property
     def distinct(self) -> bool:
-        return self._rules.distinct
+        return self._settings.distinct
 
     @property
     def duplicate_probability(self) -> float:
-        return self._duplicate_probability
+        return self._settings.duplicate_probability
 
     # -- domains and the mixture ----------------------------------------------------------------
 
     def domains(self, structure: Structure) -> Domains:
-        """The operator domains of ``structure`` (:mod:`grammar.domains`)."""
+        """The domain of every operator of the table on ``structure``, keyed by name."""
         key = structure.named_key
         found = self._domains.get(key)
         if found is None:
             if len(self._domains) > _CACHE_LIMIT:
                 self._domains.clear()
-            found = self._domains[key] = self.rules.domains(structure)
+            found = self._domains[key] = MappingProxyType(
+                {op.name: op.domain(structure, self._settings) for op in self._operators}
+            )
         return found
 
     def operator_probabilities(self, structure: Structure) -> dict[str, float]:
@@ -206,13 +214,14 @@ class ProposalDistribution:
         if found is None:
             domains = self.domains(structure)
             raw = {
-                op: self._operator_weights[op] if domains.size(op) > 0 else 0.0 for op in OPERATORS
+                name: weight if domains[name] else 0.0
+                for name, weight in self._operator_weights.items()
             }
             total = sum(raw.values())
             if total <= 0:
-                found = dict.fromkeys(OPERATORS, 0.0)
+                found = dict.fromkeys(raw, 0.0)
             else:
-                found = {op: weight / total for op, weight in raw.items()}
+                found = {name: weight / total for name, weight in raw.items()}
             if len(self._mixtures) > _CACHE_LIMIT:
                 self._mixtures.clear()
             self._mixtures[key] = found
@@ -228,172 +237,52 @@ class ProposalDistribution:
         rejection, and the chain stays where it is.
         """
         probabilities = self.operator_probabilities(structure)
-        weights = np.array([probabilities[op] for op in OPERATORS])
+        weights = np.array([probabilities[op.name] for op in self._operators])
         if weights.sum() <= 0:
             return Proposal(
                 "none", structure, "no operator can be applied", -math.inf, -math.inf, "none"
             )
-        operator = OPERATORS[int(rng.choice(len(OPERATORS), p=weights / weights.sum()))]
-        domains = self.domains(structure)
-        if operator == "merge":
-            first, second = domains.merge[int(rng.integers(len(domains.merge)))]
-            proposed = merge(structure, first, second)
-            description = f"merge({first}, {second})"
-        elif operator == "chunk":
-            sequence = domains.chunk[int(rng.integers(len(domains.chunk)))]
-            proposed = chunk(structure, sequence)
-            description = f"chunk({' '.join(sequence)})"
-        elif operator == "insert":
-            target = domains.insert[int(rng.integers(len(domains.insert)))]
-            proposed = insert(structure, target)
-            description = f"insert({target})"
-        else:
-            target = domains.split[int(rng.integers(len(domains.split)))]
-            involved = involved_productions(structure, target)
-            counts = [(lhs == target, rhs.count(target)) for lhs, rhs in involved]
-            description = f"split({target})"
-            variants = self._sample_split(counts, rng)
-            if variants is None:
-                return Proposal(
-                    "split", structure, "no usable split", -math.inf, -math.inf, description
-                )
-            proposed = split(structure, target, variants)
+        operator = self._operators[int(rng.choice(len(self._operators), p=weights / weights.sum()))]
+        domain = self.domains(structure)[operator.name]
+        move = operator.sample(structure, domain, rng, self._settings)
+        description = operator.describe(move)
+        if move.problem is not None:
+            return Proposal(
+                operator.name, structure, move.problem, -math.inf, -math.inf, description
+            )
+        proposed = operator.apply(structure, move)
         problem = structure_problem(proposed, self.distinct)
         if problem is not None:
-            return Proposal(operator, proposed, problem, -math.inf, -math.inf, description)
+            return Proposal(operator.name, proposed, problem, -math.inf, -math.inf, description)
         return Proposal(
-            operator,
+            operator.name,
             proposed,
             None,
-            self.log_probability(operator, structure, proposed),
-            self.log_probability(REVERSE[operator], proposed, structure),
+            self.log_probability(operator.name, structure, proposed),
+            self.log_probability(operator.reverse, proposed, structure),
             description,
         )
-
-    def _sample_variants(self, count: int, rng: np.random.Generator) -> tuple[int, ...]:
-        if count == 1:
-            return (0,)
-        if rng.random() < self.duplicate_probability:
-            first = int(rng.integers(count))
-            second = int(rng.integers(count - 1))
-            return (first, second + (second >= first))
-        return (int(rng.integers(count)),)
-
-    def _sample_split(
-        self, counts: list[tuple[bool, int]], rng: np.random.Generator
-    ) -> list[tuple[int, ...]] | None:
-        """Variants for each involved production ``(own, occurrences)``, drawn independently
-        and conditioned (by rejection) on both new nonterminals having a production and an
-        occurrence; None if that has probability 0."""
-        if split_condition_probability(counts, self._duplicate_probability) <= 0.0:
-            return None
-        sizes = [(2 if own else 1) << n for own, n in counts]
-        for _ in range(1_000_000):
-            variants = [self._sample_variants(size, rng) for size in sizes]
-            if split_is_usable(counts, variants):
-                return variants
-        return None  # pragma: no cover - only for absurdly small condition probabilities
 
     # -- exact probabilities -------------------------------------------------------------------
 
     def log_probability(self, operator: str, source: Structure, target: Structure) -> float:
-        """log q(target, operator | source): total over every choice that gives ``target``."""
+        """log q(target, operator | source): total over every choice that gives ``target``.
+
+        Raises:
+            GrammarError: ``operator`` is not in the table.
+        """
         cache_key = (operator, source.key, target.key)
         found = self._probabilities.get(cache_key)
         if found is not None:
             return found
+        chosen = self.operator(operator)
         mixture = self.operator_probabilities(source)[operator]
         value = -math.inf
         if mixture > 0.0 and structure_problem(target, self.distinct) is None:
-            component = getattr(self, f"_q_{operator}")(source, target)
+            component = chosen.probability(source, target, self._settings, self.domains)
             if component > 0.0:
                 value = math.log(mixture) + math.log(component)
         if len(self._probabilities) > _CACHE_LIMIT:
             self._probabilities.clear()
         self._probabilities[cache_key] = value
         return value
-
-    def _q_merge(self, source: Structure, target: Structure) -> float:
-        pairs = self.domains(source).merge
-        wanted = skeleton_sets(target)
-        skeletons = rule_skeletons(source)
-        hits = sum(
-            1
-            for a, b in pairs
-            if skeletons[a] | skeletons[b] in wanted and merge(source, a, b).key == target.key
-        )
-        return hits / len(pairs)
-
-    def _q_split(self, source: Structure, target: Structure) -> float:
-        """Every ordered pair (A_j, A_k) of ``target`` whose merge gives back ``source``."""
-        splittable = self.domains(source).split
-        domain_size = len(splittable)
-        wanted = skeleton_sets(source)
-        skeletons = rule_skeletons(target)
-        names = [lhs for lhs in target.rules if lhs != target.start]
-        total = 0.0
-        for index, a in enumerate(names):
-            for b in names[index + 1 :]:
-                if skeletons[a] | skeletons[b] not in wanted:
-                    continue
-                merged_name = target.fresh_name()
-                merged = merge(target, a, b, merged_name)
-                if merged.key != source.key:
-                    continue
-                renaming = isomorphism(merged, source)
-                if renaming is None or renaming[merged_name] not in splittable:
-                    continue
-                counts = [
-                    (lhs == merged_name, rhs.count(merged_name))
-                    for lhs, rhs in involved_productions(merged, merged_name)
-                ]
-                condition = split_condition_probability(counts, self._duplicate_probability)
-                if condition > 0.0:
-                    choice = self._variant_probability(target, merged, merged_name, (a, b))
-                    total += 2.0 * choice / condition
-        return total / domain_size if domain_size else 0.0
-
-    def _variant_probability(
-        self, split_result: Structure, merged: Structure, merged_name: str, pair: tuple[str, str]
-    ) -> float:
-        """The probability of the variant choices that turn ``merged`` into ``split_result``."""
-        mapping = {pair[0]: merged_name, pair[1]: merged_name}
-        kept: dict[tuple[str, Rhs], int] = {}
-        for lhs, rhs in split_result.pairs():
-            image = (mapping.get(lhs, lhs), tuple(mapping.get(s, s) for s in rhs))
-            kept[image] = kept.get(image, 0) + 1
-        probability = 1.0
-        duplicate = self.duplicate_probability
-        for lhs, rhs in involved_productions(merged, merged_name):
-            count = variant_count(lhs, rhs, merged_name)
-            size = kept[(lhs, rhs)]
-            if count == 1:
-                probability *= 1.0 if size == 1 else 0.0
-            elif size == 1:
-                probability *= (1.0 - duplicate) / count
-            elif size == 2:
-                probability *= duplicate / (count * (count - 1) / 2)
-            else:
-                return 0.0
-        return probability
-
-    def _q_chunk(self, source: Structure, target: Structure) -> float:
-        domains = self.domains(source)
-        sequences: set[Rhs] = set()
-        for name in self.domains(target).insert:
-            (body,) = target.rules[name]
-            if len(body) < 2:
-                continue
-            undone = insert(target, name)
-            renaming = isomorphism(undone, source)
-            if renaming is None:
-                continue
-            sequence = tuple(renaming.get(s, s) for s in body)
-            if sequence in domains.chunk_set and chunk(source, sequence).key == target.key:
-                sequences.add(sequence)
-        return len(sequences) / len(domains.chunk)
-
-    def _q_insert(self, source: Structure, target: Structure) -> float:
-        names = self.domains(source).insert
-        hits = sum(1 for name in names if insert(source, name).key == target.key)
-        return hits / len(names)

@@ -34,7 +34,8 @@ from grammar.text import format_grammar, read_grammar, write_grammar
 
 MIN_OCCURRENCES = 2
 """The default domains chunk a sequence only if it occurs at least twice (or is a whole
-production of a rule with several, see :mod:`grammar.domains`); the paper's chunk any."""
+production of a rule with several, see :mod:`grammar.operators.chunk`); the paper's chunk
+any."""
 
 SCHEDULE = TemperatureSchedule(initial=0.3, final=0.03)
 """The temperature schedule of both reproductions (the package default)."""

@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 from grammar.errors import GrammarError
 from grammar.mcmc import ChainResult, TemperatureSchedule
 from grammar.model import Grammar
-from grammar.operators import CanFollow
+from grammar.operators import PAPER_OPERATORS, CanFollow, Operator
 from grammar.posterior import Posterior
 from grammar.priors import make_prior
 from grammar.proposal import ProposalDistribution
@@ -23,7 +23,7 @@ class InductionSettings:
         eta_rules: eta_calR, the desired number of rules.
         eta_productions: eta_R, the desired number of productions per rule.
         eta_length: eta_r, the desired production length.
-        operator_weights: eta_op for merge, split, chunk, insert.
+        operator_weights: eta_op by operator name (missing operators get 1).
         iterations: proposals per chain.
         seed: the root seed.
         chains: independent chains.
@@ -33,10 +33,12 @@ class InductionSettings:
         can_follow: the merge continuity relation (a set of pairs or a picklable callable).
         beam_width: states kept per step of the beam search.
         min_occurrences: the default domains chunk only what occurs this often, or whole
-            productions of rules with several (see :mod:`grammar.domains`).
+            productions of rules with several (see :mod:`grammar.operators.chunk`).
         duplicate_probability: the probability that a split keeps two variants of a production.
-        domains: ``"reversible"`` (default) or ``"paper"`` (see :mod:`grammar.domains`).
+        domains: ``"reversible"`` (default) or ``"paper"`` (see :mod:`grammar.operators`).
         distinct: reject grammars in which two nonterminals derive alike (not in the paper).
+        operators: the MCMC's operator table (default: the paper's four; see
+            :mod:`grammar.operators`); the beam search has moves of its own.
 
     Raises:
         GrammarError: an unknown search, fewer than 0 iterations, 1 chain, 1 beam state or
@@ -48,9 +50,7 @@ class InductionSettings:
     eta_rules: float = 5.0
     eta_productions: float = 2.0
     eta_length: float = 3.0
-    operator_weights: Mapping[str, float] = field(
-        default_factory=lambda: {"merge": 1.0, "split": 1.0, "chunk": 1.0, "insert": 1.0}
-    )
+    operator_weights: Mapping[str, float] = field(default_factory=dict)
     iterations: int = 400
     seed: int = 0
     chains: int = 1
@@ -63,6 +63,7 @@ class InductionSettings:
     duplicate_probability: float = 0.25
     domains: str = "reversible"
     distinct: bool = True
+    operators: tuple[Operator, ...] = PAPER_OPERATORS
 
     def __post_init__(self) -> None:
         if self.search not in ("mcmc", "beam"):
@@ -87,6 +88,7 @@ class InductionSettings:
             self.min_occurrences,
             self.domains,
             self.distinct,
+            self.operators,
         )
 
 

@@ -25,8 +25,8 @@ variable                            default     what it bounds
 ``MPGRAMMAR_MAX_JSON_DEPTH``        32          nesting of a JSON document
 =================================== =========== ============================================
 
-The induction's memory. The chunk operator's domain (``grammar.operators.chunk_domain``) holds
-every distinct contiguous subsequence of length >= 2 of every production; the initial grammar
+The induction's memory. The chunk operator's domain (``grammar.operators.chunk.chunk_domain``)
+holds every distinct contiguous subsequence of length >= 2 of every production; the initial grammar
 has one production per demonstration, so a demonstration of L primitives contributes up to
 L (L - 1) / 2 subsequences of L (L - 1) (L + 4) / 6 symbols in all (:func:`induction_symbols`),
 about 8.5 bytes each: memory and time per iteration grow with the cube of the longest

@@ -30,7 +30,7 @@ def _add_domain_options(parser: argparse.ArgumentParser) -> None:
         choices=["reversible", "paper"],
         default="reversible",
         help="operator domains: the default (reversible moves, chunks of what occurs at least "
-        "--min-occurrences times) or the paper's (every subsequence); see grammar.domains",
+        "--min-occurrences times) or the paper's (every subsequence); see grammar.operators",
     )
     parser.add_argument(
         "--allow-alike",

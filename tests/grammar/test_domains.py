@@ -1,4 +1,4 @@
-"""Operator domains (grammar.domains): owned by the proposal, reversible, the paper's variant."""
+"""Operator domains (grammar.operators): owned by the proposal, reversible, the paper's variant."""
 
 from __future__ import annotations
 
@@ -10,13 +10,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from grammar.domains import DomainRules
 from grammar.earley import EarleyParser
 from grammar.errors import GrammarError
 from grammar.initial import initial_grammar
 from grammar.mcmc import TemperatureSchedule
-from grammar.operators import chunk, insert
-from grammar.proposal import REVERSE, ProposalDistribution
+from grammar.operators import OperatorSettings
+from grammar.operators.chunk import chunk
+from grammar.operators.insert import insert
+from grammar.proposal import ProposalDistribution
 from grammar.structure import Structure, isomorphism, structure_problem
 from grammar.text import parse_grammar
 
@@ -29,15 +30,15 @@ def test_domains_follow_each_proposals_settings_on_one_structure() -> None:
     """The regression of issue 11: the domains were memoised on the structure under a fixed key,
     so a second proposal with other settings saw the first one's domains."""
     flat = structure("START -> A | B\nA -> a b c\nB -> d e f")
-    assert ProposalDistribution(min_occurrences=1).domains(flat).size("chunk") == 4
-    assert ProposalDistribution(min_occurrences=2).domains(flat).size("chunk") == 0
-    assert ProposalDistribution(min_occurrences=1).domains(flat).size("chunk") == 4
+    assert len(ProposalDistribution(min_occurrences=1).domains(flat)["chunk"]) == 4
+    assert len(ProposalDistribution(min_occurrences=2).domains(flat)["chunk"]) == 0
+    assert len(ProposalDistribution(min_occurrences=1).domains(flat)["chunk"]) == 4
     context = structure("START -> A x | B y\nA -> a b | a c\nB -> c d | c e")
-    assert ProposalDistribution().domains(context).merge == [("A", "B")]
-    assert ProposalDistribution(can_follow=set()).domains(context).merge == []
-    assert ProposalDistribution().domains(context).merge == [("A", "B")]
-    assert ProposalDistribution(domains="paper").domains(flat).size("chunk") == 6
-    assert ProposalDistribution(min_occurrences=2).domains(flat).size("chunk") == 0
+    assert ProposalDistribution().domains(context)["merge"] == (("A", "B"),)
+    assert ProposalDistribution(can_follow=set()).domains(context)["merge"] == ()
+    assert ProposalDistribution().domains(context)["merge"] == (("A", "B"),)
+    assert len(ProposalDistribution(domains="paper").domains(flat)["chunk"]) == 6
+    assert len(ProposalDistribution(min_occurrences=2).domains(flat)["chunk"]) == 0
 
 
 def test_canonical_keys_are_the_same_in_another_process() -> None:
@@ -68,7 +69,7 @@ def test_structures_that_derive_alike_have_exact_keys_and_an_option() -> None:
 
 def test_unknown_domains_raise() -> None:
     with pytest.raises(GrammarError, match="unknown domains"):
-        DomainRules("greedy")
+        OperatorSettings("greedy")
 
 
 def test_the_default_domains_insert_a_demonstration_into_start_and_chunk_it_back() -> None:
@@ -78,15 +79,15 @@ def test_the_default_domains_insert_a_demonstration_into_start_and_chunk_it_back
     start = Structure.from_grammar(initial_grammar(demos))
     proposal = ProposalDistribution(min_occurrences=2)
     # DEMO1's production also occurs inside DEMO3's: chunking it back would chunk both.
-    assert proposal.domains(start).insert == ["DEMO2", "DEMO3"]
+    assert proposal.domains(start)["insert"] == ("DEMO2", "DEMO3")
     inserted = insert(start, "DEMO2")
-    assert ("a", "b", "d") in proposal.domains(inserted).chunk_set
+    assert ("a", "b", "d") in proposal.domains(inserted)["chunk"]
     assert chunk(inserted, ("a", "b", "d")).key == start.key
     assert proposal.log_probability("chunk", inserted, start) > -math.inf
     # A nonterminal used once inside a longer production cannot be chunked back: filtered out.
     inner = structure("START -> x A y | z\nA -> p q")
-    assert proposal.domains(inner).insert == []
-    assert ProposalDistribution(min_occurrences=1).domains(inner).insert == ["A"]
+    assert proposal.domains(inner)["insert"] == ()
+    assert ProposalDistribution(min_occurrences=1).domains(inner)["insert"] == ("A",)
 
 
 LIBRARIES = Path(__file__).resolve().parents[2] / "envs"
@@ -113,7 +114,7 @@ def _walk(
         seen.add(move.operator)
         assert move.log_reverse > -math.inf, (move.description, str(current))
         assert move.log_reverse == proposal.log_probability(
-            REVERSE[move.operator], move.structure, current
+            proposal.operator(move.operator).reverse, move.structure, current
         )
         if move.operator != "split" or all(
             EarleyParser(move.structure.to_grammar()).parse(d).parse_count > 0 for d in DEMOS

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import contextlib
-import itertools
 import json
 import math
 import os
@@ -23,15 +22,7 @@ from grammar.errors import GrammarError
 from grammar.induction import InductionSettings, induce, make_posterior
 from grammar.initial import initial_grammar
 from grammar.mcmc import MetropolisHastings, TemperatureSchedule
-from grammar.operators import (
-    chunk,
-    insert,
-    involved_productions,
-    merge,
-    split,
-    variant_count,
-)
-from grammar.proposal import REVERSE, ProposalDistribution
+from grammar.proposal import ProposalDistribution
 from grammar.structure import Structure, structure_problem
 from grammar.text import parse_grammar, read_grammar
 
@@ -39,19 +30,14 @@ ROOT = Path(__file__).resolve().parents[2]
 
 
 def neighbours(state: Structure, proposal: ProposalDistribution) -> list[tuple[str, Structure]]:
-    """Every structure one move away (all splits enumerated: one or two variants each)."""
+    """Every valid structure one move away: every move of every operator of the table."""
     domains = proposal.domains(state)
-    out = [("merge", merge(state, a, b)) for a, b in domains.merge]
-    out += [("chunk", chunk(state, r)) for r in domains.chunk]
-    out += [("insert", insert(state, n)) for n in domains.insert]
-    for target in domains.split:
-        options = []
-        for lhs, rhs in involved_productions(state, target):
-            count = variant_count(lhs, rhs, target)
-            options.append(
-                [(v,) for v in range(count)] + list(itertools.combinations(range(count), 2))
-            )
-        out += [("split", split(state, target, list(c))) for c in itertools.product(*options)]
+    out = [
+        (operator.name, operator.apply(state, move))
+        for operator in proposal.operators
+        for element in domains[operator.name]
+        for move in operator.moves(state, element, proposal.settings)
+    ]
     return [(op, s) for op, s in out if structure_problem(s) is None]
 
 
@@ -67,7 +53,7 @@ def reachable(demos, proposal, posterior, start=None):  # type: ignore[no-untype
             if other.key in states or not math.isfinite(posterior.score(other).log_posterior):
                 continue
             forward = proposal.log_probability(op, state, other)
-            backward = proposal.log_probability(REVERSE[op], other, state)
+            backward = proposal.log_probability(proposal.operator(op).reverse, other, state)
             if forward > -math.inf and backward > -math.inf:
                 states[other.key] = other
                 frontier.append(other)

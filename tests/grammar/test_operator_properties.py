@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 
 from grammar.earley import EarleyParser
 from grammar.initial import initial_grammar
-from grammar.operators import insert
+from grammar.operators.insert import insert
 from grammar.proposal import ProposalDistribution
 from grammar.structure import Structure, structure_problem
 

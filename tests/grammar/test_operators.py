@@ -10,16 +10,11 @@ import pytest
 from grammar.demos import read_demos
 from grammar.earley import EarleyParser
 from grammar.initial import initial_grammar
-from grammar.operators import (
-    chunk,
-    chunk_domain,
-    insert,
-    insert_domain,
-    merge,
-    merge_domain,
-    split,
-    split_domain,
-)
+from grammar.operators import OperatorSettings
+from grammar.operators.chunk import chunk, chunk_domain
+from grammar.operators.insert import Insert, insert
+from grammar.operators.merge import merge, merge_domain
+from grammar.operators.split import Split, split
 from grammar.proposal import ProposalDistribution
 from grammar.structure import Structure, isomorphism, structure_problem
 from grammar.text import parse_grammar
@@ -115,13 +110,16 @@ def test_chunk_and_insert_undo_each_other() -> None:
     assert proposal.log_probability("chunk", original, chunked) > -math.inf
 
 
-def test_start_is_never_merged_split_or_inserted() -> None:
-    grammar = structure("START -> A | B b\nA -> a | b\nB -> c")
+@pytest.mark.parametrize("domains", ["reversible", "paper"])
+def test_start_is_never_merged_split_or_inserted(domains: str) -> None:
+    settings = OperatorSettings(domains, min_occurrences=1)
+    grammar = structure("START -> A A | B b | a b\nA -> a | b\nB -> c d")
     assert all("START" not in pair for pair in merge_domain(grammar))
-    assert "START" not in split_domain(grammar)
-    assert "START" not in insert_domain(structure("START -> A b\nA -> a c"))
-    assert split_domain(grammar) == ["A"]
-    assert insert_domain(grammar) == ["B"]
+    # START has three productions, A two and two occurrences, B one production used once.
+    assert Split().domain(grammar, settings) == ("A",)
+    assert Insert().domain(grammar, settings) == ("B",)
+    assert Insert().domain(structure("START -> A b\nA -> a c"), settings) == ("A",)
+    assert Insert().domain(structure("START -> a c"), settings) == ()
 
 
 def test_chunk_domain() -> None:

@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from grammar.errors import GrammarError
-from grammar.proposal import OPERATORS, REVERSE, ProposalDistribution, parse_operator_weights
+from grammar.operators import PAPER_OPERATORS
+from grammar.proposal import ProposalDistribution, parse_operator_weights
 from grammar.structure import Structure, structure_problem
 from grammar.text import parse_grammar
 
@@ -80,7 +81,8 @@ def test_valid_proposals_have_positive_forward_probability(text: str) -> None:
         if move.problem is None:
             assert math.isfinite(move.log_forward)
             assert structure_problem(move.structure) is None
-            back = proposal.log_probability(REVERSE[move.operator], move.structure, source)
+            reverse = proposal.operator(move.operator).reverse
+            back = proposal.log_probability(reverse, move.structure, source)
             assert back == move.log_reverse
 
 
@@ -105,7 +107,7 @@ def test_parse_operator_weights() -> None:
         "chunk": 2.0,
         "insert": 2.0,
     }
-    assert set(OPERATORS) == set(parse_operator_weights(""))
+    assert [op.name for op in PAPER_OPERATORS] == list(parse_operator_weights(""))
 
 
 def test_without_any_applicable_operator_the_proposal_is_a_rejection() -> None:

@@ -1,17 +1,14 @@
 """The split's random choices, as counts: which variant choices are usable, and how likely.
 
 A split of ``A_i`` rewrites every production that involves it (see
-:func:`grammar.operators.involved_productions`); a production is described here by
+:func:`grammar.operators.split.involved_productions`); a production is described here by
 ``(own, occurrences)``: whether ``A_i`` is its left-hand side, and how often ``A_i`` occurs in it.
 The draw of the variants is conditioned on both new nonterminals getting a production and an
 occurrence (:func:`split_is_usable`); :func:`split_condition_probability` is the probability of
-that condition, by which the proposal divides. The skeleton helpers (nonterminals masked) let
-the proposal skip merges that cannot give a wanted grammar.
+that condition, by which the split's proposal probability divides.
 """
 
 from __future__ import annotations
-
-from grammar.structure import Rhs, Structure
 
 
 def split_condition_probability(counts: list[tuple[bool, int]], duplicate: float) -> float:
@@ -53,16 +50,3 @@ def split_is_usable(counts: list[tuple[bool, int]], variants: list[tuple[int, ..
                 used[variant & 1] = True
                 variant >>= 1
     return all(rules) and all(used)
-
-
-def rule_skeletons(structure: Structure) -> dict[str, frozenset[Rhs]]:
-    rules = structure.rules
-    return {
-        lhs: frozenset(tuple("" if s in rules else s for s in rhs) for rhs in rhss)
-        for lhs, rhss in rules.items()
-    }
-
-
-def skeleton_sets(structure: Structure) -> set[frozenset[Rhs]]:
-    """The skeleton sets (nonterminals masked) of the rules other than START."""
-    return {sk for lhs, sk in rule_skeletons(structure).items() if lhs != structure.start}
