@@ -1,5 +1,5 @@
-"""Shared grammars, random grammars (hypothesis) and the brute-force oracle: exhaustive
-enumeration of leftmost derivations.
+"""Shared grammars, random grammars (hypothesis), the brute-force oracle (exhaustive
+enumeration of leftmost derivations) and the sampling oracle of the proposal's probabilities.
 
 The oracle knows nothing of Earley: it rewrites the leftmost nonterminal of a sentential form in
 every possible way, pruning forms with more symbols than the length bound (no epsilon: every
@@ -9,16 +9,20 @@ symbol yields at least one terminal). Each complete leftmost derivation is one p
 from __future__ import annotations
 
 import math
-from collections import defaultdict
+from collections import Counter, defaultdict
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from types import SimpleNamespace
 
+import numpy as np
 import pytest
 from hypothesis import assume
 from hypothesis import strategies as st
 
 from grammar.errors import GrammarError
 from grammar.model import Grammar, Production
+from grammar.proposal import ProposalDistribution
+from grammar.structure import Structure
 from grammar.text import parse_grammar
 
 
@@ -164,3 +168,36 @@ def grammar_strategy(
 def random_grammars():  # type: ignore[no-untyped-def]
     """:func:`grammar_strategy`, for tests that draw with ``st.data()``."""
     return grammar_strategy
+
+
+def check_proposal_frequencies(
+    proposal: ProposalDistribution, source: Structure, draws: int, seed: int
+) -> Counter[str]:
+    """Draw ``draws`` proposals from ``source``: every valid grammar's frequency must lie within
+    4.5 binomial standard deviations (+0.002) of the reported total probability
+    exp(log_forward), the same for every draw of it. Returns the valid draws per operator."""
+    rng = np.random.default_rng(seed)
+    seen: Counter[tuple[str, object]] = Counter()
+    reported: dict[tuple[str, object], float] = {}
+    for _ in range(draws):
+        move = proposal.sample(source, rng)
+        if move.problem is not None:
+            continue
+        key = (move.operator, move.structure.key)
+        seen[key] += 1
+        previous = reported.setdefault(key, move.log_forward)
+        assert previous == pytest.approx(move.log_forward)
+    for key, count in seen.items():
+        expected = math.exp(reported[key])
+        tolerance = 4.5 * math.sqrt(expected * (1 - expected) / draws) + 0.002
+        assert abs(count / draws - expected) <= tolerance, (key[0], count / draws, expected)
+    by_operator: Counter[str] = Counter()
+    for (operator, _), count in seen.items():
+        by_operator[operator] += count
+    return by_operator
+
+
+@pytest.fixture(scope="session")
+def proposal_frequencies() -> Callable[[ProposalDistribution, Structure, int, int], Counter[str]]:
+    """:func:`check_proposal_frequencies`, for the tests of the proposal."""
+    return check_proposal_frequencies
