@@ -94,11 +94,6 @@ def termination_probabilities(grammar: Grammar) -> dict[str, float]:
     return {s: q[i] for i, s in enumerate(nonterminals)}
 
 
-def is_consistent(grammar: Grammar) -> bool:
-    """True when derivations from the start symbol terminate with probability 1."""
-    return termination_probabilities(grammar)[grammar.start] == 1.0
-
-
 def conditioned_on_termination(
     grammar: Grammar, termination: Mapping[str, float] | None = None, warn: bool = True
 ) -> Grammar:

@@ -53,10 +53,6 @@ class EarleyItem:
     dot: int
     start: int
 
-    @property
-    def is_complete(self) -> bool:
-        return self.dot == len(self.production.rhs)
-
     def __str__(self) -> str:
         rhs = self.production.rhs
         symbols = " ".join([*rhs[: self.dot], ".", *rhs[self.dot :]])

@@ -3,8 +3,8 @@
 ``P_L[x, y]`` is the total probability of the productions of ``x`` that begin with the
 nonterminal ``y``; ``R_L[x, y]`` sums it over left-corner chains of any length, left recursion
 included. Prediction needs ``forward @ R_L`` for the few nonterminals an Earley column waits
-for. A dense ``R_L`` costs N^2 memory and an N^3 inverse (a 4,000-rule grammar: seconds and
-hundreds of MB); here the row vector is propagated instead, ``x = forward + x P_L``, through the
+for. A dense ``R_L`` costs N^2 memory and an N^3 inverse (measured in the README,
+"Benchmarks"); here the row vector is propagated instead, ``x = forward + x P_L``, through the
 strongly connected components of the left-corner graph in topological order (parents first),
 touching only the components the forward mass reaches. Only a component with a cycle needs an
 inverse, of its own block: dense for small components, a sparse LU factorisation for large ones.

@@ -36,8 +36,8 @@ class TemperatureSchedule:
     """A geometric decay from ``initial`` to ``final`` over the run:
     ``T_i = initial * (final / initial) ** (i / (iterations - 1))``; ``final == initial`` gives
     a constant temperature (T = 1: the plain sampler of the posterior). The default 0.3 -> 0.03
-    was chosen on the paper's two experiments: at T = 1 the chain drifts among the many grammars
-    whose posteriors differ by a few hundredths of a nat, below 0.03 it is a greedy search.
+    was chosen on the paper's two experiments (README, "Reproducing the paper"): it ends close
+    to a hill-climber, which finding the best grammar of one short chain needs.
 
     Args:
         initial: the temperature of the first iteration.

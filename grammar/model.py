@@ -147,17 +147,6 @@ class Grammar:
 
     # -- building new grammars ----------------------------------------------------------------
 
-    def with_probabilities(
-        self, probabilities: Mapping[tuple[str, tuple[str, ...]], float]
-    ) -> Grammar:
-        """The same structure with new probabilities, keyed by ``(lhs, rhs)``."""
-        return Grammar(
-            tuple(
-                Production(p.lhs, p.rhs, probabilities[(p.lhs, p.rhs)]) for p in self.productions
-            ),
-            self.start,
-        )
-
     @classmethod
     def uniform(
         cls,
@@ -239,8 +228,3 @@ def validate(grammar: Grammar) -> None:
             "unit-production cycle " + " -> ".join(cycle) + " gives infinitely many parse trees",
             rule=cycle[0],
         )
-
-
-def find_unit_cycle(grammar: Grammar) -> list[str]:
-    """A cycle of unit productions as a list of nonterminals (first repeated last), or []."""
-    return unit_cycle({lhs: [p.rhs for p in prods] for lhs, prods in grammar.rules().items()})

@@ -136,15 +136,6 @@ class PrefixState:
         log termination probability of an inconsistent grammar."""
         return self._columns[-1].log_prefix + self.tables.log_termination
 
-    @property
-    def log_sentence_probability(self) -> float:
-        """log P(the sentence is exactly the prefix): its inside probability."""
-        return self._columns[-1].log_sentence + self.tables.log_termination
-
-    @property
-    def is_possible(self) -> bool:
-        return self._columns[-1].log_prefix > _NEG_INF
-
     def extend(self, symbol: str) -> PrefixState:
         """The state after one more terminal.
 

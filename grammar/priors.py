@@ -195,13 +195,3 @@ def make_prior(
         if not value > 0:
             raise GrammarError(f"prior {name}: {label} must be positive, got {value}")
     return PRIORS[name](eta_rules, eta_productions, eta_length)
-
-
-def all_log_priors(
-    grammar: Grammar, eta_rules: float, eta_productions: float, eta_length: float
-) -> dict[str, float]:
-    """``{name: log p(G)}`` under every registered prior."""
-    return {
-        name: make_prior(name, eta_rules, eta_productions, eta_length).log_prob(grammar)
-        for name in PRIORS
-    }

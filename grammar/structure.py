@@ -55,20 +55,12 @@ class Structure:
     _key: Any = field(init=False, default=None, repr=False)
     _colors: Any = field(init=False, default=None, repr=False)
     memo: dict[str, Any] = field(init=False, default_factory=dict, repr=False, compare=False)
-    """Per-object cache for name-dependent derived data (e.g. operator domains)."""
+    """Per-object cache of derived data (its validity problem, see :func:`structure_problem`)."""
 
     @classmethod
     def from_grammar(cls, grammar: Grammar) -> Structure:
         rules = {lhs: tuple(p.rhs for p in prods) for lhs, prods in grammar.rules().items()}
         return cls(grammar.start, rules)
-
-    @classmethod
-    def from_pairs(cls, pairs: Iterable[tuple[str, Rhs]], start: str) -> Structure:
-        """Build from ``(lhs, rhs)`` pairs; repeated pairs collapse; START is put first."""
-        rules: dict[str, dict[Rhs, None]] = {start: {}}
-        for lhs, rhs in pairs:
-            rules.setdefault(lhs, {})[tuple(rhs)] = None
-        return cls(start, {lhs: tuple(rhss) for lhs, rhss in rules.items()})
 
     def to_grammar(self) -> Grammar:
         """The grammar with uniform probabilities per nonterminal.
@@ -83,10 +75,6 @@ class Structure:
     @property
     def nonterminals(self) -> tuple[str, ...]:
         return tuple(self.rules)
-
-    @property
-    def production_count(self) -> int:
-        return sum(len(rhss) for rhss in self.rules.values())
 
     def pairs(self) -> list[tuple[str, Rhs]]:
         """Every production as ``(lhs, rhs)`` in order."""

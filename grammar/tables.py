@@ -14,10 +14,9 @@ Packed keys (dictionary keys of the charts), built and split only by the methods
   ``start * n_nonterminals + nonterminal``.
 
 Everything here depends on the grammar's structure only, not on its probabilities, and is
-linear in the grammar's size (a 4,000-rule grammar builds in milliseconds): FIRST sets and the
-unit-production order come from strongly connected components, and the left-corner closure is
-not tabulated (the recogniser walks the left corners on demand, see
-:meth:`grammar.earley.EarleyParser`).
+linear in the grammar's size: FIRST sets and the unit-production order come from strongly
+connected components, and the left-corner closure is not tabulated (the recogniser walks the
+left corners on demand, see :meth:`grammar.earley.EarleyParser`).
 """
 
 from __future__ import annotations
@@ -178,10 +177,6 @@ class ParserTables:
     def item_rule(self, key: int) -> int:
         """The dotted rule of an item key."""
         return key % self.n_dotted
-
-    def constituent_key(self, start: int, nonterminal: int) -> int:
-        """The key of the constituent ``nonterminal`` recognised from ``start``."""
-        return start * self.n_nonterminals + nonterminal
 
     def split_constituent(self, key: int) -> tuple[int, int]:
         """``(start, nonterminal)`` of a constituent key."""

@@ -17,12 +17,12 @@ from grammar import consistency
 from grammar.consistency import (
     InconsistentGrammarWarning,
     conditioned_on_termination,
-    is_consistent,
     termination_probabilities,
 )
 from grammar.earley import EarleyParser
 from grammar.errors import GrammarError
 from grammar.model import Grammar, Production
+from grammar.prefix import END
 from grammar.sampling import sample_many
 from grammar.text import parse_grammar
 
@@ -50,7 +50,7 @@ def test_binary_catalan_terminates_with_min_one_and_the_odds(p):
     q = termination_probabilities(grammar)["S"]
     expected = min(1.0, (1.0 - p) / p) if p > 0 else 1.0
     assert q == pytest.approx(expected, abs=1e-12)
-    assert is_consistent(grammar) == (p <= 0.5)
+    assert (q == 1.0) == (p <= 0.5)  # consistent: derivations terminate with probability 1
     if p <= 0.5:
         assert q == 1.0  # exactly, also at the critical p = 0.5 (a double root)
 
@@ -145,10 +145,10 @@ def test_next_on_an_inconsistent_catalan_conditions_on_finite_sentences(p):
         exact = catalan_sentence(p, k)
         prefix_mass = q - shorter  # the finite sentences a^n, n >= k
         assert state.log_prefix_probability == pytest.approx(math.log(prefix_mass), rel=1e-9)
-        assert state.log_sentence_probability == pytest.approx(math.log(exact), rel=1e-12)
-        assert state.log_sentence_probability == pytest.approx(
-            parser.parse(["a"] * k).log_inside, abs=1e-9
-        )
+        # P(sentence == prefix) = P(prefix) P(end | prefix)
+        log_sentence = state.log_prefix_probability + math.log(state.next_distribution()[END])
+        assert log_sentence == pytest.approx(math.log(exact), rel=1e-12)
+        assert log_sentence == pytest.approx(parser.parse(["a"] * k).log_inside, abs=1e-9)
         assert state.next_distribution() == pytest.approx(
             {"a": 1.0 - exact / prefix_mass, "<end>": exact / prefix_mass}, abs=1e-9
         )

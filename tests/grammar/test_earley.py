@@ -11,7 +11,8 @@ import pytest
 from grammar.earley import EarleyParser, ImpossiblePrefixError
 from grammar.errors import GrammarError
 from grammar.forest import ParseForest
-from grammar.model import Grammar
+from grammar.model import Grammar, Production
+from grammar.prefix import END
 from grammar.text import parse_grammar
 
 TOL = 1e-9
@@ -84,7 +85,10 @@ def test_reweighted_forest_matches_enumeration(oracle, name):
     for prods in grammar.rules().values():
         weights = rng.dirichlet(np.ones(len(prods)))
         probs.update({(p.lhs, p.rhs): float(w) for p, w in zip(prods, weights, strict=True)})
-    other = grammar.with_probabilities(probs)
+    other = Grammar(
+        tuple(Production(p.lhs, p.rhs, probs[(p.lhs, p.rhs)]) for p in grammar.productions),
+        grammar.start,
+    )
     log_probs = np.array([p.log_prob for p in other.productions])
     parser, fresh = EarleyParser(grammar), EarleyParser(other)
     truth = oracle.derivations(other, MAX_LENGTH[name])
@@ -193,14 +197,13 @@ def test_prefix_state_is_incremental_and_persistent(oracle):
     assert branch_b.next_distribution() == pytest.approx(parser.next_distribution(["lp"]))
     assert state.next_distribution() == pytest.approx(parser.next_distribution([]))
     dead = state.extend("rp")
-    assert not dead.is_possible and dead.log_prefix_probability == -math.inf
+    assert dead.log_prefix_probability == -math.inf
     with pytest.raises(ImpossiblePrefixError, match="starts with 'rp'"):
         dead.next_distribution()
-    assert not dead.extend("x").is_possible
+    assert dead.extend("x").log_prefix_probability == -math.inf
     full = parser.prefix_state(["x", "times", "x"])
-    assert full.log_sentence_probability == pytest.approx(
-        parser.parse(["x", "times", "x"]).log_inside, abs=TOL
-    )
+    log_sentence = full.log_prefix_probability + math.log(full.next_distribution()[END])
+    assert log_sentence == pytest.approx(parser.parse(["x", "times", "x"]).log_inside, abs=TOL)
 
 
 def test_impossible_prefix_and_unknown_symbols(oracle):

@@ -48,7 +48,7 @@ def test_random_walks_keep_every_invariant(
             (new,) = [n for n in move.structure.rules if n not in current.rules]
             assert insert(move.structure, new) == current
             assert move.log_reverse > -math.inf
-        if move.operator == "merge" and move.structure.production_count == current.production_count:
+        if move.operator == "merge" and len(move.structure.pairs()) == len(current.pairs()):
             assert move.log_reverse > -math.inf  # no collapse: the paper's split undoes it
         if parses:
             current = move.structure

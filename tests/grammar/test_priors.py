@@ -7,7 +7,7 @@ import math
 import pytest
 
 from grammar.errors import GrammarError
-from grammar.priors import PRIORS, all_log_priors, log_poisson, make_prior
+from grammar.priors import PRIORS, log_poisson, make_prior
 from grammar.text import parse_grammar
 
 FIG4B = parse_grammar(
@@ -119,8 +119,7 @@ def test_registry_and_errors() -> None:
         "poisson-mdl",
         "avg-poisson",
     }
-    values = all_log_priors(FIG4B, 5, 2, 3)
-    assert set(values) == set(PRIORS)
+    assert all(math.isfinite(make_prior(name, 5, 2, 3).log_prob(FIG4B)) for name in PRIORS)
     with pytest.raises(GrammarError, match="unknown prior"):
         make_prior("nope")
     with pytest.raises(GrammarError, match="eta_rules"):

@@ -107,7 +107,6 @@ def test_first_sets_unit_order_and_keys(random_grammars, data):
             assert tables.item_rule(key) == rule
             assert tables.item_rule(key + 1) == rule + 1 or rule + 1 == tables.n_dotted
             lhs = tables.rule_lhs[rule]
-            assert tables.completed(key) == tables.constituent_key(start, lhs)
             assert tables.split_constituent(tables.completed(key)) == (start, lhs)
 
 
