@@ -88,7 +88,7 @@ class Operator(ABC):
     """
 
     name: ClassVar[str]
-    """The operator's name (in traces, ``--op-weights`` and :class:`InductionSettings`)."""
+    """The operator's name (in traces, operator weights and ``--op-weights``)."""
     reverse: ClassVar[str]
     """The name of the operator that undoes this one's moves (its own name: self-reverse)."""
 
@@ -100,7 +100,6 @@ class Operator(ABC):
         self, structure: Structure, element: Any, settings: OperatorSettings
     ) -> Iterator[Move]:
         """Every move :meth:`sample` can draw at ``element``, without randomness."""
-        del structure, settings
         yield Move(element)
 
     @abstractmethod
@@ -116,7 +115,6 @@ class Operator(ABC):
     ) -> Move:
         """Draw a move from ``structure``, whose (non-empty) domain is ``domain``: by default
         one element uniformly (eqs. 12-14)."""
-        del structure, settings
         return Move(domain[int(rng.integers(len(domain)))])
 
     @abstractmethod
