@@ -36,8 +36,8 @@ class TemperatureSchedule:
     """A geometric decay from ``initial`` to ``final`` over the run:
     ``T_i = initial * (final / initial) ** (i / (iterations - 1))``; ``final == initial`` gives
     a constant temperature (T = 1: the plain sampler of the posterior). The default 0.3 -> 0.03
-    was chosen on the paper's two experiments: at T = 1 the chain drifts among the many grammars
-    whose posteriors differ by a few hundredths of a nat, below 0.03 it is a greedy search.
+    was chosen on the paper's two experiments (README, "Reproducing the paper"): it ends close
+    to a hill-climber, which finding the best grammar of one short chain needs.
 
     Args:
         initial: the temperature of the first iteration.
@@ -72,7 +72,7 @@ class ChainResult:
         best_iteration: the iteration at which it was first seen (0: the initial grammar).
         accepted: the number of accepted proposals.
         irreversible: valid proposals without a reverse move (log q_reverse = -inf): always
-            rejected; 0 when every move has a reverse (see :mod:`grammar.domains`).
+            rejected; 0 when every move has a reverse (see :mod:`grammar.operators`).
         iterations: the number of iterations run.
         final: the structure of the chain's last state.
         visits: how many iterations ended in each state (keyed by canonical key) if recorded.
