@@ -9,13 +9,14 @@ chunk and insert; the ``grammar-poisson`` prior. The agent runs one chain.
 
 from __future__ import annotations
 
+import time
 from collections.abc import Sequence
 from dataclasses import replace
 from pathlib import Path
 
 from agents.errors import AgentError
 from envs.errors import EnvError
-from envs.registry import get_task, paper_task_names
+from envs.registry import TaskSpec, get_task, paper_task_names
 from grammar.induction import InductionSettings, induce
 from grammar.model import Grammar
 from grammar.operators import CanFollow
@@ -130,3 +131,27 @@ def library_follow_relation(path: str | Path) -> frozenset[tuple[str, str]]:
         PrimitiveError: the file is missing or not a library.
     """
     return PrimitiveLibrary.load(path).follow_relation()
+
+
+def induce_for_task(
+    task: TaskSpec,
+    demonstrations: Sequence[tuple[str, ...]],
+    seed: int,
+    iterations: int,
+    prior: str | None = None,
+) -> tuple[str, float]:
+    """The grammar induced from the task's demonstrations (text format) and the seconds taken:
+    what the grammar-based kinds of one (task, seed) share (``BuildRequest.grammar_text``).
+
+    Merges are restricted by the ``can_follow`` relation of the task's shipped library; the
+    settings are the paper's for ``task.induction_settings`` (or the task itself); ``prior``
+    replaces the paper's prior (None: the paper's, ``grammar-poisson``).
+    """
+    from grammar.text import format_grammar
+
+    started = time.perf_counter()
+    relation = library_follow_relation(task.library_path)
+    grammar = induce_from_demonstrations(
+        task.name, demonstrations, seed, iterations, relation, prior
+    )
+    return format_grammar(grammar), time.perf_counter() - started

@@ -1,6 +1,6 @@
-"""The one table of agent kinds: ``evaluate``, ``train``, ``compare`` and the report take their
-names, and how to obtain and load each agent, from here (rl-zoo3 keeps its ``ALGOS`` table for
-the same reason).
+"""The one table of agent kinds: ``evaluate``, ``train``, the studies (``experiments.studies``)
+and their reports take their names, and how to obtain and load each agent, from here (rl-zoo3
+keeps its ``ALGOS`` table for the same reason).
 
 An agent kind says what it learns from and names two functions by ``module:function`` strings
 (resolved when used, so listing the kinds imports neither torch nor SB3):
@@ -48,6 +48,8 @@ class BuildRequest:
         curve_episodes: episodes per learning-curve evaluation.
         language: the task's valid sequences (coverage columns of the curve).
         env_kwargs: passed to ``gym.make``.
+        ppo_defaults: the task's PPO settings (PPO kinds: e.g. its tuned ones, fitted to
+            ``ppo_steps`` by ``agents.ppo_settings``; empty: the defaults).
     """
 
     kind: str
@@ -64,6 +66,7 @@ class BuildRequest:
     curve_episodes: int = 0
     language: tuple[tuple[str, ...], ...] = ()
     env_kwargs: Mapping[str, Any] = field(default_factory=dict)
+    ppo_defaults: Mapping[str, Any] = field(default_factory=dict)
 
 
 @dataclass(frozen=True, slots=True)

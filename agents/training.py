@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import csv
 import time
-from collections.abc import Collection
+from collections.abc import Collection, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -37,10 +37,10 @@ from agents.gating import (
     make_gating_agent,
     wrap_for_kind,
 )
-from agents.ppo_settings import task_ppo_kwargs
+from agents.ppo_settings import fitted_ppo_kwargs
 from agents.registry import BuildRequest, BuiltAgent, get_agent_kind
 from agents.vec_env import make_vec_env
-from envs.registry import make_env, task_for_env
+from envs.registry import make_env
 from grammar.model import Grammar
 from grammar.text import parse_grammar
 
@@ -227,18 +227,17 @@ def per_env_ppo_kwargs(
     return settings
 
 
-def env_ppo_kwargs(
-    env_id: str,
+def training_ppo_kwargs(
     n_envs: int,
     steps: int | None = None,
     ppo_kwargs: dict[str, Any] | None = None,
+    ppo_defaults: Mapping[str, Any] | None = None,
 ) -> dict[str, Any]:
-    """PPO's settings for training on ``env_id`` with ``n_envs`` envs: the settings of the env's
-    task (``agents.ppo_settings.task_ppo_kwargs``, fitted to a budget of ``steps`` if given),
-    ``ppo_kwargs`` over them, the rollout shared among the envs (:func:`per_env_ppo_kwargs`)."""
-    task = task_for_env(env_id)
-    defaults = task_ppo_kwargs(task.name if task is not None else None, steps)
-    return per_env_ppo_kwargs(n_envs, ppo_kwargs, defaults)
+    """PPO's settings for training with ``n_envs`` envs: ``ppo_defaults`` (the task's, e.g. its
+    tuned ones; ``agents.ppo_settings.fitted_ppo_kwargs``, fitted to a budget of ``steps`` if
+    given), ``ppo_kwargs`` over them, the rollout shared among the envs
+    (:func:`per_env_ppo_kwargs`)."""
+    return per_env_ppo_kwargs(n_envs, ppo_kwargs, fitted_ppo_kwargs(ppo_defaults, steps))
 
 
 def train_gating(
@@ -258,6 +257,7 @@ def train_gating(
     n_envs: int = 1,
     vec_env: str = "grouped",
     stop_on_success: bool = False,
+    ppo_defaults: Mapping[str, Any] | None = None,
 ) -> TrainingResult:
     """Train a gating agent for ``steps`` env steps and save it.
 
@@ -278,20 +278,21 @@ def train_gating(
         progress_bar: show a tqdm progress bar over env steps.
         tensorboard: write SB3's TensorBoard logs (the tensorboard package is a dependency).
         env_kwargs: passed to ``gym.make``.
-        ppo_kwargs: overrides of the task's PPO settings (``agents.ppo_settings``: the tuned
-            ones of the env's task fitted to ``steps``, else
-            :data:`agents.gating.DEFAULT_PPO_KWARGS`; ``n_steps`` per env).
+        ppo_kwargs: overrides of ``ppo_defaults`` (``n_steps`` per env).
         n_envs: training envs (see the module docstring).
         vec_env: the ``VecEnv`` backend for ``n_envs > 1`` (``grouped``, ``subproc``, ``dummy``).
         stop_on_success: end training at the first evaluation after the one at 0 steps
             with success >= 0.9 (the budget is then an upper bound; ``env_steps`` says what
             was spent).
+        ppo_defaults: the task's PPO settings over :data:`agents.gating.DEFAULT_PPO_KWARGS`
+            (``mpgrammar train`` gives the task's tuned ones), fitted to ``steps``
+            (``agents.ppo_settings``); None: the defaults.
     """
     configure_torch()
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     counter = training_vec_env(kind, env_id, grammar, n_envs, vec_env, env_kwargs)
-    settings = env_ppo_kwargs(env_id, n_envs, steps, ppo_kwargs)
+    settings = training_ppo_kwargs(n_envs, steps, ppo_kwargs, ppo_defaults)
     log_dir = str(out / "tensorboard") if tensorboard else None
     agent = make_gating_agent(kind, counter, seed, grammar, log_dir, settings)
     started = time.perf_counter()
@@ -335,7 +336,8 @@ def build(request: BuildRequest) -> BuiltAgent:
     """The PPO kinds (``agents.registry``): train for ``request.ppo_steps`` and save.
 
     ``grammar-ppo`` masks with the grammar induced from the demonstrations, so it counts them;
-    plain and feasibility-masked PPO learn from the env alone.
+    plain and feasibility-masked PPO learn from the env alone. The PPO settings are
+    ``request.ppo_defaults`` fitted to the budget.
     """
     kind = get_agent_kind(request.kind)
     grammar = None
@@ -353,6 +355,7 @@ def build(request: BuildRequest) -> BuiltAgent:
         language=request.language,
         tensorboard=False,
         env_kwargs=dict(request.env_kwargs),
+        ppo_defaults=request.ppo_defaults,
     )
     return BuiltAgent(
         trained.agent,

@@ -11,14 +11,15 @@ decisions in physics than in the twin.
 the first evaluation with success >= 0.9 unless told not to), writes the learning curve and a
 ``summary.json``, and evaluates the trained policy in physics through
 :class:`envs.symbolic.SymbolicObservation` (the physics env's observation with the entries the
-twin leaves at 0 zeroed, so the policy sees what it was trained on).
+twin leaves at 0 zeroed, so the policy sees what it was trained on). The studies of these runs
+(the tuning grid, the tuned settings, the figure of every run) are
+``experiments.studies.twins``.
 """
 
 from __future__ import annotations
 
-import csv
 import json
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
@@ -28,9 +29,9 @@ import gymnasium as gym
 from agents.errors import AgentError
 from agents.evaluation import EvaluationResult, evaluate_agent
 from agents.gating import GatingAgent
-from agents.ppo_settings import task_ppo_kwargs
+from agents.ppo_settings import fitted_ppo_kwargs
 from agents.training import EVAL_SEED_OFFSET, TrainingResult, train_gating
-from envs.registry import get_task, make_env
+from envs.registry import TaskSpec, get_task, make_env
 from envs.symbolic import SymbolicObservation
 from mpgrammar.files import atomic_write
 
@@ -38,7 +39,6 @@ TWIN_KINDS = ("ppo", "maskable-ppo")
 """The PPO kinds trained in the twin (``grammar-ppo`` needs a grammar induced from
 demonstrations; its cost is measured by ``compare``)."""
 SUMMARY_FILE = "summary.json"
-TUNING_FILE = "tuning.csv"
 TWIN_N_ENVS = 8
 """Twin copies stepped together in one process (SB3's ``DummyVecEnv``): a twin step costs
 microseconds, so batching the policy's forward passes over 8 envs is what speeds a rollout up,
@@ -56,8 +56,8 @@ class TwinRun:
         decisions_to_90: env steps of the first evaluation with success >= 0.9, or None.
         env_steps: decisions spent in training (less than ``budget`` when it stopped at 90%).
         wall_clock_s: training seconds, evaluations included.
-        ppo_kwargs: the PPO settings used (the task's defaults with overrides; ``n_steps``
-            over all training envs).
+        ppo_kwargs: the PPO settings used (the task's, with overrides; ``n_steps`` over all
+            training envs).
         twin: the last evaluation in the twin.
         physics: the evaluation in physics, or None when not asked for.
         training: the training result (agent and curve).
@@ -91,8 +91,8 @@ class TwinRun:
         }
 
 
-def twin_env_id(task: str) -> str:
-    """The Gymnasium ID of ``task``'s twin.
+def _with_twin(task: str) -> TaskSpec:
+    """The task called ``task``, which has a twin (``TaskSpec.twin_env_id``).
 
     Raises:
         EnvError: unknown task.
@@ -101,13 +101,13 @@ def twin_env_id(task: str) -> str:
     spec = get_task(task)
     if not spec.twin_env_id:
         raise AgentError(f"task {task!r} has no physics-free twin")
-    return spec.twin_env_id
+    return spec
 
 
 def physics_env_for_twin_policy(task: str) -> gym.Env:
     """The task's physics env as a twin-trained policy sees it (:class:`SymbolicObservation`)."""
-    spec = get_task(task)
-    twin = make_env(twin_env_id(task))
+    spec = _with_twin(task)
+    twin = make_env(spec.twin_env_id)
     fields = twin.unwrapped.symbolic_fields
     twin.close()
     return SymbolicObservation(make_env(spec.env_id, **dict(spec.env_kwargs)), fields)
@@ -137,6 +137,7 @@ def train_in_twin(
     stop_on_success: bool = True,
     progress_bar: bool = False,
     n_envs: int = TWIN_N_ENVS,
+    ppo_defaults: Mapping[str, Any] | None = None,
 ) -> TwinRun:
     """Train ``kind`` in ``task``'s twin for up to ``steps`` decisions; evaluate it in physics.
 
@@ -152,21 +153,23 @@ def train_in_twin(
         eval_every: decisions between evaluations in the twin (the resolution of
             ``decisions_to_90``).
         eval_episodes: episodes per evaluation in the twin.
-        ppo_kwargs: overrides of the task's PPO settings (``agents.ppo_settings``; ``n_steps``
-            is the rollout of one update over all ``n_envs`` envs).
+        ppo_kwargs: overrides of ``ppo_defaults`` (``n_steps`` is the rollout of one update
+            over all ``n_envs`` envs).
         physics_episodes: episodes of the physics evaluation at the end (0: none).
         stop_on_success: stop at the first evaluation after the one at 0 decisions with
             success >= 0.9.
         progress_bar: show a progress bar over decisions.
         n_envs: twin copies in the training ``DummyVecEnv`` (``n_steps`` is per env).
+        ppo_defaults: the task's PPO settings (``twin-train`` gives its tuned ones), fitted to
+            ``steps`` (``agents.ppo_settings``); None: the defaults.
 
     Raises:
         AgentError: a kind other than ``ppo``/``maskable-ppo``, or a task without a twin.
     """
     if kind not in TWIN_KINDS:
         raise AgentError(f"twin training trains {' or '.join(TWIN_KINDS)}, not {kind!r}")
-    env_id = twin_env_id(task)
-    settings = {**task_ppo_kwargs(task, steps), **(ppo_kwargs or {})}
+    env_id = _with_twin(task).twin_env_id
+    settings = {**fitted_ppo_kwargs(ppo_defaults, steps), **(ppo_kwargs or {})}
     per_env = {**settings, "n_steps": max(1, int(settings["n_steps"]) // n_envs)}
     out = Path(out_dir)
     trained = train_gating(
@@ -204,59 +207,3 @@ def train_in_twin(
     with atomic_write(out / SUMMARY_FILE, AgentError, "twin-training summary") as handle:
         handle.write(json.dumps(run.summary(), indent=2) + "\n")
     return run
-
-
-def tune_in_twin(
-    task: str,
-    kind: str,
-    steps: int,
-    seed: int,
-    out_dir: str | Path,
-    grid: Sequence[Mapping[str, Any]],
-    eval_every: int = 2048,
-    eval_episodes: int = 50,
-) -> list[TwinRun]:
-    """One twin run per setting of ``grid`` (overrides of the task's PPO settings), each in
-    ``out_dir/<i>/``; writes ``out_dir/tuning.csv`` (one row per setting, as it goes).
-
-    The best setting is the one with the fewest decisions to 90% (:func:`best_setting`).
-    """
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    keys = sorted({key for setting in grid for key in setting})
-    fields = ["setting", *keys, "decisions_to_90", "env_steps", "final_success", "wall_clock_s"]
-    with (out / TUNING_FILE).open("w", newline="", encoding="utf-8") as handle:
-        csv.writer(handle).writerow(fields)
-    runs = []
-    for index, setting in enumerate(grid):
-        run = train_in_twin(
-            task,
-            kind,
-            steps,
-            seed,
-            out / str(index),
-            eval_every=eval_every,
-            eval_episodes=eval_episodes,
-            ppo_kwargs=dict(setting),
-        )
-        runs.append(run)
-        row = [index, *(setting.get(key, "") for key in keys)]
-        row += [run.decisions_to_90 or "", run.env_steps, run.twin.success_rate]
-        row += [round(run.wall_clock_s, 1)]
-        with (out / TUNING_FILE).open("a", newline="", encoding="utf-8") as handle:
-            csv.writer(handle).writerow(row)
-    return runs
-
-
-def best_setting(runs: Sequence[TwinRun]) -> int:
-    """The index of the run with the fewest decisions to 90% (ties and runs that never got
-    there: the higher final success in the twin, then the earlier setting)."""
-    if not runs:
-        raise AgentError("best_setting: no runs")
-
-    def key(index: int) -> tuple[float, float, int]:
-        run = runs[index]
-        reached = run.decisions_to_90 if run.decisions_to_90 is not None else float("inf")
-        return (reached, -run.twin.success_rate, index)
-
-    return min(range(len(runs)), key=key)

@@ -58,9 +58,6 @@ from primitives.library import Primitive, PrimitiveLibrary
 #: Half-width of the uniform object jitter (each axis) of the recorded demonstrations: wider
 #: than the 8 cm offsets measured, so that those are interpolated, not extrapolated.
 RECORDING_JITTER_M = 0.08
-#: Demonstrations recorded for a contextual library: every contextual primitive gets 16
-#: (tic-tac-toe: 2 of the 4 turns pick each stone) or 24 (toolbox: 4 of each kind per assembly).
-RECORDING_DEMOS = {"tictactoe": 32, "toolbox": 6}
 
 
 def _supplies(task: str) -> tuple[Supply, ...]:
@@ -124,7 +121,7 @@ def execute_in_context(executor: PrimitiveExecutor, name: str) -> int:
 
 def record_contextual_demonstrations(
     task: str,
-    n_demos: int | None = None,
+    n_demos: int,
     seed: int = 0,
     object_jitter_m: float = RECORDING_JITTER_M,
     progress: Callable[[int, int, tuple[str, ...]], None] | None = None,
@@ -133,14 +130,14 @@ def record_contextual_demonstrations(
 
     Args:
         task: the task.
-        n_demos: how many (default :data:`RECORDING_DEMOS`), cycling through its sequences.
+        n_demos: how many, cycling through its sequences (the object-offset benchmark's
+            counts: ``experiments.benchmarks.object_offset.RECORDING_DEMOS``).
         seed: seeds the scene's jitter and the demonstrator's noise.
         object_jitter_m: half-width of the uniform object jitter per axis.
         progress: called after each demonstration (see ``record_demonstrations``).
     """
-    count = RECORDING_DEMOS[task] if n_demos is None else n_demos
     return record_demonstrations(
-        task, count, seed, progress, object_jitter_m=object_jitter_m, context=scene_context
+        task, n_demos, seed, progress, object_jitter_m=object_jitter_m, context=scene_context
     )
 
 

@@ -1,6 +1,11 @@
 """The one list of tasks: every other place (Gymnasium registration, the CLI's choices, recording,
-``compare``, ``reproduce``, the benchmarks) derives what it knows of a task from here, the
+``reproduce``, the studies, the benchmarks) derives what it knows of a task from here, the
 paper's grammar-induction settings of a task included (:class:`PaperSettings`).
+
+A task spec says what the task is: its IDs and entry points, its episode limit, its
+demonstrations and language, its paper settings, its twin. What a study spends on it (budgets,
+compared agents, CI's bars, tuned hyper-parameters) is that study's settings, keyed by the task's
+name, in the study's home (``experiments/studies/``).
 
 A task is one folder ``envs/<task>/`` whose ``__init__.py`` defines ``TASKS``: a tuple of
 :class:`TaskSpec`, one per registered env version. The folder's ``__init__`` holds plain data and
@@ -30,45 +35,8 @@ TASK_PACKAGES: list[str] = ["envs.tictactoe", "envs.toolbox", "envs.kitchen"]
 NAMESPACE = "MPGrammar"
 SYMBOLIC_SUFFIX = "Symbolic"
 """Inserted before the version of a task's env ID to name its physics-free twin."""
-
-
-def twin_env_id(env_id: str) -> str:
-    """The ID of a task env's physics-free twin (``envs.symbolic``):
-    ``MPGrammar/TicTacToeTurn-v0`` -> ``MPGrammar/TicTacToeTurnSymbolic-v0``.
-
-    Raises:
-        EnvError: the ID has no ``-v<N>`` version.
-    """
-    name, dash, version = env_id.rpartition("-v")
-    if not dash or not name or not version.isdigit():
-        raise EnvError(f"env ID {env_id!r} has no -v<N> version")
-    return f"{name}{SYMBOLIC_SUFFIX}-v{version}"
-
-
-@dataclass(frozen=True, slots=True)
-class ComparisonBudget:
-    """What ``compare`` spends on a task at one budget.
-
-    Attributes:
-        ppo_steps: training env steps of each PPO variant.
-        eval_every: env steps between learning-curve evaluations.
-        agents: the agent kinds compared on the task at this budget (empty: every kind).
-        final_episodes: final evaluation episodes of every agent on the task (None: the
-            budget's own, ``agents.compare.Budget``).
-        checked_episodes: final evaluation episodes of the checked agent (``pcfg``), whose row
-            CI tests (None: as ``final_episodes``).
-        curve_episodes: episodes per learning-curve evaluation (None: the budget's own).
-        pcfg_bar: CI's check: the Wilson 95% lower bound of the PCFG agent's success must be at
-            least this (``agents.compare.check_comparison``).
-    """
-
-    ppo_steps: int
-    eval_every: int
-    agents: tuple[str, ...] = ()
-    final_episodes: int | None = None
-    checked_episodes: int | None = None
-    curve_episodes: int | None = None
-    pcfg_bar: float = 0.9
+EPISODE_END_WRAPPER = "envs.episode_end:EnvEpisodeEnd"
+"""The wrapper ``gym.make`` adds last to every task env (``EnvSpec.additional_wrappers``)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -173,6 +141,9 @@ class TaskSpec:
         env_id: the Gymnasium ID (``MPGrammar/TicTacToeTurn-v0``).
         env_entry_point: ``module:Class`` of the env.
         folder: the task's folder (its ``data/`` holds the shipped library).
+        max_episode_steps: the episode limit in primitives, registered with Gymnasium for the
+            env and its twin (``gym.spec(env_id).max_episode_steps``, as Gymnasium's own envs
+            do): the env's own default ``max_primitives``, at which it truncates itself.
         scene_entry_point: ``module:Class`` of the task's MuJoCo scene (recording, rendering),
             or ``""`` for a task without a scene of ours.
         demonstrations: the primitive sequences the scripted demonstrator executes, cycled in
@@ -189,26 +160,29 @@ class TaskSpec:
         n_demos: the default number of demonstrations (the paper's count where it has one).
         paper: the paper's grammar-induction settings of the task, or None (a task the paper
             did not run).
-        comparison: ``compare``'s budget per budget name (``ci``, ``full``).
         env_kwargs: default keyword arguments of ``gym.make``.
         library_file: the shipped library's file name in ``folder/data`` (several versions of
             a task may ship different libraries).
         comparison_demonstrations: ``module:function`` of ``() -> ComparisonDemonstrations``,
-            for a task whose compared agents learn from demonstrations recorded for the
-            purpose (``""``: the first ``n_demos`` of the library's own recording, see
-            :meth:`comparison_demonstrations`).
+            for a task that ships a pool of demonstrations recorded for the studies' agents to
+            learn from (``""``: the first ``n_demos`` of the library's own recording, see
+            :meth:`compared_demonstrations`).
         induction_settings: the task whose paper settings the grammar induction uses
             (``agents.induction.paper_settings``; ``""``: this task's own).
         twin_entry_point: ``module:Class`` of the task's physics-free twin
             (``envs.symbolic.SymbolicEnv``), registered as :attr:`twin_env_id` with the
             ``env_kwargs`` it accepts; ``""``: no twin.
         twin_kwargs: default keyword arguments of the twin's ``gym.make``.
+
+    Raises:
+        EnvError: a task with a twin whose ``env_id`` has no ``-v<N>`` version.
     """
 
     name: str
     env_id: str
     env_entry_point: str
     folder: Path
+    max_episode_steps: int
     scene_entry_point: str = ""
     demonstrations: tuple[tuple[str, ...], ...] = ()
     demonstration_chooser: str = ""
@@ -216,7 +190,6 @@ class TaskSpec:
     recorder: str = ""
     n_demos: int = 1
     paper: PaperSettings | None = None
-    comparison: Mapping[str, ComparisonBudget] = field(default_factory=dict)
     env_kwargs: Mapping[str, Any] = field(default_factory=dict)
     library_file: str = "library.npz"
     comparison_demonstrations: str = ""
@@ -224,10 +197,25 @@ class TaskSpec:
     twin_entry_point: str = ""
     twin_kwargs: Mapping[str, Any] = field(default_factory=dict)
 
+    def __post_init__(self) -> None:
+        if self.twin_entry_point:
+            self.twin_env_id  # noqa: B018 - raises for an env ID without a version
+
     @property
     def twin_env_id(self) -> str:
-        """The Gymnasium ID of the task's physics-free twin (``""`` without one)."""
-        return twin_env_id(self.env_id) if self.twin_entry_point else ""
+        """The Gymnasium ID of the task's physics-free twin, its env ID with
+        :data:`SYMBOLIC_SUFFIX` before the version (``MPGrammar/TicTacToeTurn-v0`` ->
+        ``MPGrammar/TicTacToeTurnSymbolic-v0``); ``""`` for a task without a twin.
+
+        Raises:
+            EnvError: the env ID has no ``-v<N>`` version.
+        """
+        if not self.twin_entry_point:
+            return ""
+        name, dash, version = self.env_id.rpartition("-v")
+        if not dash or not name or not version.isdigit():
+            raise EnvError(f"task {self.name!r}: env ID {self.env_id!r} has no -v<N> version")
+        return f"{name}{SYMBOLIC_SUFFIX}-v{version}"
 
     @property
     def library_path(self) -> Path:
@@ -299,18 +287,6 @@ class TaskSpec:
         recorder = load_entry_point(self.recorder or "envs.recording:record_and_learn")
         return recorder(self.name, *args, **kwargs)
 
-    def budget(self, name: str) -> ComparisonBudget:
-        """``compare``'s budget of this task at budget ``name``.
-
-        Raises:
-            EnvError: the task has no such budget.
-        """
-        try:
-            return self.comparison[name]
-        except KeyError:
-            known = ", ".join(self.comparison) or "none"
-            raise EnvError(f"task {self.name!r} has no budget {name!r} ({known})") from None
-
 
 _TASKS: dict[str, TaskSpec] = {}
 
@@ -373,10 +349,17 @@ def task_for_env(env_id: str) -> TaskSpec | None:
 
 def register_envs(specs: Sequence[TaskSpec] | None = None) -> None:
     """Register the envs of ``specs`` (default: every task) with Gymnasium, once each, and
-    beside each env its physics-free twin (:attr:`TaskSpec.twin_env_id`) where it has one."""
+    beside each env its physics-free twin (:attr:`TaskSpec.twin_env_id`) where it has one.
+
+    Each carries the task's ``max_episode_steps``, so ``gym.make`` adds Gymnasium's
+    ``TimeLimit`` at the step where the env truncates itself, and then
+    :class:`envs.episode_end.EnvEpisodeEnd`, which keeps the episode's end the env's own
+    (a step that terminates is not also truncated; no limit below the env's own).
+    """
     import warnings
 
     import gymnasium as gym
+    from gymnasium.envs.registration import WrapperSpec
 
     # Gymnasium warns that a -v0 is "out of date" once a -v1 of the same name exists; here the
     # versions are different tasks (the v0s reproduce the paper) and none is deprecated.
@@ -392,7 +375,8 @@ def register_envs(specs: Sequence[TaskSpec] | None = None) -> None:
                 gym.register(
                     id=env_id,
                     entry_point=entry_point,
-                    max_episode_steps=None,  # truncation is the envs' own ``max_primitives``
+                    max_episode_steps=spec.max_episode_steps,
+                    additional_wrappers=(WrapperSpec("EnvEpisodeEnd", EPISODE_END_WRAPPER, {}),),
                     kwargs=dict(kwargs),
                 )
 

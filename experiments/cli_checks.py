@@ -82,5 +82,6 @@ def add_ppo_settings(parser: argparse.ArgumentParser) -> None:
         action="append",
         default=[],
         metavar="KEY=VALUE",
-        help="override a PPO setting (n_steps is per env), e.g. --set learning_rate=1e-3",
+        help="override a PPO setting of the task's tuned ones (n_steps is per env), e.g. --set "
+        "learning_rate=1e-3",
     )

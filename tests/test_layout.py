@@ -1,4 +1,6 @@
-"""The shape of the tree: no import cycles, pure packages stay pure, nothing imports experiments.
+"""The shape of the tree: the floors experiments -> agents -> envs -> grammar / primitives, with
+mpgrammar under them all; no arrow up or sideways, no import cycle, pure packages stay pure, and
+agents/ holds the agent kinds and what they share, no study and no report.
 
 Every ``import`` statement of every module counts, function-level ones included; only imports
 under ``if TYPE_CHECKING:`` are left out (they never run). An edge goes to the module imported
@@ -18,7 +20,16 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ("mpgrammar", "grammar", "primitives", "envs", "agents", "experiments")
+FLOORS = {"mpgrammar": 0, "grammar": 1, "primitives": 1, "envs": 2, "agents": 3, "experiments": 4}
+"""A module may import its own package and the packages on lower floors only."""
 PURE = ("grammar", "primitives")
+SHARED_AGENT_SERVICES = {
+    "agents.language": "an agent's language against a task's valid sentences, for every kind",
+    "agents.twin_training": "training the PPO kinds in a task's physics-free twin",
+}
+"""The modules of agents/ that no agent kind's build or load reaches, and why they are there."""
+STUDY_LIBRARIES = ("concurrent", "ray", "matplotlib")
+"""What a study (a grid of jobs) or a report (tables and plots) imports and an agent does not."""
 HEAVY = ("mujoco", "gymnasium", "torch", "stable_baselines3", "sb3_contrib")
 
 
@@ -154,3 +165,57 @@ def test_nothing_outside_experiments_imports_it() -> None:
     for module, targets in import_graph().items():
         if module.split(".")[0] != "experiments":
             assert not [t for t in targets if t.split(".")[0] == "experiments"], module
+
+
+def floor_violations(graph: dict[str, set[str]]) -> list[str]:
+    """Every arrow that runs up a floor or sideways between packages of one floor."""
+    wrong = []
+    for module, targets in sorted(graph.items()):
+        package = module.split(".")[0]
+        for target in sorted(targets):
+            other = target.split(".")[0]
+            if other != package and FLOORS[other] >= FLOORS[package]:
+                wrong.append(f"{module} -> {target}")
+    return wrong
+
+
+def test_the_floor_checker_finds_an_arrow_up_and_one_sideways() -> None:
+    graph = {"envs.a": {"agents.b", "grammar.c"}, "grammar.c": {"primitives.d"}, "agents.b": set()}
+    assert floor_violations(graph) == ["envs.a -> agents.b", "grammar.c -> primitives.d"]
+    assert floor_violations({"experiments.x": {"agents.y"}, "agents.y": {"mpgrammar.z"}}) == []
+
+
+def test_every_arrow_runs_down_the_floors() -> None:
+    """experiments -> agents -> envs -> grammar / primitives -> mpgrammar, never up or across."""
+    graph = import_graph()
+    assert {module.split(".")[0] for module in graph} == set(FLOORS)
+    assert floor_violations(graph) == []
+
+
+def _reached_by_the_agent_kinds(graph: dict[str, set[str]]) -> set[str]:
+    """The modules of agents/ that the kinds' table uses: each kind's ``build`` and ``load``
+    module and what they import, and the table itself."""
+    from agents.registry import AGENT_KINDS
+
+    roots = {"agents.registry"}
+    for kind in AGENT_KINDS.values():
+        roots |= {kind.build.partition(":")[0], kind.load.partition(":")[0]}
+    reached: set[str] = set()
+    stack = sorted(roots)
+    while stack:
+        module = stack.pop()
+        if module not in reached:
+            reached.add(module)
+            stack += [t for t in graph.get(module, ()) if t.split(".")[0] == "agents"]
+    return reached
+
+
+def test_agents_holds_the_agent_kinds_and_what_they_share_no_study() -> None:
+    """Every module of agents/ is an agent kind's, or imported by one, or a named shared service;
+    none runs a grid of jobs or draws a report (the studies' part, in experiments/studies/)."""
+    graph = import_graph()
+    modules = {m for m in graph if m.split(".")[0] == "agents" and m != "agents"}
+    others = modules - _reached_by_the_agent_kinds(graph)
+    assert others == set(SHARED_AGENT_SERVICES), "neither an agent kind's nor shared"
+    for module in sorted(modules):
+        assert not external_imports(module) & set(STUDY_LIBRARIES), module

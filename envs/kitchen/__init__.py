@@ -15,12 +15,11 @@ Importing this package loads nothing heavy; ``gym.make`` of the env loads MuJoCo
 
 from pathlib import Path
 
-from envs.registry import ComparisonBudget, TaskSpec
+from envs.registry import TaskSpec
 
-#: The agents compared on the kitchen at the ci budget: the PCFG agent, the memorising baselines
-#: and MaskablePPO (a few hundred training steps only: the kitchen runs ~280 of its own steps/s,
-#: ~30 per primitive); the full budget compares every agent.
-CI_AGENTS = ("pcfg", "replay", "ngram", "maskable-ppo")
+#: The episode limit in primitives of the default 4 subtasks (the envs' ``max_primitives``:
+#: ``envs.kitchen.logic.PRIMITIVES_PER_SUBTASK_BUDGET`` = 6 per asked subtask).
+MAX_EPISODE_STEPS = 24
 
 TASKS = (
     TaskSpec(
@@ -28,23 +27,12 @@ TASKS = (
         env_id="MPGrammar/KitchenPrimitives-v0",
         env_entry_point="envs.kitchen.env:KitchenPrimitivesEnv",
         folder=Path(__file__).parent,
+        max_episode_steps=MAX_EPISODE_STEPS,
         language_entry_point="envs.kitchen.logic:valid_sequences",
         recorder="envs.kitchen.recording:record_task",
         n_demos=40,
         twin_entry_point="envs.kitchen.twin:KitchenPrimitivesSymbolicEnv",
         comparison_demonstrations="envs.kitchen.recording:comparison_demonstrations",
         induction_settings="toolbox",
-        comparison={
-            "ci": ComparisonBudget(
-                ppo_steps=256,
-                eval_every=128,
-                agents=CI_AGENTS,
-                final_episodes=10,
-                checked_episodes=40,
-                curve_episodes=3,
-                pcfg_bar=0.5,
-            ),
-            "full": ComparisonBudget(ppo_steps=10_240, eval_every=2048, checked_episodes=100),
-        },
     ),
 )

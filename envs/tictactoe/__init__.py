@@ -15,7 +15,6 @@ is what the registry (``envs.registry``) reads: plain data, no MuJoCo import.
 from pathlib import Path
 
 from envs.registry import (
-    ComparisonBudget,
     ComparisonDemonstrations,
     PaperSettings,
     TaskSpec,
@@ -36,14 +35,14 @@ PAPER = PaperSettings(
 )
 """Section V-A's settings: every eta_op 1; the paper's chain accepted 324 of 400."""
 
-#: The agents compared on tic-tac-toe v1 at the ci budget: the PCFG agent, the memorising
-#: baselines and MaskablePPO (a few training steps only: the v1 env runs ~7-15 steps/s per core).
-CI_AGENTS_V1 = ("pcfg", "replay", "ngram", "maskable-ppo")
+#: A turn's episode limit in primitives (the envs' ``max_primitives``): a turn takes 5.
+MAX_EPISODE_STEPS = 10
 
 
 def comparison_demonstrations_v1() -> ComparisonDemonstrations:
-    """``compare``'s tic-tac-toe v1 demonstrations: the shipped pool ``data/compare_v1.demos``
-    (16 turns recorded in random v1 situations, with their physics steps; see its README)."""
+    """The tic-tac-toe v1 demonstrations the studies' agents learn from: the shipped pool
+    ``data/compare_v1.demos`` (16 turns recorded in random v1 situations, with their physics
+    steps; see its README)."""
     return read_recorded_demos(FOLDER / "data" / "compare_v1.demos")
 
 
@@ -53,21 +52,19 @@ TASKS = (
         env_id="MPGrammar/TicTacToeTurn-v0",
         env_entry_point="envs.tictactoe.env:TicTacToeTurnEnv",
         folder=FOLDER,
+        max_episode_steps=MAX_EPISODE_STEPS,
         scene_entry_point="envs.tictactoe.scene:TicTacToeScene",
         demonstrations=DEMONSTRATED_TURNS,
         n_demos=16,
         paper=PAPER,
         twin_entry_point="envs.tictactoe.twin:TicTacToeTurnSymbolicEnv",
-        comparison={
-            "ci": ComparisonBudget(ppo_steps=3072, eval_every=512, checked_episodes=200),
-            "full": ComparisonBudget(ppo_steps=10_240, eval_every=512),
-        },
     ),
     TaskSpec(
         name="tictactoe-v1",
         env_id="MPGrammar/TicTacToeTurn-v1",
         env_entry_point="envs.tictactoe.env_v1:TicTacToeTurnV1Env",
         folder=FOLDER,
+        max_episode_steps=MAX_EPISODE_STEPS,
         scene_entry_point="envs.tictactoe.scene:TicTacToeV1Scene",
         demonstration_chooser="envs.tictactoe.demonstration:choose_turn_v1",
         language_entry_point="envs.tictactoe.logic:valid_turns_v1",
@@ -77,17 +74,5 @@ TASKS = (
         library_file="library_v1.npz",
         twin_entry_point="envs.tictactoe.twin_v1:TicTacToeTurnV1SymbolicEnv",
         comparison_demonstrations="envs.tictactoe:comparison_demonstrations_v1",
-        comparison={
-            "ci": ComparisonBudget(
-                ppo_steps=256,
-                eval_every=128,
-                agents=CI_AGENTS_V1,
-                final_episodes=40,
-                checked_episodes=100,
-                curve_episodes=3,
-                pcfg_bar=0.85,
-            ),
-            "full": ComparisonBudget(ppo_steps=10_240, eval_every=1024, checked_episodes=100),
-        },
     ),
 )

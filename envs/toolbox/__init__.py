@@ -16,7 +16,6 @@ This module is what the registry (``envs.registry``) reads: plain data, no MuJoC
 from pathlib import Path
 
 from envs.registry import (
-    ComparisonBudget,
     ComparisonDemonstrations,
     PaperSettings,
     TaskSpec,
@@ -38,15 +37,14 @@ PAPER = PaperSettings(
 
 FOLDER = Path(__file__).parent
 
-#: The agents compared on the toolbox v1 at the ci budget: the PCFG agent and the memorising
-#: baselines only (an episode is 40 primitives, ~3-6 s per core; no PPO training fits in CI).
-CI_AGENTS_V1 = ("pcfg", "replay", "ngram")
+#: An assembly's episode limit in primitives (the envs' ``max_primitives``): v0's take 40.
+MAX_EPISODE_STEPS = 60
 
 
 def comparison_demonstrations_v1() -> ComparisonDemonstrations:
-    """``compare``'s toolbox v1 demonstrations: the shipped pool ``data/compare_v1.demos``
-    (16 assemblies recorded in random v1 situations, with their physics steps; see its
-    README)."""
+    """The toolbox v1 demonstrations the studies' agents learn from: the shipped pool
+    ``data/compare_v1.demos`` (16 assemblies recorded in random v1 situations, with their
+    physics steps; see its README)."""
     return read_recorded_demos(FOLDER / "data" / "compare_v1.demos")
 
 
@@ -55,25 +53,20 @@ TASKS = (
         name="toolbox",
         env_id="MPGrammar/ToolboxAssembly-v0",
         env_entry_point="envs.toolbox.env:ToolboxAssemblyEnv",
-        folder=Path(__file__).parent,
+        folder=FOLDER,
+        max_episode_steps=MAX_EPISODE_STEPS,
         scene_entry_point="envs.toolbox.scene:ToolboxScene",
         demonstrations=DEMONSTRATED_ASSEMBLIES,
         n_demos=3,
         paper=PAPER,
         twin_entry_point="envs.toolbox.twin:ToolboxAssemblySymbolicEnv",
-        comparison={
-            "ci": ComparisonBudget(ppo_steps=2048, eval_every=1024, checked_episodes=200),
-            # MaskablePPO trained in physics (these settings; 8 envs on 2 workers) reached 90%
-            # after 98,304 and 65,536 decisions (seeds 0, 1; README "MaskablePPO trained in
-            # physics"), within this budget; at 20,480, the budget before, it reached 0.00.
-            "full": ComparisonBudget(ppo_steps=131_072, eval_every=8192),
-        },
     ),
     TaskSpec(
         name="toolbox-v1",
         env_id="MPGrammar/ToolboxAssembly-v1",
         env_entry_point="envs.toolbox.env_v1:ToolboxAssemblyV1Env",
-        folder=Path(__file__).parent,
+        folder=FOLDER,
+        max_episode_steps=MAX_EPISODE_STEPS,
         scene_entry_point="envs.toolbox.scene_v1:ToolboxSceneV1",
         demonstrations=ASSEMBLIES,
         demonstration_chooser="envs.toolbox.logic_v1:choose_assembly",
@@ -84,17 +77,5 @@ TASKS = (
         library_file="library_v1.npz",
         twin_entry_point="envs.toolbox.twin:ToolboxAssemblyV1SymbolicEnv",
         comparison_demonstrations="envs.toolbox:comparison_demonstrations_v1",
-        comparison={
-            "ci": ComparisonBudget(
-                ppo_steps=400,
-                eval_every=200,
-                agents=CI_AGENTS_V1,
-                final_episodes=20,
-                checked_episodes=40,
-                curve_episodes=2,
-                pcfg_bar=0.75,
-            ),
-            "full": ComparisonBudget(ppo_steps=20_480, eval_every=2048, checked_episodes=100),
-        },
     ),
 )

@@ -36,6 +36,10 @@ from primitives.library import PrimitiveLibrary
 
 OFFSETS_CM = (0, 2, 4, 6, 8)
 TASKS = ("tictactoe", "toolbox")
+#: Demonstrations recorded for each task's contextual library: every contextual primitive gets
+#: 16 (tic-tac-toe: 2 of the 4 turns pick each stone) or 24 (toolbox: 4 of each kind per
+#: assembly).
+RECORDING_DEMOS = {"tictactoe": 32, "toolbox": 6}
 
 
 def measure(
@@ -54,12 +58,13 @@ def measure(
         offsets_cm: the offsets, cm.
         recording_seed: seeds the recorded demonstrations of the contextual library.
         seed: seeds the offset directions.
-        n_demos: demonstrations recorded (default ``envs.contexts.RECORDING_DEMOS``).
+        n_demos: demonstrations recorded (default :data:`RECORDING_DEMOS`).
 
     Returns:
         library label -> successes per offset, out of ``episodes``.
     """
-    demos = record_contextual_demonstrations(task, n_demos, recording_seed)
+    count = RECORDING_DEMOS[task] if n_demos is None else n_demos
+    demos = record_contextual_demonstrations(task, count, recording_seed)
     contextual = fit_contextual_library(task, demos)
     v0 = PrimitiveLibrary.load(get_task(task).library_path)
     libraries = {

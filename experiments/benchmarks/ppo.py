@@ -11,7 +11,7 @@ settings unchanged:
   schedules on the 2 cores, which balances their loads);
 * :class:`agents.vec_env.GroupedVecEnv` with 8 and 16 envs in 2 worker processes.
 
-``--settings tuned`` uses each task's tuned settings instead (``agents.ppo_settings``: 2048
+``--settings tuned`` uses each task's tuned settings instead (``experiments.studies.twins``: 2048
 transitions per update in minibatches of 256, what ``train``, ``compare`` and ``twin-train``
 use now), so the updates take a smaller share of the wall clock; give ``--steps`` a multiple of
 2048 so that every run ends on an update.
@@ -39,7 +39,8 @@ from dataclasses import dataclass
 
 import envs  # noqa: F401 - registers the MPGrammar IDs
 from agents.gating import configure_torch, make_gating_agent
-from agents.training import env_ppo_kwargs, per_env_ppo_kwargs, training_vec_env
+from agents.training import per_env_ppo_kwargs, training_ppo_kwargs, training_vec_env
+from experiments.studies.twins.tuning import tuned_ppo_kwargs_for_env
 
 TASKS = ("MPGrammar/TicTacToeTurn-v0", "MPGrammar/ToolboxAssembly-v0")
 #: label, backend, envs, worker processes
@@ -79,7 +80,7 @@ def settings_for(env_id: str, n_envs: int, settings: str) -> dict[str, object]:
     task's tuned ones, the rollout shared among the envs either way."""
     if settings == "default":
         return per_env_ppo_kwargs(n_envs)
-    return env_ppo_kwargs(env_id, n_envs)
+    return training_ppo_kwargs(n_envs, ppo_defaults=tuned_ppo_kwargs_for_env(env_id))
 
 
 def measure(

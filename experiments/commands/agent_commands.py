@@ -1,4 +1,5 @@
-"""``mpgrammar train | evaluate | compare``: the agents on the primitive-level tasks."""
+"""``mpgrammar train | evaluate | compare``: the agents on the primitive-level tasks (``compare``:
+the study ``experiments.studies.compare``)."""
 
 from __future__ import annotations
 
@@ -72,13 +73,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
     )
     evaluate.set_defaults(handler=evaluate_command)
 
-    from agents.compare import BUDGETS, compared_tasks
     from envs.registry import task_names
+    from experiments.studies.compare.settings import compare_settings
 
+    settings = compare_settings()
     compare = subparsers.add_parser(
         "compare", help="every agent on every task over seeds: the comparison table"
     )
-    compare.add_argument("--budget", choices=list(BUDGETS), default="ci")
+    compare.add_argument("--budget", choices=list(settings.budgets), default="ci")
     compare.add_argument("--seeds", type=positive_int, help="number of seeds (budget default)")
     compare.add_argument("--out", default="results/compare", help="output directory")
     compare.add_argument("--ray", metavar="ADDRESS", help="run jobs on Ray ('auto' or address)")
@@ -86,7 +88,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
         "--workers", type=positive_int, help="local processes (default: CPU count)"
     )
     compare.add_argument(
-        "--tasks", nargs="+", default=list(compared_tasks()), help=f"of {', '.join(task_names())}"
+        "--tasks",
+        nargs="+",
+        default=list(settings.compared_tasks()),
+        help=f"of {', '.join(task_names())}",
     )
     compare.add_argument(
         "--agents",
@@ -108,6 +113,7 @@ def train_command(args: argparse.Namespace) -> int:
     from agents.errors import AgentError
     from agents.gating import make_primitive_env
     from agents.training import train_gating
+    from experiments.studies.twins.tuning import tuned_ppo_kwargs_for_env
     from grammar.text import read_grammar
 
     if AGENT_KINDS[args.agent].uses_grammar and not args.grammar:
@@ -129,6 +135,7 @@ def train_command(args: argparse.Namespace) -> int:
         n_envs=args.n_envs,
         vec_env=args.vec_env,
         stop_on_success=args.stop,
+        ppo_defaults=tuned_ppo_kwargs_for_env(args.env),
     )
     final = result.final
     reached = "not reached" if result.steps_to_threshold is None else result.steps_to_threshold
@@ -204,7 +211,7 @@ def evaluate_command(args: argparse.Namespace) -> int:
 
 
 def compare_command(args: argparse.Namespace) -> int:
-    from agents.compare import compare
+    from experiments.studies.compare.grid import compare
 
     def progress(message: str) -> None:
         print(f"compare: {message}", file=sys.stderr, flush=True)

@@ -1,4 +1,5 @@
-"""``mpgrammar demo``: the main job (``make demo``), end to end on one task."""
+"""``mpgrammar demo``: the main job (``make demo``), end to end on one task
+(:mod:`experiments.pipeline`)."""
 
 from __future__ import annotations
 
@@ -29,7 +30,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def demo_command(args: argparse.Namespace) -> int:
-    from agents.pipeline import run_main_job
+    from experiments.pipeline import run_main_job
     from experiments.plots import plot_posteriors
     from grammar.reproduce import accepted_series
     from grammar.text import pretty

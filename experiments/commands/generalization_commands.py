@@ -1,5 +1,5 @@
 """``mpgrammar generalization``: each demonstration-based agent's language and success against the
-number of demonstrations (``agents.generalization``)."""
+number of demonstrations (the study ``experiments.studies.generalization``)."""
 
 from __future__ import annotations
 
@@ -18,10 +18,14 @@ def _counts(text: str) -> tuple[int, ...]:
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[type-arg,unused-ignore]
-    from agents.generalization import DEFAULT_COUNTS, PAPER_PRIOR, demonstration_agents
     from envs.registry import task_names
     from experiments.cli_checks import non_negative_int, positive_int
+    from experiments.studies.generalization.grid import PAPER_PRIOR, demonstration_agents
+    from experiments.studies.generalization.settings import generalization_settings
     from grammar.priors import PRIORS
+
+    defaults = generalization_settings()
+    counts = ",".join(str(k) for k in defaults.counts)
 
     parser = subparsers.add_parser(
         "generalization",
@@ -39,10 +43,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
     parser.add_argument(
         "--demos",
         type=_counts,
-        default=DEFAULT_COUNTS,
-        help="comma-separated demonstration counts (default 1,2,4,8,16)",
+        default=defaults.counts,
+        help=f"comma-separated demonstration counts (default {counts})",
     )
-    parser.add_argument("--seeds", type=positive_int, default=3, help="seeds (default 3)")
+    parser.add_argument(
+        "--seeds",
+        type=positive_int,
+        default=defaults.seeds,
+        help=f"seeds (default {defaults.seeds})",
+    )
     parser.add_argument("--out", default="results/generalization", help="output directory")
     parser.add_argument(
         "--agents",
@@ -53,8 +62,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
     parser.add_argument(
         "--episodes",
         type=non_negative_int,
-        default=20,
-        help="physics episodes per agent, count and seed (0: languages only; default 20)",
+        default=defaults.episodes,
+        help="physics episodes per agent, count and seed (0: languages only; default "
+        f"{defaults.episodes})",
     )
     parser.add_argument(
         "--demos-file",
@@ -66,7 +76,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
     parser.add_argument("--workers", type=positive_int, help="local processes (default: CPUs)")
     parser.add_argument("--ray", metavar="ADDRESS", help="run the jobs on Ray ('auto' or address)")
     parser.add_argument(
-        "--iterations", type=positive_int, default=400, help="pcfg induction MCMC iterations"
+        "--iterations",
+        type=positive_int,
+        default=defaults.induction_iterations,
+        help="pcfg induction MCMC iterations",
     )
     parser.add_argument(
         "--prior",
@@ -78,7 +91,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
 
 
 def run(args: argparse.Namespace) -> int:
-    from agents.generalization import generalization
+    from experiments.studies.generalization.grid import generalization
     from grammar.demos import read_demos
 
     def progress(message: str) -> None:

@@ -3,8 +3,9 @@
 ``twin-train TASK --agent ppo --steps N --seed S --out DIR`` trains up to N decisions in the
 twin (stopping at 90% success unless ``--no-stop``), writes ``DIR/learning_curve.csv``,
 ``DIR/learning_curve.png``, ``DIR/summary.json`` and ``DIR/agent/``, and with
-``--physics-episodes K`` evaluates the policy in physics. ``twin-tune`` runs the documented grid
-(``agents.ppo_settings.TUNING_GRID``) and writes ``DIR/tuning.csv``.
+``--physics-episodes K`` evaluates the policy in physics; the PPO settings are the task's tuned
+ones (``experiments.studies.twins.tuning``) under ``--set``. ``twin-tune`` runs the study's grid
+(``experiments/studies/twins/settings.toml``) and writes ``DIR/tuning.csv``.
 """
 
 from __future__ import annotations
@@ -13,9 +14,8 @@ import argparse
 from pathlib import Path
 from typing import Any
 
+from agents.twin_training import TWIN_KINDS
 from experiments.cli_checks import add_ppo_settings, int_at_least, positive_int, seed
-
-TWIN_AGENTS = ("ppo", "maskable-ppo")
 
 
 def _task_names() -> tuple[str, ...]:
@@ -29,7 +29,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
         "twin-train", help="train PPO in a task's physics-free twin, evaluate it in physics"
     )
     train.add_argument("task", choices=_task_names())
-    train.add_argument("--agent", required=True, choices=TWIN_AGENTS)
+    train.add_argument("--agent", required=True, choices=TWIN_KINDS)
     train.add_argument("--steps", type=positive_int, default=1_000_000, help="decision budget")
     train.add_argument("--seed", type=seed, default=0, help="random seed (default 0)")
     train.add_argument("--out", required=True, help="output directory")
@@ -55,7 +55,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
 
     tune = subparsers.add_parser("twin-tune", help="PPO's documented grid in a task's twin")
     tune.add_argument("task", choices=_task_names())
-    tune.add_argument("--agent", required=True, choices=TWIN_AGENTS)
+    tune.add_argument("--agent", required=True, choices=TWIN_KINDS)
     tune.add_argument("--steps", type=positive_int, default=200_000, help="budget per setting")
     tune.add_argument("--seed", type=seed, default=0, help="random seed (default 0)")
     tune.add_argument("--out", required=True, help="output directory")
@@ -84,6 +84,7 @@ def _describe(run: Any) -> str:
 def twin_train_command(args: argparse.Namespace) -> int:
     from agents.twin_training import train_in_twin
     from experiments.plots import plot_learning_curve
+    from experiments.studies.twins.tuning import tuned_ppo_kwargs
 
     run = train_in_twin(
         args.task,
@@ -98,6 +99,7 @@ def twin_train_command(args: argparse.Namespace) -> int:
         stop_on_success=not args.no_stop,
         progress_bar=not args.no_progress,
         n_envs=args.n_envs,
+        ppo_defaults=tuned_ppo_kwargs(args.task),
     )
     out = Path(args.out)
     plot_learning_curve(
@@ -110,22 +112,27 @@ def twin_train_command(args: argparse.Namespace) -> int:
 
 
 def twin_tune_command(args: argparse.Namespace) -> int:
-    from agents.ppo_settings import TUNING_GRID
-    from agents.twin_training import TUNING_FILE, best_setting, tune_in_twin
+    from experiments.studies.twins.tuning import (
+        TUNING_FILE,
+        best_setting,
+        tune_in_twin,
+        tuning_settings,
+    )
 
+    grid = tuning_settings().grid
     runs = tune_in_twin(
         args.task,
         args.agent,
         args.steps,
         args.seed,
         args.out,
-        TUNING_GRID,
+        grid,
         eval_every=args.eval_every,
         eval_episodes=args.eval_episodes,
     )
     for index, run in enumerate(runs):
-        print(f"setting {index} {dict(TUNING_GRID[index])}: {_describe(run)}")
+        print(f"setting {index} {dict(grid[index])}: {_describe(run)}")
     best = best_setting(runs)
-    print(f"best: setting {best} {dict(TUNING_GRID[best])}")
+    print(f"best: setting {best} {dict(grid[best])}")
     print(f"table: {Path(args.out) / TUNING_FILE}")
     return 0

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
@@ -82,6 +83,7 @@ TASKS = (
         env_id="MPGrammar/PaperThrowaway-v0",
         env_entry_point="mpg_paperthrowaway.env:Env",
         folder=Path(__file__).parent,
+        max_episode_steps=5,
         demonstrations=(("a", "b"), ("a", "b", "b")),
         paper=PaperSettings(
             demos_file="paper.demos",
@@ -118,3 +120,24 @@ def test_a_new_task_with_paper_settings_is_reproducible(tmp_path, monkeypatch) -
     assert run.experiment.paper_accepted == 1 and run.result.iterations == 20
     assert run.demos == [("a", "b"), ("a", "b", "b")]
     assert (tmp_path / "paperthrowaway.summary.json").exists()
+
+
+def test_a_later_version_of_a_task_takes_its_papers_induction_settings():
+    from agents.induction import paper_settings
+
+    assert paper_settings("tictactoe-v1", 3) == paper_settings("tictactoe", 3)
+    assert paper_settings("toolbox-v1", 3) == paper_settings("toolbox", 3)
+    assert paper_settings("kitchen", 3) == paper_settings("toolbox", 3)
+    with pytest.raises(AgentError, match="no induction settings for task 'nothing-v1'"):
+        paper_settings("nothing-v1", 0)
+
+
+def test_a_prior_replaces_the_papers_and_an_unknown_one_is_refused():
+    from agents.induction import paper_settings
+
+    assert paper_settings("tictactoe-v1", 3).prior == "grammar-poisson"
+    mdl = paper_settings("tictactoe-v1", 3, prior="mdl")
+    assert mdl.prior == "mdl"
+    assert replace(mdl, prior="grammar-poisson") == paper_settings("tictactoe-v1", 3)
+    with pytest.raises(AgentError, match="unknown prior 'nope'"):
+        paper_settings("tictactoe", 0, prior="nope")

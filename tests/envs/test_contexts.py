@@ -187,7 +187,7 @@ def test_contextual_picks_succeed_where_the_v0_library_misses():
     # Tic-tac-toe, stones 6 cm off their supplies (10 episodes, directions seeded 0..9; library
     # from 32 demonstrations, seed 0). Measured: contextual 10/10, v0 0/10 (its ProMPs end at the
     # demonstrated grasp); thresholds 9/10 and 3/10.
-    library = fit_contextual_library("tictactoe", record_contextual_demonstrations("tictactoe"))
+    library = fit_contextual_library("tictactoe", record_contextual_demonstrations("tictactoe", 32))
     v0 = PrimitiveLibrary.load(get_task("tictactoe").library_path)
     results = success_against_offset(
         "tictactoe", {"contextual": (library, True), "v0": (v0, False)}, (0.06,), episodes=10

@@ -15,7 +15,7 @@ import pytest
 
 import envs  # noqa: F401 - registers the MPGrammar IDs
 from envs.kitchen.logic import KITCHEN_PRIMITIVES
-from envs.registry import SYMBOLIC_SUFFIX, tasks, twin_env_id
+from envs.registry import SYMBOLIC_SUFFIX, task_for_env, tasks
 from envs.tictactoe.logic import PRIMITIVES as TICTACTOE_PRIMITIVES
 from envs.tictactoe.logic import PRIMITIVES_V1 as TICTACTOE_V1_PRIMITIVES
 from envs.toolbox.logic import PRIMITIVES as TOOLBOX_PRIMITIVES
@@ -51,8 +51,13 @@ SECTIONS = (
 def test_every_task_and_its_twin_are_registered() -> None:
     """Every task, v0 and v1, has a physics-free twin."""
     assert sorted(PRIMITIVES) == PHYSICS_IDS
-    assert sorted(twin_env_id(env_id) for env_id in PHYSICS_IDS) == TWIN_IDS
+    assert sorted(task.env_id for task in tasks().values()) == PHYSICS_IDS
     assert sorted(task.twin_env_id for task in tasks().values()) == TWIN_IDS
+    for env_id in PHYSICS_IDS:
+        name, _, version = env_id.rpartition("-v")
+        twin = f"{name}{SYMBOLIC_SUFFIX}-v{version}"
+        assert task_for_env(env_id) is task_for_env(twin) is not None
+        assert task_for_env(env_id).twin_env_id == twin
 
 
 @pytest.mark.parametrize("env_id", ENV_IDS)
@@ -227,7 +232,7 @@ def test_library_file_errors_name_the_file(tmp_path: Path) -> None:
 THROWAWAY_INIT = """
 from pathlib import Path
 
-from envs.registry import ComparisonBudget, TaskSpec
+from envs.registry import TaskSpec
 
 TASKS = (
     TaskSpec(
@@ -235,8 +240,8 @@ TASKS = (
         env_id="MPGrammar/Throwaway-v0",
         env_entry_point="mpg_throwaway.env:ThrowawayEnv",
         folder=Path(__file__).parent,
+        max_episode_steps=5,
         demonstrations=(("a", "b"),),
-        comparison={"ci": ComparisonBudget(64, 64)},
     ),
 )
 """
@@ -279,10 +284,13 @@ def test_a_task_from_a_new_folder_reaches_gym_make_and_the_cli(tmp_path, monkeyp
         assert registry.task_for_env("envs:MPGrammar/Throwaway-v0") is spec
         env = gym.make("MPGrammar/Throwaway-v0")
         assert env.unwrapped.primitive_names == ("a", "b")
+        assert env.spec.max_episode_steps == gym.spec("MPGrammar/Throwaway-v0").max_episode_steps
+        assert gym.spec("MPGrammar/Throwaway-v0").max_episode_steps == 5
         env.close()
         parser = build_parser()
         assert parser.parse_args(["demo", "throwaway"]).task == "throwaway"
-        assert "throwaway" in parser.parse_args(["compare"]).tasks
+        # A study runs a new task once its settings have the task's entry: not before.
+        assert "throwaway" not in parser.parse_args(["compare"]).tasks
     finally:
         gym.registry.pop("MPGrammar/Throwaway-v0", None)
 

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import subprocess
 import sys
+from dataclasses import replace
 
 import gymnasium as gym
 import numpy as np
@@ -15,7 +16,7 @@ import envs  # noqa: F401 - registers the MPGrammar IDs
 from envs.errors import EnvError
 from envs.kitchen.logic import sequence_order, task_sequence, valid_orders
 from envs.kitchen.logic import valid_sequences as kitchen_valid_sequences
-from envs.registry import get_task, task_for_env, tasks, twin_env_id
+from envs.registry import get_task, task_for_env, tasks
 from envs.symbolic import SymbolicEnv, SymbolicObservation
 from envs.tictactoe.logic import CELLS, DEMONSTRATED_TURNS, draw_situation_v1, turn
 from envs.toolbox.logic import DEMONSTRATED_ASSEMBLIES
@@ -63,9 +64,12 @@ def test_twin_ids_are_derived_from_the_task_ids() -> None:
         "toolbox-v1": "MPGrammar/ToolboxAssemblySymbolic-v1",
         "kitchen": "MPGrammar/KitchenPrimitivesSymbolic-v0",
     }
-    assert twin_env_id("X/Y-v12") == "X/YSymbolic-v12"
-    with pytest.raises(EnvError, match="version"):
-        twin_env_id("X/Y")
+    spec = replace(get_task("tictactoe"), name="x", env_id="X/Y-v12")
+    assert spec.twin_env_id == "X/YSymbolic-v12"
+    assert replace(spec, twin_entry_point="").twin_env_id == ""
+    with pytest.raises(EnvError, match="task 'x': env ID 'X/Y' has no -v<N> version"):
+        replace(spec, env_id="X/Y")
+    assert replace(spec, env_id="X/Y", twin_entry_point="").twin_env_id == ""
     for name, twin in TWINS.items():
         assert task_for_env(twin) is get_task(name)
 

@@ -1,8 +1,8 @@
-"""The posterior plot of ``mpgrammar reproduce``, the parse-tree drawing of ``mpgrammar draw``."""
+"""The posterior plot of ``mpgrammar reproduce``, the parse-tree drawing of ``mpgrammar draw``,
+the learning curves of ``train`` and ``twin-train``."""
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import matplotlib.pyplot as plt
@@ -92,65 +92,15 @@ def test_plot_tree_writes_atomically_and_cleans_up(tmp_path: Path, monkeypatch) 
     assert sorted(p.name for p in tmp_path.iterdir()) == ["tree.png", "tree.svg"]  # no temp
 
 
-def _twin_run(folder: Path, success: list[float], summary: dict | None = None) -> Path:
-    """A fake ``twin-train`` run folder: a learning curve with ``success`` every 4096 decisions."""
+def test_learning_curve_plots(tmp_path) -> None:
     from agents.training import CURVE_FIELDS
+    from experiments.plots import plot_learning_curve, plot_learning_curves
 
-    folder.mkdir()
-    lines = [",".join(CURVE_FIELDS)]
-    for index, rate in enumerate(success):
-        row = {**dict.fromkeys(CURVE_FIELDS, 0.0), "env_steps": 4096 * index, "success_rate": rate}
-        lines.append(",".join(str(row[field]) for field in CURVE_FIELDS))
-    (folder / "learning_curve.csv").write_text("\n".join(lines) + "\n")
-    if summary is not None:
-        (folder / "summary.json").write_text(json.dumps(summary))
-    return folder
-
-
-def test_twin_curves_draws_one_panel_per_task_and_one_line_per_run(tmp_path: Path) -> None:
-    from agents.twin_runs import curve_panels, read_twin_curve
-    from experiments.twin_curves import main
-
-    first = _twin_run(
-        tmp_path / "tictactoe-ppo-setting1-seed0",
-        [0.0, 0.5, 0.95],
-        {"task": "tictactoe", "kind": "ppo", "seed": 0},
-    )
-    second = _twin_run(tmp_path / "toolbox-v1-maskable-ppo-setting3-seed2-1env", [0.1, 0.2])
-    out = tmp_path / "curves.png"
-    assert main(["--out", str(out), str(second), str(first)]) == 0
-    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    panels = curve_panels([read_twin_curve(second), read_twin_curve(first)])
-    assert list(panels) == ["tictactoe twin", "toolbox-v1 twin"]  # v0 tasks first
-    assert list(panels["toolbox-v1 twin"]) == ["maskable-ppo setting 3 seed 2 (1env)"]
-    rows = panels["tictactoe twin"]["ppo setting 1 seed 0"]
-    assert [(r["env_steps"], r["success_rate"]) for r in rows] == [
-        (0.0, 0.0),
-        (4096.0, 0.5),
-        (8192.0, 0.95),
+    rows = [
+        dict.fromkeys(CURVE_FIELDS, 0.0),
+        {**dict.fromkeys(CURVE_FIELDS, 0.5), "env_steps": 4096.0},
     ]
-
-
-def test_twin_curves_refuses_a_folder_without_a_curve_or_with_another_summary(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
-) -> None:
-    from experiments.twin_curves import main
-
-    good = _twin_run(tmp_path / "kitchen-ppo-setting1-seed0", [0.0, 0.1])
-    empty = tmp_path / "kitchen-maskable-ppo-setting1-seed1"
-    empty.mkdir()
-    out = tmp_path / "curves.png"
-    assert main(["--out", str(out), str(good), str(empty)]) == 2
-    error = capsys.readouterr().err
-    assert f"{empty / 'learning_curve.csv'}: no learning curve" in error
-    assert not out.exists()  # named but missing: an error, never a figure without the run
-    wrong = _twin_run(
-        tmp_path / "toolbox-ppo-setting1-seed1",
-        [0.0],
-        {"task": "toolbox", "kind": "ppo", "seed": 0},
-    )
-    assert main(["--out", str(out), str(wrong)]) == 2
-    assert "disagree with the folder name 'toolbox-ppo-setting1-seed1'" in capsys.readouterr().err
-    assert main(["--out", str(out), str(tmp_path)]) == 2
-    assert "not a twin run folder" in capsys.readouterr().err
-    assert not out.exists()
+    single = plot_learning_curve(rows, tmp_path / "one.png", "ppo")
+    panels = {"tic-tac-toe": {"ppo": rows, "maskable-ppo": rows}, "toolbox": {"ppo": rows}}
+    both = plot_learning_curves(panels, tmp_path / "all.png")
+    assert single.read_bytes()[:4] == both.read_bytes()[:4] == b"\x89PNG"

@@ -1,4 +1,12 @@
-"""``twin-train`` runs read back from their folders: task, label and learning curve.
+"""The README's ``docs/twin_curves.png``: success in the twins against decisions, every run.
+
+    python -m experiments.studies.twins.curves --out docs/twin_curves.png [DIR ...]
+
+draws one panel per task (the v0 tasks in the first row, the v1 tasks in the second), one line
+per ``twin-train`` run labelled by agent, setting and seed, and a dashed line at 0.9. Without
+DIRs it draws every ``docs/twin/*/`` folder that holds a ``learning_curve.csv``; a DIR named on
+the command line without one is an error (exit status 2), not skipped, so that a figure never
+silently lacks a run it was asked for.
 
 A run folder is named ``<task>-<agent>-setting<N>-seed<S>[-<note>]`` (``docs/twin/``, e.g.
 ``tictactoe-v1-maskable-ppo-setting1-seed0`` or ``tictactoe-maskable-ppo-setting3-seed0-1env``):
@@ -9,20 +17,22 @@ finished, ``summary.json``, whose task, agent and seed must agree with the name.
 
 from __future__ import annotations
 
+import argparse
 import csv
 import json
 import re
+import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from agents.errors import AgentError
-from agents.twin_training import SUMMARY_FILE
+from agents.twin_training import SUMMARY_FILE, TWIN_KINDS
 from envs.registry import tasks
+from experiments.studies.errors import StudyError
 
 CURVE_FILE = "learning_curve.csv"
-#: The agents ``twin-train`` trains, in the figure's order.
-AGENTS = ("ppo", "maskable-ppo")
+DEFAULT_RUNS = "docs/twin/*/learning_curve.csv"
+"""The runs drawn when none are named: the README's (``docs/twin/``)."""
 _RUN_NAME = re.compile(
     r"(?P<task>.+?)-(?P<agent>maskable-ppo|ppo)-setting(?P<setting>\d+)-seed(?P<seed>\d+)"
     r"(?:-(?P<note>.+))?"
@@ -36,7 +46,7 @@ class TwinCurve:
     Attributes:
         task: the task name (``tictactoe-v1``).
         agent: ``ppo`` or ``maskable-ppo``.
-        setting: the PPO setting's number (``agents.ppo_settings``).
+        setting: the PPO setting's number (the grid of ``experiments.studies.twins.tuning``).
         seed: the training seed.
         note: what else the folder name says (``1env``), or "".
         rows: the ``learning_curve.csv`` rows, numbers as floats.
@@ -60,14 +70,14 @@ def read_twin_curve(directory: str | Path) -> TwinCurve:
     """The learning curve of the run in ``directory``.
 
     Raises:
-        AgentError: the folder's name is not a run's, it has no ``learning_curve.csv`` or an
+        StudyError: the folder's name is not a run's, it has no ``learning_curve.csv`` or an
             unreadable one, or its ``summary.json`` names another task, agent or seed.
     """
     folder = Path(directory)
     match = _RUN_NAME.fullmatch(folder.name)
     twins = [name for name, spec in tasks().items() if spec.twin_entry_point]
     if match is None or match["task"] not in twins:
-        raise AgentError(
+        raise StudyError(
             f"{folder}: not a twin run folder (expected <task>-<agent>-setting<N>-seed<S>"
             f"[-<note>], task one of {', '.join(twins)}, agent ppo or maskable-ppo)"
         )
@@ -85,9 +95,9 @@ def read_twin_curve(directory: str | Path) -> TwinCurve:
             summary = json.loads(summary_path.read_text())
             named = (summary["task"], summary["kind"], summary["seed"])
         except (OSError, ValueError, KeyError, TypeError) as error:
-            raise AgentError(f"{summary_path}: not a twin run summary ({error})") from None
+            raise StudyError(f"{summary_path}: not a twin run summary ({error})") from None
         if named != (curve.task, curve.agent, curve.seed):
-            raise AgentError(
+            raise StudyError(
                 f"{summary_path}: task, agent, seed {named} disagree with the folder name "
                 f"{folder.name!r}"
             )
@@ -97,16 +107,16 @@ def read_twin_curve(directory: str | Path) -> TwinCurve:
 def _read_rows(path: Path) -> tuple[dict[str, float], ...]:
     """The rows of a ``learning_curve.csv``, with numbers."""
     if not path.is_file():
-        raise AgentError(f"{path}: no learning curve (the run wrote none, or this is not a run)")
+        raise StudyError(f"{path}: no learning curve (the run wrote none, or this is not a run)")
     try:
         with path.open(newline="") as handle:
             rows = tuple(
                 {key: float(value) for key, value in row.items()} for row in csv.DictReader(handle)
             )
     except (OSError, ValueError, TypeError) as error:
-        raise AgentError(f"{path}: unreadable learning curve ({error})") from None
+        raise StudyError(f"{path}: unreadable learning curve ({error})") from None
     if not rows or any(key not in rows[0] for key in ("env_steps", "success_rate")):
-        raise AgentError(f"{path}: no env_steps and success_rate rows")
+        raise StudyError(f"{path}: no env_steps and success_rate rows")
     return rows
 
 
@@ -123,7 +133,43 @@ def curve_panels(curves: Sequence[TwinCurve]) -> dict[str, dict[str, list[dict[s
     for task in sorted({c.task for c in curves}, key=lambda t: (version(t), order.index(t))):
         runs = sorted(
             (c for c in curves if c.task == task),
-            key=lambda c: (AGENTS.index(c.agent), c.setting, c.seed, c.note),
+            key=lambda c: (TWIN_KINDS.index(c.agent), c.setting, c.seed, c.note),
         )
         panels[f"{task} twin"] = {c.label: list(c.rows) for c in runs}
     return panels
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Draw the figure (module docstring); 2 on a folder that is not a run."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from experiments.cli_checks import positive_int
+    from experiments.plots import plot_learning_curves
+    from grammar.errors import GrammarError
+
+    parser = argparse.ArgumentParser(prog="python -m experiments.studies.twins.curves")
+    parser.add_argument("--out", required=True, metavar="PNG", help="the figure to write")
+    parser.add_argument(
+        "runs", nargs="*", metavar="DIR", help=f"twin-train run folders (default: {DEFAULT_RUNS})"
+    )
+    parser.add_argument(
+        "--columns", type=positive_int, default=3, help="panels per row (default 3)"
+    )
+    args = parser.parse_args(argv)
+    folders = [Path(d) for d in args.runs] or sorted(p.parent for p in Path().glob(DEFAULT_RUNS))
+    try:
+        if not folders:
+            raise StudyError(f"no run folders given and none match {DEFAULT_RUNS}")
+        curves = [read_twin_curve(folder) for folder in folders]
+        panels = curve_panels(curves)
+        plot_learning_curves(panels, args.out, columns=min(args.columns, len(panels)))
+    except (StudyError, GrammarError) as error:
+        print(f"twins.curves: {error}", file=sys.stderr)
+        return 2
+    print(f"written: {args.out} ({len(curves)} runs, {len(panels)} tasks)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -3,11 +3,12 @@
 Seeds are pooled: the success rate and its Wilson interval are over all final-evaluation
 episodes of all seeds; costs, coverage and episode lengths are means over seeds.
 
-Cost columns (see ``agents.compare``): the agent's own demonstrations and the physics steps of
-recording them; the demonstrations and physics steps behind the shipped primitive library
-(charged to every row: every agent executes its primitives); the env and physics steps of
-obtaining the agent (training, or BC's collection of its pairs); their total, counted once; the
-wall-clock of obtaining the agent. A cost that is not known reads "unknown", never 0.
+Cost columns (see :mod:`experiments.studies.compare.grid`): the agent's own demonstrations and
+the physics steps of recording them; the demonstrations and physics steps behind the shipped
+primitive library (charged to every row: every agent executes its primitives); the env and
+physics steps of obtaining the agent (training, or BC's collection of its pairs); their total,
+counted once; the wall-clock of obtaining the agent. A cost that is not known reads "unknown",
+never 0.
 """
 
 from __future__ import annotations
@@ -18,9 +19,9 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from agents.errors import AgentError
 from agents.evaluation import wilson_interval
 from agents.registry import AGENT_KINDS
+from experiments.studies.errors import StudyError
 from grammar.files import write_text_file
 from mpgrammar.files import atomic_write
 
@@ -270,7 +271,7 @@ def write_report(
 
 
 def _write_csv(path: Path, fields: Sequence[str], rows: Sequence[dict[str, Any]]) -> None:
-    with atomic_write(path, AgentError, "table") as handle:
+    with atomic_write(path, StudyError, "table") as handle:
         writer = csv.DictWriter(handle, fieldnames=list(fields), extrasaction="ignore")
         writer.writeheader()
         writer.writerows(rows)
@@ -326,7 +327,7 @@ def plot_learning_curves(runs: Sequence[dict[str, Any]], path: Path) -> None:
         axis.legend(loc="center right", fontsize=8, framealpha=0.8)
     figure.tight_layout()
     try:
-        with atomic_write(path, AgentError, "plot", binary=True) as handle:
+        with atomic_write(path, StudyError, "plot", binary=True) as handle:
             figure.savefig(handle, dpi=120, format="png")
     finally:
         plt.close(figure)

@@ -14,8 +14,8 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from agents.errors import AgentError
 from agents.evaluation import wilson_interval
+from experiments.studies.errors import StudyError
 from grammar.files import write_text_file
 from mpgrammar.files import atomic_write
 
@@ -47,13 +47,13 @@ def read_runs(out_dir: Path) -> list[dict[str, Any]]:
     of an interrupted run.
 
     Raises:
-        AgentError: a row file is not JSON.
+        StudyError: a row file is not JSON.
     """
     from mpgrammar.files import parse_json
 
     rows = []
     for path in sorted((out_dir / "runs").glob("*.json")):
-        rows.append(parse_json(path.read_text(), str(path), AgentError))
+        rows.append(parse_json(path.read_text(), str(path), StudyError))
     return rows
 
 
@@ -142,7 +142,7 @@ def write_generalization_report(
     Returns:
         the Markdown summary.
     """
-    with atomic_write(out_dir / "generalization.csv", AgentError, "table") as handle:
+    with atomic_write(out_dir / "generalization.csv", StudyError, "table") as handle:
         writer = csv.DictWriter(handle, fieldnames=list(CSV_FIELDS), extrasaction="ignore")
         writer.writeheader()
         writer.writerows(rows)
@@ -217,112 +217,7 @@ def plot_generalization(summary: Sequence[Mapping[str, Any]], path: Path, task: 
     axes[0][0].legend(fontsize=8, loc="lower right")
     figure.tight_layout()
     try:
-        with atomic_write(path, AgentError, "plot", binary=True) as handle:
+        with atomic_write(path, StudyError, "plot", binary=True) as handle:
             figure.savefig(handle, dpi=110, format="png")
     finally:
         plt.close(figure)
-
-
-def paired_comparison(
-    first: Sequence[Mapping[str, Any]],
-    second: Sequence[Mapping[str, Any]],
-    physics_first: Sequence[Mapping[str, Any]] | None = None,
-    physics_second: Sequence[Mapping[str, Any]] | None = None,
-) -> list[dict[str, Any]]:
-    """Two agents side by side per count: the ratio of their mean recalls (and its range over
-    the seeds both have), the first's precision, and the difference of their success rates with
-    Newcombe's paired interval (:func:`agents.evaluation.paired_difference_interval`) over the
-    episodes both ran on the same reset seeds (pooled over seeds).
-
-    Args:
-        first, second: the two agents' rows (one per count and seed) for the languages.
-        physics_first, physics_second: the rows with episodes (default: ``first`` and
-            ``second``), e.g. a run of fewer seeds in physics.
-
-    Raises:
-        AgentError: a pair of physics rows did not run on the same reset seeds.
-    """
-    from agents.evaluation import paired_difference_interval
-
-    def by_cell(rows: Sequence[Mapping[str, Any]]) -> dict[tuple[int, int], Mapping[str, Any]]:
-        return {(int(r["demos"]), int(r["seed"])): r for r in rows}
-
-    language_a, language_b = by_cell(first), by_cell(second)
-    physics_a = by_cell(first if physics_first is None else physics_first)
-    physics_b = by_cell(second if physics_second is None else physics_second)
-    table = []
-    for k in sorted({demos for demos, _ in language_a.keys() & language_b.keys()}):
-        seeds = sorted(s for d, s in language_a.keys() & language_b.keys() if d == k)
-        recall_a = [float(language_a[k, s]["recall"]) for s in seeds]
-        recall_b = [float(language_b[k, s]["recall"]) for s in seeds]
-        ratios = [a / b for a, b in zip(recall_a, recall_b, strict=True) if b > 0]
-        row: dict[str, Any] = {
-            "demos": k,
-            "seeds": len(seeds),
-            "recall_first": statistics.fmean(recall_a),
-            "recall_second": statistics.fmean(recall_b),
-            "recall_ratio": statistics.fmean(recall_a) / statistics.fmean(recall_b)
-            if any(recall_b)
-            else math.nan,
-            "recall_ratio_min": min(ratios) if ratios else math.nan,
-            "recall_ratio_max": max(ratios) if ratios else math.nan,
-            "precision_first": statistics.fmean(
-                float(language_a[k, s]["precision"]) for s in seeds
-            ),
-            "precision_first_min": min(float(language_a[k, s]["precision"]) for s in seeds),
-        }
-        outcomes_a: list[bool] = []
-        outcomes_b: list[bool] = []
-        physics_seeds = []
-        for d, s in sorted(physics_a.keys() & physics_b.keys()):
-            a, b = physics_a[d, s], physics_b[d, s]
-            if d != k or not int(a["episodes"]) or not int(b["episodes"]):
-                continue
-            if a.get("eval_seed") != b.get("eval_seed") or a["episodes"] != b["episodes"]:
-                raise AgentError(f"k={k} seed {s}: the two runs did not meet the same situations")
-            outcomes_a += [c == "1" for c in a["episode_successes"]]
-            outcomes_b += [c == "1" for c in b["episode_successes"]]
-            physics_seeds.append(s)
-        row["physics_seeds"] = len(physics_seeds)
-        row["episodes"] = len(outcomes_a)
-        if outcomes_a:
-            difference, low, high = paired_difference_interval(outcomes_a, outcomes_b)
-            row |= {
-                "successes_first": sum(outcomes_a),
-                "successes_second": sum(outcomes_b),
-                "success_difference": difference,
-                "difference_low": low,
-                "difference_high": high,
-            }
-        table.append(row)
-    return table
-
-
-def markdown_comparison(
-    table: Sequence[Mapping[str, Any]], first: str, second: str, ratio_target: float = 1.5
-) -> str:
-    """:func:`paired_comparison`'s rows as a Markdown table."""
-    lines = [
-        f"| k | {first} recall | {second} recall | ratio [per-seed range] (>= {ratio_target}?) | "
-        f"{first} precision (min) | {first} success | {second} success | "
-        "difference [95% CI, Newcombe paired] |",
-        "|---:|---:|---:|---:|---:|---:|---:|---:|",
-    ]
-    for row in table:
-        met = "yes" if row["recall_ratio"] >= ratio_target else "no"
-        if row["episodes"]:
-            n = row["episodes"]
-            physics = (
-                f"{row['successes_first']}/{n} | {row['successes_second']}/{n} | "
-                f"{row['success_difference']:+.3f} [{row['difference_low']:+.3f}, "
-                f"{row['difference_high']:+.3f}] |"
-            )
-        else:
-            physics = "not measured | not measured | |"
-        lines.append(
-            f"| {row['demos']} | {row['recall_first']:.3f} | {row['recall_second']:.3f} | "
-            f"{row['recall_ratio']:.2f} [{row['recall_ratio_min']:.2f}, "
-            f"{row['recall_ratio_max']:.2f}] ({met}) | {row['precision_first']:.3f} "
-            f"({row['precision_first_min']:.3f}) | {physics}"
-        )
-    return "\n".join(lines) + "\n"

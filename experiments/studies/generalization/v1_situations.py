@@ -1,7 +1,7 @@
 """How often a sequence agent's language lets it finish a tic-tac-toe v1 turn, exactly, over the
 distribution of situations v1 resets to (no physics).
 
-    python -m experiments.v1_situations DIR:AGENT [DIR:AGENT ...]
+    python -m experiments.studies.generalization.v1_situations DIR:AGENT [DIR:AGENT ...]
 
 For every row of a ``mpgrammar generalization`` run (``DIR/runs/*.json``) it loads the saved
 agent and computes its **model-guided success**: the probability, over v1's situations (each
@@ -64,12 +64,13 @@ def model_guided_success(model: Any) -> float:
 
 def main(argv: Sequence[str] | None = None) -> int:
     from agents.errors import AgentError
-    from agents.generalization_report import read_runs
     from agents.registry import load_agent
+    from experiments.studies.errors import StudyError
+    from experiments.studies.generalization.report import read_runs
 
     specs = list(sys.argv[1:] if argv is None else argv)
     if not specs:
-        print("usage: python -m experiments.v1_situations DIR:AGENT [DIR:AGENT ...]")
+        print("usage: python -m experiments.studies.generalization.v1_situations DIR:AGENT ...")
         return 2
     print("| run | agent | k | seeds | model-guided success (mean over seeds) [min, max] |")
     print("|---|---|---:|---:|---:|")
@@ -89,8 +90,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                     f"| {directory} | {agent} | {k} | {len(values)} | "
                     f"{statistics.fmean(values):.3f} [{min(values):.3f}, {max(values):.3f}] |"
                 )
-    except AgentError as error:
-        print(f"v1_situations: {error}", file=sys.stderr)
+    except (AgentError, StudyError) as error:
+        print(f"generalization.v1_situations: {error}", file=sys.stderr)
         return 2
     return 0
 

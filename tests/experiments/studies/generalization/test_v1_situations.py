@@ -1,11 +1,11 @@
-"""``experiments.v1_situations``: the exact model-guided success of a sequence model over v1's
-situations, checked by hand on small languages."""
+"""``experiments.studies.generalization.v1_situations``: the exact model-guided success of a
+sequence model over v1's situations, checked by hand on small languages."""
 
 import pytest
 
 from agents.demonstration_policy import PrefixCountModel
 from envs.tictactoe.logic import PRIMITIVES_V1, turn, valid_turns_v1
-from experiments.v1_situations import model_guided_success, situations
+from experiments.studies.generalization.v1_situations import model_guided_success, situations
 
 
 def test_the_situations_are_a_distribution():

@@ -1,13 +1,15 @@
 """The README's every-agent table of the tic-tac-toe v1 generalisation runs.
 
-    python -m experiments.generalization_v1_table [RESULTS]
+    python -m experiments.studies.generalization.v1_table [RESULTS]
 
 ``RESULTS`` (default ``results/v1gen``) holds the ``mpgrammar generalization`` runs the README
-names: ``lang10-poisson`` (pcfg, replay, ngram, beam), ``lang10-mdl`` (pcfg), languages only;
-``physics-poisson`` (pcfg, replay), ``physics-mdl`` (pcfg), ``physics-others`` (ngram, beam) and
-``physics-bc`` (bc) in physics. Each cell: recall / precision (means over the language run's
-seeds; bc's from its rollouts) / model-guided success (``experiments.v1_situations``, mean over
-the same seeds) / successes in physics with the 95% Wilson interval.
+names; which run folders each row reads is the study's settings (``settings.toml``,
+``[v1_table]``): ``lang10-poisson`` (pcfg, replay, ngram, beam), ``lang10-mdl`` (pcfg),
+languages only; ``physics-poisson`` (pcfg, replay), ``physics-mdl`` (pcfg), ``physics-others``
+(ngram, beam) and ``physics-bc`` (bc) in physics. Each cell: recall / precision (means over the
+language run's seeds; bc's from its rollouts) / model-guided success
+(:mod:`experiments.studies.generalization.v1_situations`, mean over the same seeds) / successes
+in physics with the 95% Wilson interval.
 """
 
 from __future__ import annotations
@@ -17,29 +19,25 @@ import sys
 from pathlib import Path
 
 from agents.evaluation import wilson_interval
-from agents.generalization_report import read_runs
 from agents.registry import load_agent
-from experiments.v1_situations import model_guided_success
-
-#: (label, language run or None for bc, agent, physics run)
-SERIES = (
-    ("pcfg (grammar-poisson)", "lang10-poisson", "pcfg", "physics-poisson"),
-    ("pcfg (mdl)", "lang10-mdl", "pcfg", "physics-mdl"),
-    ("replay", "lang10-poisson", "replay", "physics-poisson"),
-    ("ngram", "lang10-poisson", "ngram", "physics-others"),
-    ("beam", "lang10-poisson", "beam", "physics-others"),
-    ("bc", None, "bc", "physics-bc"),
-)
-COUNTS = (1, 2, 4, 8, 16)
+from experiments.studies.errors import StudyError
+from experiments.studies.generalization.report import read_runs
+from experiments.studies.generalization.settings import TableSettings, generalization_settings
+from experiments.studies.generalization.v1_situations import model_guided_success
 
 
-def table(root: Path) -> str:
-    """The Markdown table (module docstring)."""
+def table(root: Path, settings: TableSettings | None = None) -> str:
+    """The Markdown table (module docstring) of the runs under ``root``, as ``settings`` lay it
+    out (default: the study's ``[v1_table]``)."""
+    chosen = generalization_settings().v1_table if settings is None else settings
+    counts = chosen.counts
     cells: dict[tuple[str, int], str] = {}
-    for label, language, agent, physics in SERIES:
+    for series in chosen.series:
+        label, language, agent = series.label, series.language, series.agent
+        physics = series.physics
         language_rows = [r for r in read_runs(root / (language or physics)) if r["agent"] == agent]
         physics_rows = [r for r in read_runs(root / physics) if r["agent"] == agent]
-        for k in COUNTS:
+        for k in counts:
             rows = [r for r in language_rows if r["demos"] == k]
             if not rows:
                 cells[label, k] = "not run"
@@ -47,7 +45,7 @@ def table(root: Path) -> str:
             recall = statistics.fmean(r["recall"] for r in rows)
             precision = statistics.fmean(r["precision"] for r in rows)
             guided = "-"
-            if language is not None:
+            if language:
                 runs = root / language / "runs"
                 values = []
                 for r in rows:
@@ -65,19 +63,20 @@ def table(root: Path) -> str:
             )
             cells[label, k] = f"{recall:.2f} / {precision:.2f} / {guided} / {physics_cell}"
     lines = [
-        "| agent | " + " | ".join(f"k = {k}" for k in COUNTS) + " |",
-        "|---|" + "---:|" * len(COUNTS),
+        "| agent | " + " | ".join(f"k = {k}" for k in counts) + " |",
+        "|---|" + "---:|" * len(counts),
     ]
-    for label, *_ in SERIES:
-        lines.append(f"| {label} | " + " | ".join(cells[label, k] for k in COUNTS) + " |")
-    replay = [r for r in read_runs(root / "lang10-poisson") if r["agent"] == "replay"]
+    for series in chosen.series:
+        row = " | ".join(cells[series.label, k] for k in counts)
+        lines.append(f"| {series.label} | {row} |")
+    replay = [r for r in read_runs(root / chosen.demonstrated_share) if r["agent"] == "replay"]
     shares = [
         statistics.fmean(
             int(r["distinct_demonstrations"]) / int(r["valid_sentences"])
             for r in replay
             if r["demos"] == k
         )
-        for k in COUNTS
+        for k in counts
     ]
     lines.append("| distinct demos / valid | " + " | ".join(f"{s:.2f}" for s in shares) + " |")
     return "\n".join(lines) + "\n"
@@ -85,7 +84,11 @@ def table(root: Path) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     args = sys.argv[1:] if argv is None else argv
-    print(table(Path(args[0] if args else "results/v1gen")), end="")
+    try:
+        print(table(Path(args[0] if args else "results/v1gen")), end="")
+    except StudyError as error:
+        print(f"generalization.v1_table: {error}", file=sys.stderr)
+        return 2
     return 0
 
 

@@ -8,9 +8,11 @@ from dataclasses import replace
 
 import pytest
 
-from agents.compare import BUDGETS, compare
 from agents.registry import AGENT_KINDS, agent_names
 from envs.registry import get_task
+from experiments.studies.compare.grid import Job, compare
+from experiments.studies.compare.settings import compare_settings
+from experiments.studies.jobs import run_jobs
 
 AGENTS = agent_names()
 
@@ -21,7 +23,7 @@ SYMBOLIC = [
 # The ci budget cut for the tests: the PCFG's 200 checked episodes per task run in CI's own
 # `compare --budget ci`, not here (they made this test 8.6 minutes).
 TINY = replace(
-    BUDGETS["ci"],
+    compare_settings().budget("ci"),
     ppo_steps=128,
     eval_every=128,
     curve_episodes=3,
@@ -73,8 +75,7 @@ def test_compare_ci_on_the_real_envs(tmp_path):
 def test_compare_ci_on_the_kitchen(tmp_path):
     # The kitchen's ci agents, its demonstrations recorded in physics and cut per subtask; the
     # training and the episodes cut so that it runs in a few minutes.
-    from agents.compare import check_comparison, expected_cells
-    from envs.kitchen import CI_AGENTS
+    from experiments.studies.compare.check import check_comparison, expected_cells
 
     budget = replace(TINY, checked_episodes=6)
     result = compare(budget, seeds=1, out_dir=tmp_path, workers=2, tasks=("kitchen",))
@@ -87,7 +88,9 @@ def test_compare_ci_on_the_kitchen(tmp_path):
             # Separate recordings from the library's: the total adds them.
             total = row["library_physics_steps"] + row["demonstration_physics_steps"]
             assert row["total_physics_steps"] == total
-    assert {r["agent"] for r in result.rows} == set(CI_AGENTS)
+    assert {r["agent"] for r in result.rows} == set(
+        compare_settings().tasks["kitchen"]["ci"].agents
+    )
     assert (tmp_path / "curves_kitchen.png").stat().st_size > 0
 
 
@@ -95,16 +98,22 @@ def test_compare_ci_on_the_kitchen(tmp_path):
 def test_compare_ci_on_the_v1_tasks(tmp_path):
     # The v1 tasks' ci agents on their shipped pools of demonstrations recorded in random
     # situations; training and episodes cut (the full ci budget runs in CI).
-    from agents.compare import check_comparison, expected_cells
+    from experiments.studies.compare.check import check_comparison, expected_cells
 
     v1 = ("tictactoe-v1", "toolbox-v1")
-    specs = [get_task(name) for name in v1]
-    specs = [
-        replace(spec, comparison={"ci": replace(spec.budget("ci"), final_episodes=3)})
-        for spec in specs
-    ]
+    settings = compare_settings()
+    settings = replace(
+        settings,
+        tasks={
+            **settings.tasks,
+            **{
+                name: {"ci": replace(settings.task_budget(name, "ci"), final_episodes=3)}
+                for name in v1
+            },
+        },
+    )
     budget = replace(TINY, ppo_steps=32, eval_every=32, checked_episodes=4)
-    result = compare(budget, seeds=1, out_dir=tmp_path, workers=2, task_specs=specs)
+    result = compare(budget, seeds=1, out_dir=tmp_path, workers=2, tasks=v1, settings=settings)
     assert {(r["agent"], r["task"]) for r in result.rows} == expected_cells("ci", v1)
     assert not [p for p in check_comparison(result.rows, "ci", v1) if "missing" in p]
     for row in result.rows:
@@ -153,8 +162,6 @@ def _runner(job):
 
 @pytest.mark.parametrize("workers", [1, 2])
 def test_a_failing_job_is_reported_not_fatal(workers):
-    from agents.compare import Job, run_jobs
-
     jobs = [
         Job(
             "tictactoe", "X-v0", agent, 0, "S -> a", (("a",),) * 16, 0.0, (("a",),), 1, 1, 1, 1, "."

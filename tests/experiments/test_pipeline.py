@@ -2,7 +2,7 @@
 
 import pytest
 
-from agents.pipeline import run_main_job
+from experiments.pipeline import run_main_job
 from grammar.demos import read_demos
 from grammar.earley import EarleyParser
 from grammar.text import read_grammar

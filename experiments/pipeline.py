@@ -1,5 +1,11 @@
 """The main job, end to end on one task: the pipeline behind ``mpgrammar demo`` / ``make demo``.
 
+It lives on the top floor because it is the one job that runs every package in turn (recording in
+``envs``, the library in ``primitives``, induction in ``grammar``, the PCFG policy of ``agents``,
+rendering in ``envs``): it is no agent kind nor anything every kind shares (``agents``), and no
+study either (no grid of seeds and agents, no settings table, no results page: one run that
+shows the pipeline works).
+
 Scripted demonstrations in MuJoCo -> the ProMP library learned from them -> a grammar induced by
 MCMC from the labelled sequences (the paper's settings for the task, merges restricted by the
 library's ``can_follow`` relation) -> the PCFG policy executing the task in the registered env

@@ -20,9 +20,11 @@ per (agent, k, seed) measures
 - its success in physics over ``episodes`` random situations (reset seeds shared by every agent
   and count at one seed, so the agents meet the same situations), with a 95% Wilson interval.
 
-The jobs run on ``compare``'s executor (:func:`agents.compare.run_jobs`: local worker processes,
-or Ray). Each job writes its row as it finishes (``runs/<name>.json``), so an interruption loses
-only the jobs that were running. The table, summary and plot: :mod:`agents.generalization_report`.
+The jobs run on the studies' executor (:func:`experiments.studies.jobs.run_jobs`: local worker
+processes, or Ray). Each job writes its row as it finishes (``runs/<name>.json``), so an
+interruption loses only the jobs that were running. The table, summary and plot:
+:mod:`experiments.studies.generalization.report`; the defaults of a run and the agents whose
+language is sampled from rollouts: :mod:`experiments.studies.generalization.settings`.
 """
 
 from __future__ import annotations
@@ -37,15 +39,22 @@ from typing import Any
 
 import numpy as np
 
-from agents.errors import AgentError
+from agents.induction import induce_for_task
 from agents.registry import AGENT_KINDS, BuildRequest, build_agent, check_agent_names
 from envs.registry import TaskSpec, get_task, make_env
+from experiments.studies.errors import StudyError
+from experiments.studies.generalization.report import write_generalization_report
+from experiments.studies.generalization.settings import generalization_settings
+from experiments.studies.jobs import run_jobs
 
-DEFAULT_COUNTS = (1, 2, 4, 8, 16)
 PAPER_PRIOR = "grammar-poisson"
 """The prior of the paper's settings (``agents.induction.paper_settings``)."""
-ROLLOUT_AGENTS = frozenset({"bc"})
-"""Agents whose language is not a property of a sequence model: sampled from physics rollouts."""
+
+
+def rollout_agents() -> frozenset[str]:
+    """Agents whose language is not a property of a sequence model: sampled from physics
+    rollouts (the settings' ``rollout_agents``)."""
+    return frozenset(generalization_settings().rollout_agents)
 
 
 def demonstration_agents() -> tuple[str, ...]:
@@ -69,14 +78,14 @@ def demonstration_pool(
     (``TaskSpec.demonstration_sequences``).
 
     Raises:
-        AgentError: no demonstrations given for a task that chooses them per situation and
+        StudyError: no demonstrations given for a task that chooses them per situation and
             ships no pool, or fewer than ``size``.
     """
     if demonstrations is None:
         if task.demonstrations and not task.demonstration_chooser:
             return tuple(task.demonstration_sequences(size))
         if not task.comparison_demonstrations:
-            raise AgentError(
+            raise StudyError(
                 f"task {task.name!r} chooses its demonstrations per situation: record them "
                 f"('mpgrammar demos {task.name} --n {size}') and pass the DEMOS file"
             )
@@ -86,7 +95,7 @@ def demonstration_pool(
         source = f"the DEMOS file holds {len(demonstrations)}"
     pool = tuple(tuple(d) for d in demonstrations)
     if len(pool) < size:
-        raise AgentError(f"{size} demonstrations asked for, {source}")
+        raise StudyError(f"{size} demonstrations asked for, {source}")
     return pool
 
 
@@ -96,11 +105,11 @@ def draw_demonstrations(
     """For each count ``k``, the first ``k`` of the seed's permutation of ``pool`` (nested).
 
     Raises:
-        AgentError: a count < 1 or larger than the pool.
+        StudyError: a count < 1 or larger than the pool.
     """
     for k in counts:
         if not 1 <= k <= len(pool):
-            raise AgentError(f"cannot draw {k} of {len(pool)} demonstrations")
+            raise StudyError(f"cannot draw {k} of {len(pool)} demonstrations")
     order = np.random.default_rng(seed).permutation(len(pool))
     return {k: tuple(pool[i] for i in order[:k]) for k in counts}
 
@@ -139,16 +148,15 @@ def run_generalization_job(job: GeneralizationJob) -> dict[str, Any]:
         the row of ``generalization.csv`` (also written to ``runs/<name>.json``).
 
     Raises:
-        AgentError: whatever failed, its message prefixed by the job's label.
+        StudyError: whatever failed, its message prefixed by the job's label.
     """
     try:
         return _run(job)
     except Exception as error:  # noqa: BLE001  (the executor reports it; the label names the cell)
-        raise AgentError(f"{job.label}: {type(error).__name__}: {error}") from error
+        raise StudyError(f"{job.label}: {type(error).__name__}: {error}") from error
 
 
 def _run(job: GeneralizationJob) -> dict[str, Any]:
-    from agents.compare import induce_for_task
     from agents.evaluation import run_episode, wilson_interval
     from agents.gating import configure_torch
     from agents.language import score_model_language, score_rollouts
@@ -224,7 +232,7 @@ def _run(job: GeneralizationJob) -> dict[str, Any]:
         "wall_clock_s": round(time.perf_counter() - started, 2),
     }
     run_dir.mkdir(parents=True, exist_ok=True)
-    write_text_atomic(run_dir / f"{job.name}.json", json.dumps(row) + "\n", AgentError, "row")
+    write_text_atomic(run_dir / f"{job.name}.json", json.dumps(row) + "\n", StudyError, "row")
     # compare's executor reports this in its progress line
     measured = row["success"] if row["success"] is not None else float("nan")
     return {**row, "eval_success_rate": measured}
@@ -278,20 +286,21 @@ def build_generalization_jobs(
                     )
                 )
     # physics-heavy jobs (bc collects its pairs in physics; many demos) first
-    return sorted(jobs, key=lambda j: (j.agent not in ROLLOUT_AGENTS, -j.demos))
+    rollout = rollout_agents()
+    return sorted(jobs, key=lambda j: (j.agent not in rollout, -j.demos))
 
 
 def generalization(
     task: str,
-    counts: Sequence[int] = DEFAULT_COUNTS,
-    seeds: int = 3,
+    counts: Sequence[int] | None = None,
+    seeds: int | None = None,
     out_dir: str | Path = "results/generalization",
     agents: Sequence[str] | None = None,
-    episodes: int = 20,
+    episodes: int | None = None,
     demonstrations: Sequence[Sequence[str]] | None = None,
     workers: int | None = None,
     ray_address: str | None = None,
-    induction_iterations: int = 400,
+    induction_iterations: int | None = None,
     progress: Callable[[str], None] = lambda message: None,
     env_kwargs: dict[str, Any] | None = None,
     task_spec: TaskSpec | None = None,
@@ -305,7 +314,8 @@ def generalization(
 
     Args:
         task: a registered task (``envs.registry``).
-        counts: numbers of demonstrations, each >= 1 and at most the pool's size.
+        counts: numbers of demonstrations, each >= 1 and at most the pool's size (None, and
+            the other arguments that are None: the settings' defaults).
         seeds: number of seeds (0, 1, ...): each draws its own demonstrations and seeds the
             agents and the evaluation situations.
         out_dir: the output directory.
@@ -323,32 +333,36 @@ def generalization(
             paper's, ``grammar-poisson``); the other agents do not use it.
 
     Raises:
-        AgentError: an agent that is unknown or not demonstration-based, bad counts, too few
+        StudyError: an agent that is not demonstration-based, bad counts, too few
             demonstrations, no seeds, an unknown prior, or every job failed.
+        AgentError: an unknown agent.
     """
-    from agents.compare import run_jobs
-    from agents.generalization_report import write_generalization_report
-
+    defaults = generalization_settings()
+    counts = defaults.counts if counts is None else counts
+    seeds = defaults.seeds if seeds is None else seeds
+    episodes = defaults.episodes if episodes is None else episodes
+    if induction_iterations is None:
+        induction_iterations = defaults.induction_iterations
     started = time.perf_counter()
     spec = task_spec if task_spec is not None else get_task(task)
     allowed = demonstration_agents()
     chosen = check_agent_names(allowed if agents is None else agents)
     for name in chosen:
         if name not in allowed:
-            raise AgentError(
+            raise StudyError(
                 f"agent {name!r} is not built from demonstrations alone "
                 f"(choose from {', '.join(allowed)})"
             )
     if seeds < 1 or not counts or episodes < 0:
-        raise AgentError("generalization needs >= 1 seed, >= 1 count and episodes >= 0")
+        raise StudyError("generalization needs >= 1 seed, >= 1 count and episodes >= 0")
     if prior is not None:
         from grammar.priors import PRIORS
 
         if prior not in PRIORS:
-            raise AgentError(f"unknown prior {prior!r} (choose from {', '.join(PRIORS)})")
+            raise StudyError(f"unknown prior {prior!r} (choose from {', '.join(PRIORS)})")
     omitted: dict[str, str] = {}
     if episodes == 0:
-        for name in sorted(ROLLOUT_AGENTS & set(chosen)):
+        for name in sorted(rollout_agents() & set(chosen)):
             omitted[name] = (
                 "its language is sampled from physics rollouts and its pairs are collected in "
                 "physics; with 0 episodes there are none"
@@ -374,7 +388,7 @@ def generalization(
     rows = [row for row in done if "error" not in row]
     failures = [row for row in done if "error" in row]
     if not rows:
-        raise AgentError(f"every job failed; the first: {failures[0]['error']}")
+        raise StudyError(f"every job failed; the first: {failures[0]['error']}")
     order = {name: i for i, name in enumerate(chosen)}
     rows.sort(key=lambda r: (order[r["agent"]], r["demos"], r["seed"]))
     write_generalization_report(rows, out, spec.name, omitted, failures)
